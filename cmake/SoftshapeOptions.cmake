@@ -1,0 +1,5 @@
+option(SOFTSHAPE_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(SOFTSHAPE_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(SOFTSHAPE_BUILD_APPS "Build the softshape command-line tool" ON)
+option(SOFTSHAPE_WARNINGS_AS_ERRORS "Treat warnings on softshape's own targets as errors" OFF)
+option(SOFTSHAPE_CHECK_RUNTIME_MALLOC "Compile with EIGEN_RUNTIME_NO_MALLOC so hot paths can forbid Eigen allocation" OFF)

@@ -1,0 +1,5 @@
+add_library(softshape_testing STATIC malloc_counter.cpp)
+target_include_directories(softshape_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(softshape_testing PUBLIC softshape::core GTest::gtest)
+softshape_target_warnings(softshape_testing)
+add_library(softshape::testing ALIAS softshape_testing)
