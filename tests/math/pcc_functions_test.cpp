@@ -1,0 +1,97 @@
+#include <algorithm>
+#include <cmath>
+#include <functional>
+
+#include <gtest/gtest.h>
+
+#include "softshape/math/pcc_functions.hpp"
+
+namespace softshape::math {
+namespace {
+
+using Fn = std::function<PccFunction(double)>;
+
+// Reference values by direct trigonometry at moderate Δ where the closed forms are accurate.
+TEST(PccFunctions, MatchTrigonometricDefinitions) {
+  for (double delta : {0.3, 0.7, 1.2, 2.0, 3.0}) {
+    const double u = delta * delta;
+    EXPECT_NEAR(alpha(u).value, (1 - std::cos(delta)) / u, 1e-15);
+    EXPECT_NEAR(beta(u).value, std::sin(delta) / delta, 1e-15);
+    EXPECT_NEAR(gamma(u).value, (delta - std::sin(delta)) / (u * delta), 1e-14);
+  }
+}
+
+TEST(PccFunctions, ExactAtZero) {
+  EXPECT_DOUBLE_EQ(alpha(0.0).value, 0.5);
+  EXPECT_DOUBLE_EQ(alpha(0.0).d1, -1.0 / 24.0);
+  EXPECT_DOUBLE_EQ(alpha(0.0).d2, 2.0 / 720.0);
+  EXPECT_DOUBLE_EQ(beta(0.0).value, 1.0);
+  EXPECT_DOUBLE_EQ(beta(0.0).d1, -1.0 / 6.0);
+  EXPECT_DOUBLE_EQ(beta(0.0).d2, 2.0 / 120.0);
+  EXPECT_DOUBLE_EQ(gamma(0.0).value, 1.0 / 6.0);
+  EXPECT_DOUBLE_EQ(gamma(0.0).d1, -1.0 / 120.0);
+}
+
+// Derivatives against central differences of the value (and of d1 for d2), away from the switches.
+TEST(PccFunctions, DerivativesMatchFiniteDifferences) {
+  const Fn fns[] = {alpha, beta, gamma};
+  for (const auto& f : fns) {
+    for (double u : {1e-4, 0.003, 0.05, 0.3, 0.8, 2.0, 4.0}) {
+      const double h = 1e-3 * std::clamp(u, 1e-2, 1.0);  // rounding ~ 1e-15/h, truncation ~ h²
+      const double fd1 = (f(u + h).value - f(u - h).value) / (2 * h);
+      const double fd2 = (f(u + h).d1 - f(u - h).d1) / (2 * h);
+      EXPECT_NEAR(f(u).d1, fd1, 1e-9) << "u=" << u;
+      EXPECT_NEAR(f(u).d2, fd2, 1e-9) << "u=" << u;
+    }
+  }
+}
+
+// Value and derivatives are continuous across both switch points: series and closed form agree there.
+TEST(PccFunctions, ContinuousAcrossSeriesSwitches) {
+  const Fn series[] = {alphaSeries, betaSeries, gammaSeries};
+  const Fn closed[] = {alphaClosedForm, betaClosedForm, gammaClosedForm};
+  const Fn blended[] = {alpha, beta, gamma};
+  for (int i = 0; i < 3; ++i) {
+    for (double d : {kSeriesThreshold, kSecondDerivativeSeriesThreshold}) {
+      const double u = d * d;
+      const auto s = series[i](u);
+      const auto c = closed[i](u);
+      EXPECT_NEAR(s.value, c.value, 1e-13 * std::abs(s.value));
+      EXPECT_NEAR(s.d1, c.d1, 1e-9 * std::abs(s.d1));
+      // jump of the blended function across the switch
+      const auto below = blended[i](u * (1 - 1e-14));
+      const auto above = blended[i](u * (1 + 1e-14));
+      EXPECT_NEAR(below.value, above.value, 1e-13);
+      EXPECT_NEAR(below.d1, above.d1, 1e-10);
+      EXPECT_NEAR(below.d2, above.d2, 1e-9);
+    }
+    // at Δ = 1, where second derivatives switch, the closed form is already accurate
+    const auto s1 = series[i](1.0);
+    const auto c1 = closed[i](1.0);
+    EXPECT_NEAR(s1.d2, c1.d2, 1e-12);
+  }
+}
+
+// The closed forms lose digits near 0 (model-notes §2.1 table): the series must be used there.
+TEST(PccFunctions, SeriesAvoidsCancellationOfClosedForm) {
+  const double u = 1e-8;  // Δ = 1e-4
+  EXPECT_NEAR(alpha(u).d1, -1.0 / 24.0 + u / 360.0, 1e-16);
+  EXPECT_GT(std::abs(alphaClosedForm(u).d1 - alpha(u).d1), 1e-6);  // the closed form is wrong here
+}
+
+TEST(PccFunctions, AlphaBetaMatchesSeparateCalls) {
+  for (double u : {0.0, 1e-3, 0.0099, 0.0101, 0.5, 0.99, 1.01, 3.0}) {
+    PccFunction a;
+    PccFunction b;
+    alphaBeta(u, a, b);
+    EXPECT_DOUBLE_EQ(a.value, alpha(u).value);
+    EXPECT_DOUBLE_EQ(a.d1, alpha(u).d1);
+    EXPECT_DOUBLE_EQ(a.d2, alpha(u).d2);
+    EXPECT_DOUBLE_EQ(b.value, beta(u).value);
+    EXPECT_DOUBLE_EQ(b.d1, beta(u).d1);
+    EXPECT_DOUBLE_EQ(b.d2, beta(u).d2);
+  }
+}
+
+}  // namespace
+}  // namespace softshape::math
