@@ -1,0 +1,81 @@
+#pragma once
+// A POSIX serial port (termios raw mode, O_NONBLOCK, poll() with monotonic deadlines), notes
+// §5.1–§5.3.
+
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+
+#include "softshape/core/expected.hpp"
+#include "softshape/hw/serial_port.hpp"
+
+namespace softshape::hw {
+
+/// A serial line opened with O_RDWR|O_NOCTTY|O_NONBLOCK in raw mode (cfmakeraw, CS8, CLOCAL|CREAD,
+/// no CRTSCTS, VMIN = VTIME = 0). Standard rates use the Bxxx constants (up to B4000000); any other
+/// rate (e.g. 4.5 Mbps) goes through termios2/BOTHER.
+class PosixSerialPort final : public SerialPort {
+ public:
+  /// Opens `path` at `baud` [bit/s]. The error names the path, the step and the errno text.
+  static Expected<std::unique_ptr<PosixSerialPort>> open(const std::string& path,
+                                                         std::uint32_t baud);
+
+  ~PosixSerialPort() override;
+
+  [[nodiscard]] IoStatus write(std::span<const std::uint8_t> bytes) noexcept override;
+  [[nodiscard]] IoStatus read(std::span<std::uint8_t> buffer,
+                              std::chrono::nanoseconds timeout,
+                              std::size_t& bytes_read) noexcept override;
+  void flushInput() noexcept override;
+  [[nodiscard]] std::uint32_t baudRate() const noexcept override { return baud_; }
+
+  /// The device path given to open().
+  [[nodiscard]] const std::string& path() const noexcept { return path_; }
+  /// The file descriptor (for poll() by callers that multiplex).
+  [[nodiscard]] int fd() const noexcept { return fd_; }
+  /// FTDI latency timer [ms] read from /sys/bus/usb-serial/devices/ttyUSBn/latency_timer at open;
+  /// empty for devices without one (pseudo-terminals, non-FTDI adapters).
+  [[nodiscard]] std::optional<int> latencyTimerMs() const noexcept { return latency_timer_ms_; }
+  /// True when the rate was set through termios2/BOTHER rather than a Bxxx constant.
+  [[nodiscard]] bool usesCustomBaud() const noexcept { return custom_baud_; }
+
+ private:
+  PosixSerialPort(int fd, std::string path, std::uint32_t baud);
+
+  int fd_{-1};
+  std::string path_;
+  std::uint32_t baud_{0};
+  std::optional<int> latency_timer_ms_;
+  bool custom_baud_{false};
+};
+
+/// Reads the FTDI latency timer [ms] of a tty path (e.g. /dev/ttyUSB0 → .../ttyUSB0/latency_timer).
+/// Empty when the device is not a ttyUSB or the sysfs file is absent or unreadable.
+std::optional<int> readFtdiLatencyTimerMs(const std::string& device_path);
+
+namespace posix {
+
+/// Writes every byte to a non-blocking fd, polling for POLLOUT when the kernel queue is full.
+[[nodiscard]] IoStatus writeAll(int fd, std::span<const std::uint8_t> bytes) noexcept;
+
+/// Reads at most buffer.size() bytes from a non-blocking fd, waiting up to `timeout` (monotonic
+/// deadline, poll() re-armed after EINTR) for at least one byte. EOF/EIO/POLLHUP → kClosed.
+[[nodiscard]] IoStatus readSome(int fd,
+                                std::span<std::uint8_t> buffer,
+                                std::chrono::nanoseconds timeout,
+                                std::size_t& bytes_read) noexcept;
+
+/// The Bxxx speed_t constant for a standard rate, 0 when `baud` has none.
+[[nodiscard]] unsigned int standardBaudConstant(std::uint32_t baud) noexcept;
+
+/// Sets an arbitrary rate with TCGETS2/TCSETS2 and BOTHER (own translation unit: <asm/termbits.h>
+/// clashes with <termios.h>). Returns 0 or the errno value.
+[[nodiscard]] int setCustomBaud(int fd, std::uint32_t baud) noexcept;
+
+}  // namespace posix
+
+}  // namespace softshape::hw
