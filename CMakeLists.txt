@@ -28,6 +28,9 @@ set(SOFTSHAPE_DATA_DIR "${PROJECT_SOURCE_DIR}" CACHE PATH "Folder holding robots
 
 # Modules, in dependency order (DESIGN.md §2). A module exists once its folder has a CMakeLists.txt.
 set(SOFTSHAPE_MODULES core math model kinematics dynamics actuation sensing control sim hw rt experiment ident vision)
+# Developers can leave out modules under construction: -DSOFTSHAPE_SKIP_MODULES="hw;rt".
+set(SOFTSHAPE_SKIP_MODULES "" CACHE STRING "Modules to leave out of this build tree")
+list(REMOVE_ITEM SOFTSHAPE_MODULES ${SOFTSHAPE_SKIP_MODULES})
 foreach(module IN LISTS SOFTSHAPE_MODULES)
   if(EXISTS ${PROJECT_SOURCE_DIR}/src/${module}/CMakeLists.txt)
     add_subdirectory(src/${module})

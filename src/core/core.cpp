@@ -1,8 +1,7 @@
-#include <time.h>
-
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <time.h>
 
 #include "softshape/core/assert.hpp"
 #include "softshape/core/clock.hpp"

@@ -77,12 +77,24 @@ PccFunction blend(const PccFunction& series, const PccFunction& closed, double u
 
 }  // namespace
 
-PccFunction alphaSeries(double u) noexcept { return evalSeries(kAlpha, u); }
-PccFunction betaSeries(double u) noexcept { return evalSeries(kBeta, u); }
-PccFunction gammaSeries(double u) noexcept { return evalSeries(kGamma, u); }
-PccFunction alphaClosedForm(double u) noexcept { return closedForms(u).a; }
-PccFunction betaClosedForm(double u) noexcept { return closedForms(u).b; }
-PccFunction gammaClosedForm(double u) noexcept { return closedForms(u).g; }
+PccFunction alphaSeries(double u) noexcept {
+  return evalSeries(kAlpha, u);
+}
+PccFunction betaSeries(double u) noexcept {
+  return evalSeries(kBeta, u);
+}
+PccFunction gammaSeries(double u) noexcept {
+  return evalSeries(kGamma, u);
+}
+PccFunction alphaClosedForm(double u) noexcept {
+  return closedForms(u).a;
+}
+PccFunction betaClosedForm(double u) noexcept {
+  return closedForms(u).b;
+}
+PccFunction gammaClosedForm(double u) noexcept {
+  return closedForms(u).g;
+}
 
 void alphaBeta(double u, PccFunction& a, PccFunction& b) noexcept {
   if (u < kU2) {

@@ -37,7 +37,8 @@ Vector3 logSO3(const Matrix3& R) noexcept {
     return s / beta(theta * theta).value;
   }
   // Near π: axis from the symmetric part, R + Rᵀ = 2cosθ I + 2(1 − cosθ) n nᵀ.
-  const Matrix3 B = (0.5 * (R + R.transpose()) - cos_theta * Matrix3::Identity()) / (1.0 - cos_theta);
+  const Matrix3 B =
+      (0.5 * (R + R.transpose()) - cos_theta * Matrix3::Identity()) / (1.0 - cos_theta);
   Index k = 0;
   B.diagonal().maxCoeff(&k);
   Vector3 n = B.col(k) / std::sqrt(std::max(B(k, k), 1e-300));

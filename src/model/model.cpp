@@ -1,10 +1,9 @@
 #include "softshape/model/model.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <numbers>
 #include <sstream>
-
-#include <Eigen/Eigenvalues>
 
 #include "softshape/math/quadrature.hpp"
 
@@ -15,7 +14,9 @@ std::string where(const RobotDescription& d, const std::string& field) {
   return (d.source.empty() ? std::string("robot") : d.source) + ": field '" + field + "'";
 }
 
-bool finitePositive(double x) { return std::isfinite(x) && x > 0.0; }
+bool finitePositive(double x) {
+  return std::isfinite(x) && x > 0.0;
+}
 
 std::string num(double x) {
   std::ostringstream os;
@@ -38,7 +39,8 @@ Expected<Model> buildModel(const RobotDescription& d) {
   m.name = d.name;
   m.description = d;
   if (d.segments.empty()) return Error{where(d, "segments") + ": expected at least one segment"};
-  if (!d.gravity.allFinite()) return Error{where(d, "gravity") + ": expected a finite vector [m/s^2]"};
+  if (!d.gravity.allFinite())
+    return Error{where(d, "gravity") + ": expected a finite vector [m/s^2]"};
   if (d.quadrature_points < 2 || d.quadrature_points > 32) {
     return Error{where(d, "quadrature_points") + ": value " + std::to_string(d.quadrature_points) +
                  ": expected an integer in 2..32"};
@@ -54,7 +56,8 @@ Expected<Model> buildModel(const RobotDescription& d) {
     const SegmentDescription& s = d.segments[i];
     const std::string f = "segments[" + std::to_string(i) + "]";
     if (!finitePositive(s.rest_length))
-      return Error{where(d, f + ".rest_length") + ": value " + num(s.rest_length) + " m: expected > 0 m"};
+      return Error{where(d, f + ".rest_length") + ": value " + num(s.rest_length) +
+                   " m: expected > 0 m"};
     if (!finitePositive(s.radius))
       return Error{where(d, f + ".radius") + ": value " + num(s.radius) + " m: expected > 0 m"};
     if (!std::isfinite(s.mass) || s.mass < 0.0)
@@ -69,7 +72,8 @@ Expected<Model> buildModel(const RobotDescription& d) {
     const double second_moment = std::numbers::pi * std::pow(s.radius, 4) / 4.0;
     if (s.stiffness_diagonal) {
       if (!s.stiffness_diagonal->allFinite() || (s.stiffness_diagonal->array() <= 0.0).any())
-        return Error{where(d, f + ".stiffness") + ": expected three values > 0 [N*m/rad, N*m/rad, N/m]"};
+        return Error{where(d, f + ".stiffness") +
+                     ": expected three values > 0 [N*m/rad, N*m/rad, N/m]"};
       seg.stiffness = *s.stiffness_diagonal;
     } else {
       if (!finitePositive(s.youngs_modulus))
@@ -108,7 +112,8 @@ Expected<Model> buildModel(const RobotDescription& d) {
   }
   m.nq = index;
   m.num_segments = static_cast<int>(m.segments.size());
-  if (m.nq == 0) return Error{where(d, "segments") + ": every coordinate is frozen: expected nq >= 1"};
+  if (m.nq == 0)
+    return Error{where(d, "segments") + ": every coordinate is frozen: expected nq >= 1"};
   m.stiffness.resize(m.nq);
   m.damping.resize(m.nq);
   for (const auto& seg : m.segments) {

@@ -1,8 +1,7 @@
-#include <chrono>
-
-#include <gtest/gtest.h>
-
 #include "softshape/core/clock.hpp"
+
+#include <chrono>
+#include <gtest/gtest.h>
 
 namespace softshape {
 namespace {

@@ -1,6 +1,6 @@
-#include <gtest/gtest.h>
-
 #include "softshape/core/expected.hpp"
+
+#include <gtest/gtest.h>
 
 namespace softshape {
 namespace {

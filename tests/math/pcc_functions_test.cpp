@@ -1,10 +1,9 @@
+#include "softshape/math/pcc_functions.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <functional>
-
 #include <gtest/gtest.h>
-
-#include "softshape/math/pcc_functions.hpp"
 
 namespace softshape::math {
 namespace {
@@ -46,7 +45,8 @@ TEST(PccFunctions, DerivativesMatchFiniteDifferences) {
   }
 }
 
-// Value and derivatives are continuous across both switch points: series and closed form agree there.
+// Value and derivatives are continuous across both switch points: series and closed form agree
+// there.
 TEST(PccFunctions, ContinuousAcrossSeriesSwitches) {
   const Fn series[] = {alphaSeries, betaSeries, gammaSeries};
   const Fn closed[] = {alphaClosedForm, betaClosedForm, gammaClosedForm};

@@ -1,8 +1,7 @@
-#include <cmath>
-
-#include <gtest/gtest.h>
-
 #include "softshape/math/quadrature.hpp"
+
+#include <cmath>
+#include <gtest/gtest.h>
 
 namespace softshape::math {
 namespace {

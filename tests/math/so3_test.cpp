@@ -1,9 +1,9 @@
+#include "softshape/math/so3.hpp"
+
 #include <cmath>
+#include <gtest/gtest.h>
 #include <random>
 
-#include <gtest/gtest.h>
-
-#include "softshape/math/so3.hpp"
 #include "softshape_testing.hpp"
 
 namespace softshape::math {
@@ -33,7 +33,8 @@ TEST(SO3, LogAccurateNearIdentityAndNearPi) {
 TEST(SO3, HatVeeRoundTrip) {
   const Vector3 w(0.1, -0.7, 2.0);
   EXPECT_TRUE(testing::compareMatrices(vee(hat(w)), w, 0.0));
-  EXPECT_TRUE(testing::compareMatrices(hat(w) * Vector3(1, 2, 3), w.cross(Vector3(1, 2, 3)), 1e-15));
+  EXPECT_TRUE(
+      testing::compareMatrices(hat(w) * Vector3(1, 2, 3), w.cross(Vector3(1, 2, 3)), 1e-15));
 }
 
 }  // namespace

@@ -19,12 +19,26 @@ void* countedAlloc(std::size_t size) {
 }  // namespace
 
 namespace softshape::testing {
-std::uint64_t allocationCount() noexcept { return g_allocations.load(std::memory_order_relaxed); }
+std::uint64_t allocationCount() noexcept {
+  return g_allocations.load(std::memory_order_relaxed);
+}
 }  // namespace softshape::testing
 
-void* operator new(std::size_t size) { return countedAlloc(size); }
-void* operator new[](std::size_t size) { return countedAlloc(size); }
-void operator delete(void* p) noexcept { std::free(p); }            // NOLINT
-void operator delete[](void* p) noexcept { std::free(p); }          // NOLINT
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }    // NOLINT
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }  // NOLINT
+void* operator new(std::size_t size) {
+  return countedAlloc(size);
+}
+void* operator new[](std::size_t size) {
+  return countedAlloc(size);
+}
+void operator delete(void* p) noexcept {
+  std::free(p);
+}  // NOLINT
+void operator delete[](void* p) noexcept {
+  std::free(p);
+}  // NOLINT
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}  // NOLINT
+void operator delete[](void* p, std::size_t) noexcept {
+  std::free(p);
+}  // NOLINT

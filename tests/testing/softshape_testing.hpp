@@ -2,13 +2,12 @@
 // Test support: matrix comparison with a reason, finite differences, seeded randomness and an
 // allocation counter (the "no heap allocation after setup" checks).
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <functional>
+#include <gtest/gtest.h>
 #include <random>
 #include <sstream>
-
-#include <Eigen/Core>
-#include <gtest/gtest.h>
 
 namespace softshape::testing {
 

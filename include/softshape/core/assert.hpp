@@ -17,10 +17,10 @@ namespace softshape::detail {
 
 /// Debug-only check (compiled for syntax in every build).
 #ifdef NDEBUG
-#define SOFTSHAPE_ASSERT(condition)  \
-  do {                               \
-    if (false && (condition)) {      \
-    }                                \
+#define SOFTSHAPE_ASSERT(condition) \
+  do {                              \
+    if (false && (condition)) {     \
+    }                               \
   } while (false)
 #else
 #define SOFTSHAPE_ASSERT(condition) SOFTSHAPE_DEMAND(condition)

@@ -1,5 +1,6 @@
 #pragma once
-// Setup-time results (error tier 2 of docs/error_handling.md): a value or an Error naming what was wrong.
+// Setup-time results (error tier 2 of docs/error_handling.md): a value or an Error naming what was
+// wrong.
 
 #include <string>
 #include <utility>
@@ -14,7 +15,8 @@ struct Error {
   std::string message;
 };
 
-/// Thrown by constructors and by Expected::value() on an error (setup tier only, never in hot paths).
+/// Thrown by constructors and by Expected::value() on an error (setup tier only, never in hot
+/// paths).
 class SetupError : public std::runtime_error {
  public:
   explicit SetupError(const std::string& what) : std::runtime_error(what) {}
@@ -24,8 +26,8 @@ class SetupError : public std::runtime_error {
 template <class T>
 class Expected {
  public:
-  Expected(T value) : storage_(std::move(value)) {}          // NOLINT(google-explicit-constructor)
-  Expected(Error error) : storage_(std::move(error)) {}      // NOLINT(google-explicit-constructor)
+  Expected(T value) : storage_(std::move(value)) {}      // NOLINT(google-explicit-constructor)
+  Expected(Error error) : storage_(std::move(error)) {}  // NOLINT(google-explicit-constructor)
 
   [[nodiscard]] bool hasValue() const { return std::holds_alternative<T>(storage_); }
   explicit operator bool() const { return hasValue(); }
@@ -61,7 +63,8 @@ class Expected {
 class Status {
  public:
   Status() = default;
-  Status(Error error) : error_(std::move(error.message)), ok_(false) {}  // NOLINT(google-explicit-constructor)
+  Status(Error error)
+      : error_(std::move(error.message)), ok_(false) {}  // NOLINT(google-explicit-constructor)
   static Status ok() { return {}; }
   [[nodiscard]] bool isOk() const { return ok_; }
   explicit operator bool() const { return ok_; }

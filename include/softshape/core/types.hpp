@@ -1,10 +1,9 @@
 #pragma once
 // Basic numeric types shared by every module. SI units everywhere (DESIGN.md §3).
 
-#include <cstddef>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstddef>
 
 namespace softshape {
 

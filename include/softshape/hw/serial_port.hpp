@@ -11,13 +11,13 @@ namespace softshape::hw {
 /// Outcome of one I/O operation or device transaction (error tier 3: no exceptions in the loop).
 enum class IoStatus {
   kOk,
-  kTimeout,       ///< nothing (or not enough) arrived before the deadline
-  kCrcError,      ///< a frame arrived with a bad checksum
-  kMalformed,     ///< bytes arrived that do not form a valid frame
-  kDeviceError,   ///< the device answered with an error status
-  kStale,         ///< the device answered, but with a sample already seen
-  kClosed,        ///< the port is not open or the peer went away
-  kIoError,       ///< the operating system reported an error
+  kTimeout,      ///< nothing (or not enough) arrived before the deadline
+  kCrcError,     ///< a frame arrived with a bad checksum
+  kMalformed,    ///< bytes arrived that do not form a valid frame
+  kDeviceError,  ///< the device answered with an error status
+  kStale,        ///< the device answered, but with a sample already seen
+  kClosed,       ///< the port is not open or the peer went away
+  kIoError,      ///< the operating system reported an error
 };
 
 /// Human-readable name of a status (static string).

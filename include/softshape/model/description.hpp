@@ -27,19 +27,21 @@ struct RigidTransform {
 /// One PCC segment, configuration (Δx [rad], Δy [rad], δL [m]).
 struct SegmentDescription {
   std::string name;
-  double rest_length{};     ///< L0 [m], > 0
-  double radius{};          ///< r [m], > 0 (area A = π r², second moment I = π r⁴/4)
-  double mass{};            ///< silicone mass [kg], uniform in the material abscissa; platforms are rigid bodies
-  double youngs_modulus{};  ///< E [Pa], > 0
+  double rest_length{};  ///< L0 [m], > 0
+  double radius{};       ///< r [m], > 0 (area A = π r², second moment I = π r⁴/4)
+  double
+      mass{};  ///< silicone mass [kg], uniform in the material abscissa; platforms are rigid bodies
+  double youngs_modulus{};    ///< E [Pa], > 0
   double poisson_ratio{0.5};  ///< ν [-]; documented only: no shear or torsion DoF in the Δ model
   /// Kelvin–Voigt damping time η [s]: D_i = η K_i. Exactly one of damping_eta / damping_diagonal.
   std::optional<double> damping_eta;
   /// Explicit damping diagonal (Δx, Δy, δL) in [N·m·s/rad, N·m·s/rad, N·s/m].
   std::optional<Vector3> damping_diagonal;
-  /// Optional identified stiffness diagonal [N·m/rad, N·m/rad, N/m]; default E I/L0, E I/L0, E A/L0.
+  /// Optional identified stiffness diagonal [N·m/rad, N·m/rad, N/m]; default E I/L0, E I/L0, E
+  /// A/L0.
   std::optional<Vector3> stiffness_diagonal;
   std::array<bool, 3> frozen{false, false, false};  ///< coordinates held at 0 and left out of q
-  bool actuated{false};                               ///< tendons end at this segment's tip
+  bool actuated{false};                             ///< tendons end at this segment's tip
   /// Transform from the previous segment's tip frame (or the robot base) to this segment's base.
   RigidTransform mount;
 };
@@ -47,10 +49,10 @@ struct SegmentDescription {
 /// A rigid body fixed in the tip frame of a segment (platform, mount, IMU, tip marker).
 struct RigidBodyDescription {
   std::string name;
-  int segment{-1};        ///< index of the segment whose tip frame carries the body
-  double mass{};          ///< [kg], >= 0
-  Vector3 com{Vector3::Zero()};            ///< centre of mass in the tip frame [m]
-  Matrix3 inertia{Matrix3::Zero()};        ///< inertia about the CoM in tip-frame axes [kg·m²]
+  int segment{-1};                   ///< index of the segment whose tip frame carries the body
+  double mass{};                     ///< [kg], >= 0
+  Vector3 com{Vector3::Zero()};      ///< centre of mass in the tip frame [m]
+  Matrix3 inertia{Matrix3::Zero()};  ///< inertia about the CoM in tip-frame axes [kg·m²]
 };
 
 /// A tendon parallel to the backbone of `segment`, ending at its tip (DESIGN.md §3 "Tendons").
@@ -65,13 +67,13 @@ struct TendonDescription {
 /// A tendon motor (Dynamixel XH430-W350 by default values).
 struct MotorDescription {
   std::string name;
-  int id{1};                      ///< bus ID 0..252
-  double spool_radius{};          ///< [m]
-  double torque_constant{};       ///< output torque per current [N·m/A]
-  double current_unit{2.69e-3};   ///< [A per LSB]
-  int current_limit{648};         ///< [LSB]
-  double speed_limit{};           ///< output shaft speed limit [rad/s]
-  int direction{1};               ///< +1 or -1: sign of positive current that winds the tendon
+  int id{1};                     ///< bus ID 0..252
+  double spool_radius{};         ///< [m]
+  double torque_constant{};      ///< output torque per current [N·m/A]
+  double current_unit{2.69e-3};  ///< [A per LSB]
+  int current_limit{648};        ///< [LSB]
+  double speed_limit{};          ///< output shaft speed limit [rad/s]
+  int direction{1};              ///< +1 or -1: sign of positive current that winds the tendon
 };
 
 /// An IMU fixed at a segment tip; `mount` rotates IMU axes into the tip frame (R_tip_imu).
@@ -91,7 +93,7 @@ struct WorkspaceLimits {
 /// The whole robot file.
 struct RobotDescription {
   std::string name;
-  std::string source;  ///< file it was read from ("built-in" otherwise), for messages
+  std::string source;                ///< file it was read from ("built-in" otherwise), for messages
   Vector3 gravity{0.0, 0.0, -9.81};  ///< in the world frame [m/s²]
   RigidTransform base;               ///< world → robot base
   std::vector<SegmentDescription> segments;

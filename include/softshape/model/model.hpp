@@ -39,28 +39,29 @@ struct RigidBodyModel {
   std::string name;
   int segment{-1};
   double mass{};
-  Vector3 com{Vector3::Zero()};              ///< in the tip frame [m]
-  Matrix3 directors{Matrix3::Identity()};    ///< unit directors in the tip frame (columns)
-  Vector3 director_weights{Vector3::Zero()}; ///< second moments Σ m r_a² along each director [kg·m²]
+  Vector3 com{Vector3::Zero()};            ///< in the tip frame [m]
+  Matrix3 directors{Matrix3::Identity()};  ///< unit directors in the tip frame (columns)
+  Vector3 director_weights{
+      Vector3::Zero()};  ///< second moments Σ m r_a² along each director [kg·m²]
 };
 
 /// The constant robot model.
 struct Model {
   std::string name;
-  int nq{0};            ///< number of generalised coordinates
+  int nq{0};  ///< number of generalised coordinates
   int num_segments{0};
   std::vector<SegmentModel> segments;
   std::vector<RigidBodyModel> bodies;
-  Vector3 gravity{0.0, 0.0, -9.81};  ///< in the world frame [m/s²]
-  Isometry3 base{Isometry3::Identity()};  ///< world → robot base
+  Vector3 gravity{0.0, 0.0, -9.81};        ///< in the world frame [m/s²]
+  Isometry3 base{Isometry3::Identity()};   ///< world → robot base
   std::vector<double> quadrature_nodes;    ///< Gauss–Legendre σ_g on [0, 1]
   std::vector<double> quadrature_weights;  ///< weights, Σ = 1
-  VectorX stiffness;  ///< diag K over q (nq)
-  VectorX damping;    ///< diag D over q (nq)
-  std::vector<int> actuated_indices;    ///< q indices of coordinates of actuated segments (q_a)
-  std::vector<int> unactuated_indices;  ///< q indices of coordinates of passive segments (q_u)
-  std::vector<int> coordinate_segment;  ///< segment of each q index
-  std::vector<int> coordinate_kind;     ///< 0 = Δx, 1 = Δy, 2 = δL for each q index
+  VectorX stiffness;                       ///< diag K over q (nq)
+  VectorX damping;                         ///< diag D over q (nq)
+  std::vector<int> actuated_indices;       ///< q indices of coordinates of actuated segments (q_a)
+  std::vector<int> unactuated_indices;     ///< q indices of coordinates of passive segments (q_u)
+  std::vector<int> coordinate_segment;     ///< segment of each q index
+  std::vector<int> coordinate_kind;        ///< 0 = Δx, 1 = Δy, 2 = δL for each q index
   /// Tendon Jacobian over q (nq × n_tendons): τ = J_T F with F ≥ 0 the tensions [N];
   /// column j = (d_xj, d_yj, −1) on tendon j's segment (DESIGN.md §3 "Tendons").
   MatrixX tendon_jacobian;

@@ -1,0 +1,55 @@
+#pragma once
+// Euler–Lagrange dynamics of the PCC chain (docs/model.md):
+//   M(q) q̈ + C(q, q̇) q̇ + D q̇ + G(q) + K q = τ
+// M by Gauss–Legendre quadrature over each segment plus the rigid bodies; C from the Christoffel
+// symbols of the exact ∂M/∂q (computed as Σ Jᵀ W J̇, which equals the Christoffel form because every
+// mass element is a point or a director whose Jacobian is a gradient); G = ∂U_g/∂q; K, D diagonal.
+
+#include "softshape/core/types.hpp"
+#include "softshape/model/data.hpp"
+#include "softshape/model/model.hpp"
+
+namespace softshape {
+
+/// Computes M, C, G, Kq, Dv, Cv and the energies at (q, v) into data. No allocation.
+void computeDynamicsTerms(const Model& model,
+                          Data& data,
+                          const ConstVectorRef& q,
+                          const ConstVectorRef& v);
+
+/// q̈ = M⁻¹(τ − C q̇ − D q̇ − G − K q), τ over all nq coordinates; result in data.qdd.
+const VectorX& forwardDynamics(const Model& model,
+                               Data& data,
+                               const ConstVectorRef& q,
+                               const ConstVectorRef& v,
+                               const ConstVectorRef& tau);
+
+/// τ = M q̈ + C q̇ + D q̇ + G + K q; result in data.tau.
+const VectorX& inverseDynamics(const Model& model,
+                               Data& data,
+                               const ConstVectorRef& q,
+                               const ConstVectorRef& v,
+                               const ConstVectorRef& a);
+
+/// Gravity force G(q) only (cheaper than computeDynamicsTerms); result in data.G.
+const VectorX& computeGravity(const Model& model, Data& data, const ConstVectorRef& q);
+
+/// Total mechanical energy T + U_g + U_e [J] at (q, v); also fills data's energies.
+double computeMechanicalEnergy(const Model& model,
+                               Data& data,
+                               const ConstVectorRef& q,
+                               const ConstVectorRef& v);
+
+/// Jacobians of q̈ = f(q, q̇, τ): ∂q̈/∂q (central differences of the exact dynamics, step 1e-6 scaled)
+/// and ∂q̈/∂q̇ = −M⁻¹(2C + D) (exact: the Christoffel symbols are symmetric in their last two
+/// indices). Both nq × nq; uses its own Data copy for the perturbations, so it allocates (setup /
+/// integrator use).
+void forwardDynamicsJacobians(const Model& model,
+                              Data& data,
+                              const ConstVectorRef& q,
+                              const ConstVectorRef& v,
+                              const ConstVectorRef& tau,
+                              Eigen::Ref<MatrixX> dqdd_dq,
+                              Eigen::Ref<MatrixX> dqdd_dv);
+
+}  // namespace softshape

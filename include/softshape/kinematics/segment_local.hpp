@@ -1,0 +1,130 @@
+#pragma once
+// Local PCC map of one segment at material coordinate σ, with first derivatives in its own three
+// coordinates (Δx, Δy, δL) and the time derivatives along a local velocity (docs/model.md §2):
+//   R(σ) = I − A·P + B·Q,  t(σ) = (L0 + δL)(A Δx, A Δy, B),  A = σ²α(σ²u), B = σβ(σ²u), u = Δx² +
+//   Δy².
+// Every quantity is a Jet: value, gradient in (Δx, Δy, δL), time derivative, and the gradient of
+// the time derivative — exactly what Jacobians J and their rates J̇ need. Used by kinematics and
+// dynamics.
+
+#include "softshape/core/types.hpp"
+#include "softshape/math/pcc_functions.hpp"
+
+namespace softshape::kinematics {
+
+/// Value, ∂/∂(Δx, Δy, δL), d/dt and ∂/∂(Δx, Δy, δL) of d/dt of a scalar function of the local
+/// coordinates.
+struct Jet {
+  double v{};
+  Vector3 g{Vector3::Zero()};
+  double d{};
+  Vector3 dg{Vector3::Zero()};
+};
+
+inline Jet operator*(const Jet& a, const Jet& b) noexcept {
+  return {a.v * b.v,
+          a.v * b.g + b.v * a.g,
+          a.v * b.d + b.v * a.d,
+          a.d * b.g + a.v * b.dg + b.d * a.g + b.v * a.dg};
+}
+inline Jet operator*(double s, const Jet& a) noexcept {
+  return {s * a.v, s * a.g, s * a.d, s * a.dg};
+}
+inline Jet operator-(const Jet& a) noexcept {
+  return {-a.v, -a.g, -a.d, -a.dg};
+}
+inline Jet operator+(double c, const Jet& a) noexcept {
+  return {c + a.v, a.g, a.d, a.dg};
+}
+
+/// Local map of one segment: rotation and translation of the σ-frame relative to the base frame.
+struct SegmentLocal {
+  Jet R[3][3];  ///< rotation entries R(σ)_rc
+  Jet t[3];     ///< translation entries t(σ)_r [m]
+
+  [[nodiscard]] Matrix3 rotation() const noexcept {
+    Matrix3 M;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) M(r, c) = R[r][c].v;
+    return M;
+  }
+  [[nodiscard]] Vector3 translation() const noexcept { return {t[0].v, t[1].v, t[2].v}; }
+  /// ∂R/∂q_k (k = 0: Δx, 1: Δy, 2: δL).
+  [[nodiscard]] Matrix3 rotationGradient(int k) const noexcept {
+    Matrix3 M;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) M(r, c) = R[r][c].g[k];
+    return M;
+  }
+  [[nodiscard]] Vector3 translationGradient(int k) const noexcept {
+    return {t[0].g[k], t[1].g[k], t[2].g[k]};
+  }
+  /// dR/dt along the local velocity.
+  [[nodiscard]] Matrix3 rotationRate() const noexcept {
+    Matrix3 M;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) M(r, c) = R[r][c].d;
+    return M;
+  }
+  [[nodiscard]] Vector3 translationRate() const noexcept { return {t[0].d, t[1].d, t[2].d}; }
+  /// ∂(dR/dt)/∂q_k.
+  [[nodiscard]] Matrix3 rotationRateGradient(int k) const noexcept {
+    Matrix3 M;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) M(r, c) = R[r][c].dg[k];
+    return M;
+  }
+  [[nodiscard]] Vector3 translationRateGradient(int k) const noexcept {
+    return {t[0].dg[k], t[1].dg[k], t[2].dg[k]};
+  }
+};
+
+/// Evaluates the local map at σ ∈ [0, 1] for local coordinates c = (Δx, Δy, δL) and rates cd.
+inline void evaluateSegmentLocal(double rest_length,
+                                 double sigma,
+                                 const Vector3& c,
+                                 const Vector3& cd,
+                                 SegmentLocal& out) noexcept {
+  const Jet x{c[0], Vector3::UnitX(), cd[0], Vector3::Zero()};
+  const Jet y{c[1], Vector3::UnitY(), cd[1], Vector3::Zero()};
+  const Jet len{rest_length + c[2], Vector3::UnitZ(), cd[2], Vector3::Zero()};
+  Jet u;
+  u.v = c[0] * c[0] + c[1] * c[1];
+  u.g = Vector3(2.0 * c[0], 2.0 * c[1], 0.0);
+  u.d = 2.0 * (c[0] * cd[0] + c[1] * cd[1]);
+  u.dg = Vector3(2.0 * cd[0], 2.0 * cd[1], 0.0);
+
+  const double s2 = sigma * sigma;
+  math::PccFunction fa;
+  math::PccFunction fb;
+  math::alphaBeta(s2 * u.v, fa, fb);
+  // A(u) = σ²α(σ²u), B(u) = σβ(σ²u) and their u-derivatives.
+  const double a0 = s2 * fa.value;
+  const double a1 = s2 * s2 * fa.d1;
+  const double a2 = s2 * s2 * s2 * fa.d2;
+  const double b0 = sigma * fb.value;
+  const double b1 = sigma * s2 * fb.d1;
+  const double b2 = sigma * s2 * s2 * fb.d2;
+  const Jet A{a0, a1 * u.g, a1 * u.d, a2 * u.d * u.g + a1 * u.dg};
+  const Jet B{b0, b1 * u.g, b1 * u.d, b2 * u.d * u.g + b1 * u.dg};
+
+  const Jet Ax = A * x;
+  const Jet Ay = A * y;
+  const Jet Axy = Ax * y;
+  const Jet Bx = B * x;
+  const Jet By = B * y;
+  out.R[0][0] = 1.0 + (-(Ax * x));
+  out.R[0][1] = -Axy;
+  out.R[0][2] = Bx;
+  out.R[1][0] = -Axy;
+  out.R[1][1] = 1.0 + (-(Ay * y));
+  out.R[1][2] = By;
+  out.R[2][0] = -Bx;
+  out.R[2][1] = -By;
+  out.R[2][2] = 1.0 + (-(A * u));
+  out.t[0] = len * Ax;
+  out.t[1] = len * Ay;
+  out.t[2] = len * B;
+}
+
+}  // namespace softshape::kinematics

@@ -1,0 +1,57 @@
+#pragma once
+// Data: every mutable buffer the algorithms use for one Model, sized at construction
+// (DESIGN.md §4). One Data per thread; algorithms write their results here and never allocate.
+
+#include <Eigen/Cholesky>
+#include <vector>
+
+#include "softshape/core/types.hpp"
+#include "softshape/model/model.hpp"
+
+namespace softshape {
+
+struct Data {
+  explicit Data(const Model& model);
+
+  int nq{0};
+
+  // --- kinematics (forwardKinematics, computeDynamicsTerms) ---
+  std::vector<Isometry3>
+      segment_base;  ///< world pose of each segment's base frame (after its mount)
+  std::vector<Isometry3> segment_tip;          ///< world pose of each segment's tip frame
+  std::vector<Vector3> base_angular_velocity;  ///< ω of each base frame, world [rad/s]
+  std::vector<Vector3> base_linear_velocity;   ///< velocity of each base origin, world [m/s]
+  std::vector<Vector3> tip_angular_velocity;   ///< ω of each tip frame, world [rad/s]
+  std::vector<Vector3> tip_linear_velocity;    ///< velocity of each tip origin, world [m/s]
+  /// Spatial columns at the world origin (3 × nq): a point p rigidly attached beyond the tip of
+  /// coordinate a's segment moves as ∂p/∂q_a = col_v.col(a) + col_w.col(a) × p.
+  Matrix3X col_w;
+  Matrix3X col_v;
+  Matrix3X col_w_rate;  ///< d/dt of col_w along q̇
+  Matrix3X col_v_rate;  ///< d/dt of col_v along q̇
+
+  // --- dynamics (computeDynamicsTerms, forwardDynamics, inverseDynamics) ---
+  MatrixX M;                ///< mass matrix (nq × nq) [SI per coordinate pair]
+  MatrixX C;                ///< Coriolis/centrifugal matrix from the Christoffel symbols (nq × nq)
+  VectorX G;                ///< gravity generalised force ∂U_g/∂q (nq)
+  VectorX Kq;               ///< elastic force K q (nq)
+  VectorX Dv;               ///< damping force D q̇ (nq)
+  VectorX Cv;               ///< C(q, q̇) q̇ (nq)
+  VectorX qdd;              ///< output of forwardDynamics (nq)
+  VectorX tau;              ///< output of inverseDynamics (nq)
+  double kinetic_energy{};  ///< T = ½ q̇ᵀ M q̇ [J]
+  double gravity_energy{};  ///< U_g = −Σ m gᵀ p [J]
+  double elastic_energy{};  ///< U_e = ½ qᵀ K q [J]
+  Eigen::LLT<MatrixX> M_llt;  ///< factorisation of M (forwardDynamics)
+
+  // --- scratch, private to the algorithms ---
+  Eigen::Matrix<double, 9, Eigen::Dynamic> J;       ///< stacked weighted Jacobians of one element
+  Eigen::Matrix<double, 9, Eigen::Dynamic> J_rate;  ///< and their rates
+  VectorX rhs;
+  VectorX v_scratch;
+};
+
+/// True when `data` was built for a model with the same dimensions.
+bool isConsistent(const Model& model, const Data& data) noexcept;
+
+}  // namespace softshape

@@ -1,0 +1,1 @@
+softshape_add_module(kinematics SOURCES kinematics.cpp DEPS softshape::model)
