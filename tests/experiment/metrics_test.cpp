@@ -401,6 +401,34 @@ TEST(StepMetricsEdge, SteadyStateDurationOption) {
   EXPECT_NEAR(metricsOf(r, {0.0, 1.0, 0.0}, o).steady_state_value, 0.75, 1e-12);
 }
 
+TEST(StepMetricsEdge, StepBetweenSamplesInterpolatesTheInitialValue) {
+  // Ramp y = t on a 0.1 s grid, step at 0.55 s to r = 2: y0 = 0.55, analysis starts at 0.6 s.
+  const Record r = sample(0.0, 3.0, 0.1, [](double t) { return t; });
+  const StepMetrics m = metricsOf(r, {0.55, 2.0, std::nullopt});
+  EXPECT_NEAR(m.initial, 0.55, 1e-12);
+  EXPECT_NEAR(m.step, 1.45, 1e-12);
+  EXPECT_NEAR(m.duration, 2.45, 1e-12);
+  // The ramp crosses y0 + 0.1·Δ = 0.695 and y0 + 0.9·Δ = 1.855: rise time 1.16 s.
+  EXPECT_NEAR(m.rise_time, 1.16, 1e-9);
+  EXPECT_TRUE(m.has_overshoot);
+  EXPECT_NEAR(m.overshoot, 100.0 * 1.0 / 1.45, 1e-9);
+  EXPECT_NEAR(m.peak_time, 3.0 - 0.55, 1e-12);
+}
+
+TEST(StepMetricsEdge, ZeroStepErrorSignFollowsTheConvention) {
+  const Record r = sample(0.0, 2.0, 1e-2, [](double) { return 0.105; });
+  StepResponseOptions o;
+  o.band_floor = 0.01;
+  EXPECT_NEAR(metricsOf(r, {0.0, 0.1, 0.1}, o).steady_state_error, 0.005, 1e-12);
+  o.error_sign = ErrorSign::kTargetMinusOutput;
+  const StepMetrics m = metricsOf(r, {0.0, 0.1, 0.1}, o);
+  EXPECT_TRUE(m.zero_step);
+  EXPECT_NEAR(m.steady_state_error, -0.005, 1e-12);
+  EXPECT_TRUE(m.settled);
+  EXPECT_NEAR(m.overshoot, 0.005, 1e-12);
+  EXPECT_FALSE(m.has_overshoot);  // within the band
+}
+
 // ---- errors ------------------------------------------------------------------------------------
 
 void expectError(const Expected<StepMetrics>& m, const std::string& needle) {
