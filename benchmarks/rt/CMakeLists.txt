@@ -1,0 +1,2 @@
+softshape_add_benchmark(rt_loop_jitter_benchmark SOURCES loop_jitter_benchmark.cpp LIBS softshape::rt)
+softshape_add_benchmark(rt_spsc_queue_benchmark SOURCES spsc_queue_benchmark.cpp LIBS softshape::rt)
