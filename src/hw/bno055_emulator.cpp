@@ -4,6 +4,8 @@
 #include <cmath>
 #include <utility>
 
+#include "softshape/core/assert.hpp"
+
 namespace softshape::hw {
 
 using bno055::address;
@@ -32,6 +34,16 @@ void putInt16Le(std::array<std::uint8_t, bno055::kPageSize>& page, std::size_t a
 }
 
 }  // namespace
+
+OrientationSource plantOrientationSource(VirtualPlant& plant,
+                                         std::size_t imu,
+                                         Clock::TimePoint start) {
+  SOFTSHAPE_DEMAND(imu < plant.imuCount());
+  return [&plant, imu, start](Clock::TimePoint t) {
+    plant.advanceTo(std::chrono::duration<double>(t - start).count());
+    return Eigen::Quaterniond(plant.imuOrientation(imu));
+  };
+}
 
 Expected<std::unique_ptr<VirtualBno055>> VirtualBno055::create(Clock& clock,
                                                                OrientationSource source,

@@ -142,6 +142,7 @@ TEST(Bno055Driver, ReportsStaleWhenPolledFasterThanTheFusionRate) {
     EXPECT_TRUE(again.stale);
     EXPECT_TRUE(again.orientation.coeffs().isApprox(first.orientation.coeffs()));
   }
+  EXPECT_EQ(rig.emulator->stats().fusion_samples, 1U);  // the source is sampled at 100 Hz only
   rig.clock.advance(3ms);  // still inside the same 10 ms period? not necessarily: do not assert
   (void)rig.imu->readQuaternion();
   rig.clock.advance(10ms);  // crosses exactly one more fusion period
@@ -467,6 +468,61 @@ TEST(Bno055Driver, NonUnitQuaternionIsRejected) {
   const QuaternionReading r = imu.readQuaternion();
   EXPECT_EQ(r.status, IoStatus::kMalformed);
   EXPECT_TRUE(r.stale);
+}
+
+/// Two IMUs rotating about z at different rates; records how far it was advanced.
+class TurntablePlant final : public VirtualPlant {
+ public:
+  std::size_t motorCount() const noexcept override { return 0; }
+  std::size_t imuCount() const noexcept override { return 2; }
+  void setCommandedCurrent(std::size_t /*motor*/, double /*current_a*/) noexcept override {}
+  void advanceTo(double t_s) noexcept override {
+    const std::lock_guard lock(mutex_);
+    t_s_ = std::max(t_s_, t_s);
+  }
+  MotorSample motorSample(std::size_t /*motor*/) const noexcept override { return {}; }
+  Quaternion imuOrientation(std::size_t imu) const noexcept override {
+    const std::lock_guard lock(mutex_);
+    return orientationAt(imu, t_s_);
+  }
+  static Quaternion orientationAt(std::size_t imu, double t_s) {
+    const double rate = imu == 0 ? 0.5 : -1.5;
+    return Quaternion(Eigen::AngleAxisd(0.1 + rate * t_s, Eigen::Vector3d::UnitZ()));
+  }
+  double time() const {
+    const std::lock_guard lock(mutex_);
+    return t_s_;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  double t_s_{0.0};
+};
+
+TEST(Bno055Emulator, FollowsTheVirtualPlantImuOrientation) {
+  FakeClock clock;
+  clock.set(Clock::TimePoint(5s));
+  TurntablePlant plant;
+  VirtualBno055Config emu_cfg;
+  emu_cfg.boot_time = 0ms;
+  auto emu = VirtualBno055::create(clock, plantOrientationSource(plant, 1, clock.now()), emu_cfg);
+  ASSERT_TRUE(emu) << emu.error().message;
+  auto port = PosixSerialPort::open((*emu)->devicePath(), bno055::kBaudRate);
+  ASSERT_TRUE(port) << port.error().message;
+  Bno055Config cfg;
+  cfg.reply_timeout = 100ms;
+  Bno055 imu(**port, clock, cfg);
+  ASSERT_TRUE(imu.setup());
+  for (int i = 0; i < 4; ++i) {
+    clock.advance(10ms);
+    const QuaternionReading r = imu.readQuaternion();
+    ASSERT_EQ(r.status, IoStatus::kOk);
+    EXPECT_GT(plant.time(), 0.0);
+    EXPECT_LE(quaternionDistance(r.orientation, TurntablePlant::orientationAt(1, plant.time())),
+              kLsb);
+    EXPECT_GT(quaternionDistance(r.orientation, TurntablePlant::orientationAt(0, plant.time())),
+              100 * kLsb);
+  }
 }
 
 }  // namespace

@@ -19,6 +19,7 @@
 #include "softshape/core/types.hpp"
 #include "softshape/hw/bno055_protocol.hpp"
 #include "softshape/hw/pseudo_terminal.hpp"
+#include "softshape/hw/virtual_plant.hpp"
 
 namespace softshape::hw {
 
@@ -26,6 +27,13 @@ namespace softshape::hw {
 /// from the emulator thread at most once per fusion period; it must be thread-safe and should not
 /// allocate.
 using OrientationSource = std::function<Eigen::Quaterniond(Clock::TimePoint t)>;
+
+/// An OrientationSource reading IMU `imu` of a plant: advances the plant to t - start [s], then
+/// returns imuOrientation(imu). `imu` must be below plant.imuCount(); the plant must outlive the
+/// emulator.
+[[nodiscard]] OrientationSource plantOrientationSource(VirtualPlant& plant,
+                                                       std::size_t imu,
+                                                       Clock::TimePoint start);
 
 /// Deterministic (seeded) fault injection. One uniform draw per complete command u ∈ [0, 1):
 /// u < p_overrun → `EE 07` (not executed); then `EE 0A` (not executed); then executed, no reply.
