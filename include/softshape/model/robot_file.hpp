@@ -27,27 +27,27 @@ struct Dimension {
 /// The dimensions the robot file uses.
 namespace dims {
 inline constexpr Dimension kDimensionless{};
-inline constexpr Dimension kLength{1, 0, 0, 0, 0};                ///< m
-inline constexpr Dimension kMass{0, 1, 0, 0, 0};                  ///< kg
-inline constexpr Dimension kTime{0, 0, 1, 0, 0};                  ///< s
-inline constexpr Dimension kCurrent{0, 0, 0, 1, 0};               ///< A
-inline constexpr Dimension kAngle{0, 0, 0, 0, 1};                 ///< rad
-inline constexpr Dimension kAngularVelocity{0, 0, -1, 0, 1};      ///< rad/s
-inline constexpr Dimension kAcceleration{1, 0, -2, 0, 0};         ///< m/s^2
-inline constexpr Dimension kForce{1, 1, -2, 0, 0};                ///< N
-inline constexpr Dimension kTorque{2, 1, -2, 0, 0};               ///< N*m
-inline constexpr Dimension kPressure{-1, 1, -2, 0, 0};            ///< Pa
-inline constexpr Dimension kTorqueConstant{2, 1, -2, -1, 0};      ///< N*m/A
-inline constexpr Dimension kInertia{2, 1, 0, 0, 0};               ///< kg*m^2
-inline constexpr Dimension kRotationalDamping{2, 1, -1, 0, -1};   ///< N*m*s/rad
-inline constexpr Dimension kLinearDamping{0, 1, -1, 0, 0};        ///< N*s/m
-inline constexpr Dimension kRotationalStiffness{2, 1, -2, 0, -1}; ///< N*m/rad
-inline constexpr Dimension kLinearStiffness{0, 1, -2, 0, 0};      ///< N/m
+inline constexpr Dimension kLength{1, 0, 0, 0, 0};                 ///< m
+inline constexpr Dimension kMass{0, 1, 0, 0, 0};                   ///< kg
+inline constexpr Dimension kTime{0, 0, 1, 0, 0};                   ///< s
+inline constexpr Dimension kCurrent{0, 0, 0, 1, 0};                ///< A
+inline constexpr Dimension kAngle{0, 0, 0, 0, 1};                  ///< rad
+inline constexpr Dimension kAngularVelocity{0, 0, -1, 0, 1};       ///< rad/s
+inline constexpr Dimension kAcceleration{1, 0, -2, 0, 0};          ///< m/s^2
+inline constexpr Dimension kForce{1, 1, -2, 0, 0};                 ///< N
+inline constexpr Dimension kTorque{2, 1, -2, 0, 0};                ///< N*m
+inline constexpr Dimension kPressure{-1, 1, -2, 0, 0};             ///< Pa
+inline constexpr Dimension kTorqueConstant{2, 1, -2, -1, 0};       ///< N*m/A
+inline constexpr Dimension kInertia{2, 1, 0, 0, 0};                ///< kg*m^2
+inline constexpr Dimension kRotationalDamping{2, 1, -1, 0, -1};    ///< N*m*s/rad
+inline constexpr Dimension kLinearDamping{0, 1, -1, 0, 0};         ///< N*s/m
+inline constexpr Dimension kRotationalStiffness{2, 1, -2, 0, -1};  ///< N*m/rad
+inline constexpr Dimension kLinearStiffness{0, 1, -2, 0, 0};       ///< N/m
 }  // namespace dims
 
 /// A quantity converted to SI.
 struct Quantity {
-  double value{};        ///< in the SI unit of `dimension`
+  double value{};  ///< in the SI unit of `dimension`
   Dimension dimension{};
 };
 

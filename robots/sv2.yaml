@@ -1,0 +1,102 @@
+# SV2: the thesis's two-segment robot (Table II): S1 actuated by four tendons, S2 passive on top of S1's
+# platform, with S2's elongation dL frozen (the thesis cannot measure it and neglects it). Two IMUs.
+# Format reference: robots/README.md. All physical quantities carry units; values are SI after parsing.
+#
+# Decisions (S1, its platform, tendons, motors and workspace are exactly as in robots/sv1.yaml):
+# - Mass split. Table II's S1 mass 0.543 kg over pi r^2 L0 = 3.152e-4 m^3 implies 1723 kg/m^3, far above
+#   Dragon Skin 30 (about 1080 kg/m^3), so the measured mass includes the aluminium platform at S1's tip.
+#   Silicone S1 = 1080 kg/m^3 * pi * (32.5 mm)^2 * 95 mm = 0.3405 kg (uniform along the backbone);
+#   the rest, 0.543 - 0.3405 = 0.2025 kg, is the platform: a rigid thin disc (r = 32.5 mm) at S1's tip,
+#   I = m r^2/4 about the in-plane axes and m r^2/2 about z.
+#   S2: the measured 0.639 kg is taken as the segment's own (silicone) mass. It implies only 642 kg/m^3,
+#   lower than solid Dragon Skin 10 (about 1070 kg/m^3 would give 1.065 kg): S2 is probably hollow, or
+#   the value is mis-measured; identify it if the data allow. The 3-D printed PLA mount between the
+#   platform and S2 is massless (and of zero height) here unless identified: no value is given.
+#   The two BNO055 IMUs (about 3 g each) are point masses at each segment's tip, taken as not included
+#   in the measured masses.
+# - Damping. Table II gives "damping coefficient [Ns/m]" 0.854 (S1) and 0.191 (S2); a Kelvin-Voigt
+#   model needs a time constant eta [s] with D = eta K (model-notes 3.2 and 4 #12: Ns/m does not fit a
+#   (rad, rad, m) diagonal). The identified numbers are taken as eta = 0.854 s and 0.191 s.
+# - Stiffness. K = diag(E I/L0, E I/L0, E A/L0) from E and r (I = pi r^4/4, A = pi r^2):
+#   S1 3.385 N*m/rad, 3.385 N*m/rad, 1.282e4 N/m; S2 0.587 N*m/rad, 0.587 N*m/rad (its 2.223e3 N/m
+#   does not enter: dL is frozen). No identified override. nu = 0.3 (Table II) is data only.
+# - Tendons. The quadrant layout (+-d, +-d) with d = 20 mm: ASSUMED, the thesis gives no offset.
+#   Pretension 0.5 N. They end at S1's tip (the central platform): S2 is passive.
+# - Motors. Torque constant 2.6 N*m/A (stall torque / stall current at 12 V, hardware-notes 2.5-2.6;
+#   calibrate on hardware), current unit 2.69 mA/LSB, Current Limit 648 LSB (1.74 A), speed limit
+#   32 rpm (thesis VI-A), spool radius 10 mm (ASSUMED), direction +1 (positive current winds).
+# - The robot stands upright (base = world, gravity -z). Workspace |Delta| <= 1.2 rad,
+#   dL in [-15 mm, +5 mm]. 8 Gauss-Legendre points per segment.
+name: sv2
+description: Thesis SV2 - actuated S1 (Dragon Skin 30) with passive S2 (Dragon Skin 10) on its platform
+gravity: [0 m/s^2, 0 m/s^2, -9.81 m/s^2]
+base:
+  translation: [0 m, 0 m, 0 m]
+  rotation: [1, 0, 0, 0]
+
+segments:
+  - name: S1
+    rest_length: 95 mm
+    radius: 32.5 mm
+    mass: 0.3405 kg            # silicone only; the platform is rigid_bodies[0]
+    youngs_modulus: 0.367 MPa  # identified (Table II)
+    poisson_ratio: 0.3         # manufacturer (Table II); data only
+    damping: {eta: 0.854 s}    # Table II "0.854 Ns/m" read as Kelvin-Voigt eta
+    frozen: []
+    actuated: true
+  - name: S2
+    rest_length: 300 mm
+    radius: 32.5 mm
+    mass: 0.639 kg             # measured (Table II), taken as S2's own mass: see the header
+    youngs_modulus: 0.201 MPa  # identified (Table II)
+    poisson_ratio: 0.3         # manufacturer (Table II); data only
+    damping: {eta: 0.191 s}    # Table II "0.191 Ns/m" read as Kelvin-Voigt eta
+    frozen: [dL]               # elongation of S2 neglected (not measurable)
+    actuated: false            # passive: no tendon ends at S2
+    mount:                     # S2's base = S1's tip frame (printed mount, height not given: 0)
+      translation: [0 m, 0 m, 0 m]
+      rotation: [1, 0, 0, 0]
+
+rigid_bodies:
+  - name: platform_S1          # aluminium platform, thin disc r = 32.5 mm, 0.543 kg - 0.3405 kg
+    segment: S1
+    mass: 0.2025 kg
+    com: [0 m, 0 m, 0 m]
+    inertia: [5.3473e-5 kg*m^2, 5.3473e-5 kg*m^2, 1.06945e-4 kg*m^2]
+  - name: imu_S1               # BNO055 breakout as a point mass
+    segment: S1
+    mass: 3 g
+    com: [0 m, 0 m, 0 m]
+    inertia: [0 kg*m^2, 0 kg*m^2, 0 kg*m^2]
+  - name: imu_S2               # BNO055 breakout at S2's tip as a point mass
+    segment: S2
+    mass: 3 g
+    com: [0 m, 0 m, 0 m]
+    inertia: [0 kg*m^2, 0 kg*m^2, 0 kg*m^2]
+
+tendons:                       # quadrant layout, d = 20 mm (assumed)
+  - {name: T1, segment: S1, offset: [20 mm, 20 mm], min_tension: 0.5 N, motor: M1}
+  - {name: T2, segment: S1, offset: [20 mm, -20 mm], min_tension: 0.5 N, motor: M2}
+  - {name: T3, segment: S1, offset: [-20 mm, 20 mm], min_tension: 0.5 N, motor: M3}
+  - {name: T4, segment: S1, offset: [-20 mm, -20 mm], min_tension: 0.5 N, motor: M4}
+
+motors:                        # Dynamixel XH430-W350
+  - {name: M1, id: 1, spool_radius: 10 mm, torque_constant: 2.6 N*m/A, current_unit: 2.69 mA,
+     current_limit: 648, speed_limit: 32 rpm, direction: 1}
+  - {name: M2, id: 2, spool_radius: 10 mm, torque_constant: 2.6 N*m/A, current_unit: 2.69 mA,
+     current_limit: 648, speed_limit: 32 rpm, direction: 1}
+  - {name: M3, id: 3, spool_radius: 10 mm, torque_constant: 2.6 N*m/A, current_unit: 2.69 mA,
+     current_limit: 648, speed_limit: 32 rpm, direction: 1}
+  - {name: M4, id: 4, spool_radius: 10 mm, torque_constant: 2.6 N*m/A, current_unit: 2.69 mA,
+     current_limit: 648, speed_limit: 32 rpm, direction: 1}
+
+imus:
+  - {name: imu_S1, segment: S1, mount: [1, 0, 0, 0]}   # IMU axes = S1 tip frame
+  - {name: imu_S2, segment: S2, mount: [1, 0, 0, 0]}   # IMU axes = S2 tip frame
+
+workspace:
+  max_bending: 1.2 rad
+  min_elongation: -15 mm
+  max_elongation: 5 mm
+
+quadrature_points: 8

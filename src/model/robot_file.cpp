@@ -1,0 +1,1136 @@
+// Robot file reader and validator (robot_file.hpp; format reference robots/README.md).
+//
+// Every problem becomes one line "<source>:<line>:<col>: field '<path>': <value|missing|...>:
+// expected <what>"; all problems of a file are reported together. No exception escapes.
+
+#include "softshape/model/robot_file.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fmt/format.h>
+#include <fstream>
+#include <initializer_list>
+#include <numbers>
+#include <optional>
+#include <span>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <utility>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+#include "robot_file_embedded.hpp"
+
+namespace softshape {
+namespace {
+
+constexpr std::size_t kMaxReportedErrors = 50;
+constexpr int kMinQuadraturePoints = 2;
+constexpr int kMaxQuadraturePoints = 32;
+constexpr int kMaxMotorId = 252;
+constexpr double kQuaternionNormTolerance = 1e-3;
+
+// ---------------------------------------------------------------------------------------------
+// Messages
+
+std::string renderNode(const YAML::Node& node, int depth = 0) {
+  std::string out;
+  switch (node.Type()) {
+    case YAML::NodeType::Scalar:
+      out = node.Scalar();
+      break;
+    case YAML::NodeType::Null:
+      out = "(empty)";
+      break;
+    case YAML::NodeType::Sequence: {
+      if (depth > 2) return "[...]";
+      out = "[";
+      bool first = true;
+      for (const auto& item : node) {
+        if (!first) out += ", ";
+        first = false;
+        out += renderNode(item, depth + 1);
+        if (out.size() > 80) break;
+      }
+      out += "]";
+      break;
+    }
+    case YAML::NodeType::Map: {
+      if (depth > 2) return "{...}";
+      out = "{";
+      bool first = true;
+      for (const auto& kv : node) {
+        if (!first) out += ", ";
+        first = false;
+        out += renderNode(kv.first, depth + 1) + ": " + renderNode(kv.second, depth + 1);
+        if (out.size() > 80) break;
+      }
+      out += "}";
+      break;
+    }
+    case YAML::NodeType::Undefined:
+      out = "(undefined)";
+      break;
+  }
+  if (out.size() > 80) out = out.substr(0, 77) + "...";
+  std::replace(out.begin(), out.end(), '\n', ' ');
+  return out;
+}
+
+std::size_t editDistance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0U : 1U)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+class Reader {
+ public:
+  explicit Reader(std::string source) : source_(std::move(source)) {}
+
+  /// "<source>:<line>:<col>: field '<path>': <what>: expected <expectation>"
+  void fail(const YAML::Mark& mark,
+            std::string_view path,
+            std::string_view what,
+            std::string_view expectation) {
+    ++count_;
+    if (errors_.size() >= kMaxReportedErrors) return;
+    std::string where =
+        mark.line >= 0 ? fmt::format("{}:{}:{}", source_, mark.line + 1, mark.column + 1) : source_;
+    errors_.push_back(fmt::format("{}: field '{}': {}: expected {}",
+                                  where,
+                                  path.empty() ? "(document)" : path,
+                                  what,
+                                  expectation));
+  }
+  void failValue(const YAML::Node& node, std::string_view path, std::string_view expectation) {
+    fail(node.Mark(), path, "value " + renderNode(node), expectation);
+  }
+
+  [[nodiscard]] bool ok() const { return count_ == 0; }
+  [[nodiscard]] std::size_t count() const { return count_; }
+  [[nodiscard]] Error error() const {
+    std::string message;
+    for (const auto& e : errors_) {
+      if (!message.empty()) message += '\n';
+      message += e;
+    }
+    if (count_ > errors_.size()) {
+      message += fmt::format("\n{}: ... and {} more problems", source_, count_ - errors_.size());
+    }
+    return Error{message};
+  }
+
+ private:
+  std::string source_;
+  std::vector<std::string> errors_;
+  std::size_t count_{0};
+};
+
+std::string join(std::span<const std::string_view> names) {
+  std::string out;
+  for (const auto& n : names) {
+    if (!out.empty()) out += ", ";
+    out += n;
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// A YAML map with its keys checked (unknown, duplicate or non-scalar keys are reported).
+
+struct Entry {
+  std::string key;
+  YAML::Node key_node;
+  YAML::Node value;
+};
+
+class MapView {
+ public:
+  MapView(Reader& reader,
+          const YAML::Node& node,
+          std::string path,
+          std::initializer_list<std::string_view> allowed)
+      : node_(node), path_(std::move(path)), allowed_(allowed) {
+    if (!node.IsMap()) {
+      reader.failValue(node, path_, fmt::format("a map with keys {}", join(allowed_)));
+      return;
+    }
+    valid_ = true;
+    for (const auto& kv : node) {
+      if (!kv.first.IsScalar()) {
+        reader.fail(kv.first.Mark(),
+                    path_,
+                    "key " + renderNode(kv.first),
+                    fmt::format("a plain key, one of {}", join(allowed_)));
+        continue;
+      }
+      Entry entry{kv.first.Scalar(), kv.first, kv.second};
+      const std::string child = childPath(entry.key);
+      if (std::find(allowed_.begin(), allowed_.end(), entry.key) == allowed_.end()) {
+        std::string expectation = fmt::format("one of {}", join(allowed_));
+        std::string_view best;
+        std::size_t best_distance = 3;
+        for (const auto& a : allowed_) {
+          const std::size_t d = editDistance(entry.key, a);
+          if (d < best_distance) {
+            best_distance = d;
+            best = a;
+          }
+        }
+        if (!best.empty()) expectation += fmt::format(" (did you mean '{}'?)", best);
+        reader.fail(
+            kv.first.Mark(), child, fmt::format("unknown key '{}'", entry.key), expectation);
+        continue;
+      }
+      if (find(entry.key) != nullptr) {
+        reader.fail(kv.first.Mark(),
+                    child,
+                    fmt::format("duplicate key '{}'", entry.key),
+                    "each key at most once");
+        continue;
+      }
+      entries_.push_back(std::move(entry));
+    }
+  }
+
+  [[nodiscard]] bool valid() const { return valid_; }
+  [[nodiscard]] const YAML::Node& node() const { return node_; }
+  [[nodiscard]] const std::string& path() const { return path_; }
+  [[nodiscard]] std::string childPath(std::string_view key) const {
+    return path_.empty() ? std::string(key) : fmt::format("{}.{}", path_, key);
+  }
+  [[nodiscard]] const Entry* find(std::string_view key) const {
+    for (const auto& e : entries_) {
+      if (e.key == key) return &e;
+    }
+    return nullptr;
+  }
+
+ private:
+  YAML::Node node_;
+  std::string path_;
+  std::vector<std::string_view> allowed_;
+  std::vector<Entry> entries_;
+  bool valid_{false};
+};
+
+/// The entry for `key`, or nullptr (reported as missing when `required`). An empty value
+/// (`key:` with nothing after it) is reported and returns nullptr.
+const Entry* lookup(Reader& reader,
+                    const MapView& map,
+                    std::string_view key,
+                    bool required,
+                    std::string_view expectation) {
+  if (!map.valid()) return nullptr;
+  const Entry* e = map.find(key);
+  if (e == nullptr) {
+    if (required) reader.fail(map.node().Mark(), map.childPath(key), "missing", expectation);
+    return nullptr;
+  }
+  if (e->value.IsNull()) {
+    reader.fail(e->key_node.Mark(), map.childPath(key), "empty value", expectation);
+    return nullptr;
+  }
+  return e;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Scalars
+
+enum class Bound { kAny, kPositive, kNonNegative, kNonPositive };
+
+std::string quantityExpectation(Dimension dimension, Bound bound) {
+  const std::string noun = dimensionNoun(dimension);
+  const std::string unit = siUnit(dimension);
+  const std::string zero = unit.empty() ? "0" : "0 " + unit;
+  switch (bound) {
+    case Bound::kPositive:
+      return fmt::format("{} > {}", noun, zero);
+    case Bound::kNonNegative:
+      return fmt::format("{} >= {}", noun, zero);
+    case Bound::kNonPositive:
+      return fmt::format("{} <= {}", noun, zero);
+    case Bound::kAny:
+      break;
+  }
+  return unit.empty() ? noun : fmt::format("{} [{}]", noun, unit);
+}
+
+bool satisfies(double value, Bound bound) {
+  switch (bound) {
+    case Bound::kPositive:
+      return value > 0.0;
+    case Bound::kNonNegative:
+      return value >= 0.0;
+    case Bound::kNonPositive:
+      return value <= 0.0;
+    case Bound::kAny:
+      break;
+  }
+  return true;
+}
+
+std::optional<double> quantityNode(Reader& reader,
+                                   const YAML::Node& node,
+                                   const std::string& path,
+                                   Dimension dimension,
+                                   Bound bound) {
+  const std::string expectation = quantityExpectation(dimension, bound);
+  if (!node.IsScalar()) {
+    reader.failValue(node, path, expectation);
+    return std::nullopt;
+  }
+  auto value = parseQuantityAs(node.Scalar(), dimension);
+  if (!value) {
+    reader.failValue(node, path, fmt::format("{} ({})", expectation, value.error().message));
+    return std::nullopt;
+  }
+  if (!satisfies(*value, bound)) {
+    reader.failValue(node, path, expectation);
+    return std::nullopt;
+  }
+  return *value;
+}
+
+std::optional<double> quantity(Reader& reader,
+                               const MapView& map,
+                               std::string_view key,
+                               Dimension dimension,
+                               Bound bound,
+                               bool required = true) {
+  const Entry* e = lookup(reader, map, key, required, quantityExpectation(dimension, bound));
+  if (e == nullptr) return std::nullopt;
+  return quantityNode(reader, e->value, map.childPath(key), dimension, bound);
+}
+
+std::optional<long long> parseInteger(std::string_view text) {
+  long long value = 0;
+  const char* first = text.data();
+  const char* last = text.data() + text.size();
+  if (first != last && *first == '+') ++first;
+  const auto [ptr, ec] = std::from_chars(first, last, value);
+  if (ec != std::errc{} || ptr != last || first == last) return std::nullopt;
+  return value;
+}
+
+std::optional<long long> integerNode(
+    Reader& reader, const YAML::Node& node, const std::string& path, long long lo, long long hi) {
+  const std::string expectation = fmt::format("an integer in {}..{}", lo, hi);
+  std::optional<long long> value;
+  if (node.IsScalar()) value = parseInteger(node.Scalar());
+  if (!value || *value < lo || *value > hi) {
+    reader.failValue(node, path, expectation);
+    return std::nullopt;
+  }
+  return value;
+}
+
+std::optional<long long> integer(Reader& reader,
+                                 const MapView& map,
+                                 std::string_view key,
+                                 long long lo,
+                                 long long hi,
+                                 bool required = true) {
+  const Entry* e = lookup(reader, map, key, required, fmt::format("an integer in {}..{}", lo, hi));
+  if (e == nullptr) return std::nullopt;
+  return integerNode(reader, e->value, map.childPath(key), lo, hi);
+}
+
+std::optional<std::string> text(Reader& reader,
+                                const MapView& map,
+                                std::string_view key,
+                                bool required) {
+  constexpr std::string_view kExpectation = "a non-empty text";
+  const Entry* e = lookup(reader, map, key, required, kExpectation);
+  if (e == nullptr) return std::nullopt;
+  if (!e->value.IsScalar() || e->value.Scalar().empty()) {
+    reader.failValue(e->value, map.childPath(key), kExpectation);
+    return std::nullopt;
+  }
+  return e->value.Scalar();
+}
+
+std::optional<bool> boolean(Reader& reader, const MapView& map, std::string_view key) {
+  constexpr std::string_view kExpectation = "true or false";
+  const Entry* e = lookup(reader, map, key, true, kExpectation);
+  if (e == nullptr) return std::nullopt;
+  if (e->value.IsScalar()) {
+    const std::string& s = e->value.Scalar();
+    if (s == "true" || s == "True" || s == "TRUE") return true;
+    if (s == "false" || s == "False" || s == "FALSE") return false;
+  }
+  reader.failValue(e->value, map.childPath(key), kExpectation);
+  return std::nullopt;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Vectors, rotations, transforms
+
+/// A sequence with exactly dims.size() quantities (entry k of dimension dims[k]).
+std::optional<std::vector<double>> quantityList(Reader& reader,
+                                                const YAML::Node& node,
+                                                const std::string& path,
+                                                std::span<const Dimension> entry_dims,
+                                                Bound bound,
+                                                std::string_view what) {
+  if (!node.IsSequence() || node.size() != entry_dims.size()) {
+    reader.failValue(node, path, fmt::format("a list of {} {}", entry_dims.size(), what));
+    return std::nullopt;
+  }
+  std::vector<double> values;
+  bool ok = true;
+  for (std::size_t k = 0; k < entry_dims.size(); ++k) {
+    auto v = quantityNode(reader, node[k], fmt::format("{}[{}]", path, k), entry_dims[k], bound);
+    ok = ok && v.has_value();
+    values.push_back(v.value_or(0.0));
+  }
+  if (!ok) return std::nullopt;
+  return values;
+}
+
+std::optional<Vector3> vector3(Reader& reader,
+                               const YAML::Node& node,
+                               const std::string& path,
+                               Dimension dimension,
+                               Bound bound) {
+  const std::array<Dimension, 3> entry_dims{dimension, dimension, dimension};
+  const std::string what = fmt::format("entries, each {}", quantityExpectation(dimension, bound));
+  auto v = quantityList(reader, node, path, entry_dims, bound, what);
+  if (!v) return std::nullopt;
+  return Vector3((*v)[0], (*v)[1], (*v)[2]);
+}
+
+/// [w, x, y, z] (bare numbers, unit norm within 1e-3) or {axis: [x, y, z], angle: <angle>}.
+std::optional<Quaternion> rotation(Reader& reader,
+                                   const YAML::Node& node,
+                                   const std::string& path) {
+  constexpr std::string_view kExpectation =
+      "a unit quaternion [w, x, y, z] or {axis: [x, y, z], angle: <angle>}";
+  if (node.IsMap()) {
+    MapView map(reader, node, path, {"axis", "angle"});
+    const std::array<Dimension, 3> entry_dims{};
+    std::optional<std::vector<double>> axis;
+    if (const Entry* e = lookup(reader, map, "axis", true, "a list of 3 numbers")) {
+      axis =
+          quantityList(reader, e->value, map.childPath("axis"), entry_dims, Bound::kAny, "numbers");
+    }
+    const auto angle = quantity(reader, map, "angle", dims::kAngle, Bound::kAny);
+    if (!axis || !angle) return std::nullopt;
+    const Vector3 a((*axis)[0], (*axis)[1], (*axis)[2]);
+    if (!(a.norm() > 1e-12)) {
+      reader.failValue(map.find("axis")->value, map.childPath("axis"), "an axis of non-zero norm");
+      return std::nullopt;
+    }
+    return Quaternion(Eigen::AngleAxisd(*angle, a.normalized()));
+  }
+  const std::array<Dimension, 4> entry_dims{};
+  if (!node.IsSequence()) {
+    reader.failValue(node, path, kExpectation);
+    return std::nullopt;
+  }
+  auto v = quantityList(reader, node, path, entry_dims, Bound::kAny, "numbers [w, x, y, z]");
+  if (!v) return std::nullopt;
+  Quaternion q((*v)[0], (*v)[1], (*v)[2], (*v)[3]);
+  const double norm = q.norm();
+  if (!(norm > 1e-12)) {
+    reader.failValue(node, path, "a quaternion [w, x, y, z] of non-zero norm");
+    return std::nullopt;
+  }
+  if (std::abs(norm - 1.0) > kQuaternionNormTolerance) {
+    reader.failValue(node,
+                     path,
+                     fmt::format("a unit quaternion [w, x, y, z] (norm {:.6g}, allowed 1 +- {})",
+                                 norm,
+                                 kQuaternionNormTolerance));
+    return std::nullopt;
+  }
+  q.normalize();
+  return q;
+}
+
+std::optional<RigidTransform> transform(Reader& reader,
+                                        const YAML::Node& node,
+                                        const std::string& path) {
+  MapView map(reader, node, path, {"translation", "rotation"});
+  if (!map.valid()) return std::nullopt;
+  RigidTransform t;
+  bool ok = true;
+  if (const Entry* e = lookup(reader, map, "translation", false, "a list of 3 lengths")) {
+    auto v = vector3(reader, e->value, map.childPath("translation"), dims::kLength, Bound::kAny);
+    ok = ok && v.has_value();
+    if (v) t.translation = *v;
+  }
+  if (const Entry* e = lookup(reader, map, "rotation", false, "a rotation")) {
+    auto q = rotation(reader, e->value, map.childPath("rotation"));
+    ok = ok && q.has_value();
+    if (q) t.rotation = *q;
+  }
+  if (!ok) return std::nullopt;
+  return t;
+}
+
+/// Items of an optional (or required) list.
+std::optional<YAML::Node> list(Reader& reader,
+                               const MapView& map,
+                               std::string_view key,
+                               bool required,
+                               std::string_view what) {
+  const std::string expectation = fmt::format("a list of {}", what);
+  const Entry* e = lookup(reader, map, key, required, expectation);
+  if (e == nullptr) return std::nullopt;
+  if (!e->value.IsSequence() || (required && e->value.size() == 0)) {
+    reader.failValue(e->value,
+                     map.childPath(key),
+                     required ? fmt::format("a non-empty list of {}", what) : expectation);
+    return std::nullopt;
+  }
+  return e->value;
+}
+
+/// A reference to item `kind` by index (0-based) or by name.
+std::optional<int> reference(Reader& reader,
+                             const MapView& map,
+                             std::string_view key,
+                             std::string_view kind,
+                             const std::vector<std::string>& names) {
+  const std::string expectation =
+      names.empty() ? fmt::format("a {} index (the file defines no {}s)", kind, kind)
+                    : fmt::format("a {} index in 0..{} or a {} name", kind, names.size() - 1, kind);
+  const Entry* e = lookup(reader, map, key, true, expectation);
+  if (e == nullptr) return std::nullopt;
+  if (e->value.IsScalar()) {
+    const std::string& s = e->value.Scalar();
+    if (const auto index = parseInteger(s)) {
+      if (*index >= 0 && *index < static_cast<long long>(names.size())) {
+        return static_cast<int>(*index);
+      }
+    } else {
+      for (std::size_t i = 0; i < names.size(); ++i) {
+        if (names[i] == s) return static_cast<int>(i);
+      }
+    }
+  }
+  reader.failValue(e->value, map.childPath(key), expectation);
+  return std::nullopt;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Sections
+
+struct ItemMarks {
+  YAML::Mark item;
+  YAML::Mark name;
+  YAML::Node actuated;  // segments only
+  YAML::Node frozen;    // segments only
+};
+
+void parseDamping(Reader& reader, const MapView& segment, SegmentDescription& s) {
+  constexpr std::string_view kExpectation =
+      "a map with exactly one of eta (a time >= 0 s, D = eta K) or diagonal (a list [N*m*s/rad, "
+      "N*m*s/rad, N*s/m])";
+  const Entry* e = lookup(reader, segment, "damping", true, kExpectation);
+  if (e == nullptr) return;
+  const std::string path = segment.childPath("damping");
+  if (!e->value.IsMap()) {
+    std::string expectation(kExpectation);
+    if (e->value.IsScalar()) expectation += " (a unit-less or scalar damping is ambiguous)";
+    reader.failValue(e->value, path, expectation);
+    return;
+  }
+  MapView map(reader, e->value, path, {"eta", "diagonal"});
+  const bool has_eta = map.find("eta") != nullptr;
+  const bool has_diagonal = map.find("diagonal") != nullptr;
+  if (has_eta == has_diagonal) {
+    reader.failValue(e->value,
+                     path,
+                     std::string(kExpectation) +
+                         (has_eta ? " (damping given both ways)" : " (no damping given)"));
+    return;
+  }
+  if (has_eta) {
+    s.damping_eta = quantity(reader, map, "eta", dims::kTime, Bound::kNonNegative);
+    return;
+  }
+  const std::array<Dimension, 3> entry_dims{
+      dims::kRotationalDamping, dims::kRotationalDamping, dims::kLinearDamping};
+  if (const Entry* d = lookup(reader, map, "diagonal", true, "a list of 3 dampings")) {
+    auto v = quantityList(reader,
+                          d->value,
+                          map.childPath("diagonal"),
+                          entry_dims,
+                          Bound::kNonNegative,
+                          "dampings [N*m*s/rad, N*m*s/rad, N*s/m], each >= 0");
+    if (v) s.damping_diagonal = Vector3((*v)[0], (*v)[1], (*v)[2]);
+  }
+}
+
+void parseFrozen(Reader& reader, const Entry& e, const std::string& path, SegmentDescription& s) {
+  constexpr std::array<std::string_view, 3> kCoordinates{"dx", "dy", "dL"};
+  constexpr std::string_view kExpectation =
+      "a list of distinct coordinates from dx, dy, dL (Δx, Δy, δL), at most two";
+  if (!e.value.IsSequence()) {
+    reader.failValue(e.value, path, kExpectation);
+    return;
+  }
+  std::array<bool, 3> frozen{false, false, false};
+  for (std::size_t k = 0; k < e.value.size(); ++k) {
+    const YAML::Node item = e.value[k];
+    const auto it = item.IsScalar()
+                        ? std::find(kCoordinates.begin(), kCoordinates.end(), item.Scalar())
+                        : kCoordinates.end();
+    if (it == kCoordinates.end()) {
+      reader.failValue(item, fmt::format("{}[{}]", path, k), kExpectation);
+      return;
+    }
+    const auto index = static_cast<std::size_t>(it - kCoordinates.begin());
+    if (frozen[index]) {
+      reader.failValue(item, fmt::format("{}[{}]", path, k), "each coordinate at most once");
+      return;
+    }
+    frozen[index] = true;
+  }
+  if (frozen[0] && frozen[1] && frozen[2]) {
+    reader.failValue(e.value,
+                     path,
+                     "at most two frozen coordinates (a segment with no free coordinate is rigid: "
+                     "describe it as a rigid body instead)");
+    return;
+  }
+  s.frozen = frozen;
+}
+
+void parseSegment(Reader& reader,
+                  const YAML::Node& node,
+                  const std::string& path,
+                  std::size_t index,
+                  SegmentDescription& s,
+                  ItemMarks& marks) {
+  MapView map(reader,
+              node,
+              path,
+              {"name",
+               "rest_length",
+               "radius",
+               "mass",
+               "youngs_modulus",
+               "poisson_ratio",
+               "damping",
+               "stiffness",
+               "frozen",
+               "actuated",
+               "mount"});
+  marks.item = node.Mark();
+  marks.name = node.Mark();
+  if (!map.valid()) return;
+  s.name = fmt::format("S{}", index + 1);
+  if (const Entry* e = map.find("name")) marks.name = e->value.Mark();
+  if (auto name = text(reader, map, "name", false)) s.name = *name;
+  s.rest_length = quantity(reader, map, "rest_length", dims::kLength, Bound::kPositive).value_or(0);
+  s.radius = quantity(reader, map, "radius", dims::kLength, Bound::kPositive).value_or(0);
+  s.mass = quantity(reader, map, "mass", dims::kMass, Bound::kPositive).value_or(0);
+  s.youngs_modulus =
+      quantity(reader, map, "youngs_modulus", dims::kPressure, Bound::kPositive).value_or(0);
+  constexpr std::string_view kPoisson = "a dimensionless number in (-1, 0.5]";
+  if (const Entry* e = lookup(reader, map, "poisson_ratio", true, kPoisson)) {
+    auto nu = quantityNode(
+        reader, e->value, map.childPath("poisson_ratio"), dims::kDimensionless, Bound::kAny);
+    if (nu && !(*nu > -1.0 && *nu <= 0.5)) {
+      reader.failValue(e->value, map.childPath("poisson_ratio"), kPoisson);
+    } else if (nu) {
+      s.poisson_ratio = *nu;
+    }
+  }
+  parseDamping(reader, map, s);
+  if (const Entry* e = lookup(reader, map, "stiffness", false, "a list of 3 stiffnesses")) {
+    const std::array<Dimension, 3> entry_dims{
+        dims::kRotationalStiffness, dims::kRotationalStiffness, dims::kLinearStiffness};
+    auto v = quantityList(reader,
+                          e->value,
+                          map.childPath("stiffness"),
+                          entry_dims,
+                          Bound::kPositive,
+                          "stiffnesses [N*m/rad, N*m/rad, N/m], each > 0");
+    if (v) s.stiffness_diagonal = Vector3((*v)[0], (*v)[1], (*v)[2]);
+  }
+  if (const Entry* e = lookup(reader, map, "frozen", false, "a list of coordinates")) {
+    marks.frozen = e->value;
+    parseFrozen(reader, *e, map.childPath("frozen"), s);
+  }
+  if (const Entry* e = map.find("actuated")) marks.actuated = e->value;
+  s.actuated = boolean(reader, map, "actuated").value_or(false);
+  if (const Entry* e = lookup(reader, map, "mount", false, "a transform")) {
+    if (auto t = transform(reader, e->value, map.childPath("mount"))) s.mount = *t;
+  }
+}
+
+void parseMotor(Reader& reader,
+                const YAML::Node& node,
+                const std::string& path,
+                std::size_t index,
+                MotorDescription& m,
+                ItemMarks& marks) {
+  MapView map(reader,
+              node,
+              path,
+              {"name",
+               "id",
+               "spool_radius",
+               "torque_constant",
+               "current_unit",
+               "current_limit",
+               "speed_limit",
+               "direction"});
+  marks.item = node.Mark();
+  marks.name = node.Mark();
+  if (!map.valid()) return;
+  m.name = fmt::format("motor{}", index);
+  if (const Entry* e = map.find("name")) marks.name = e->value.Mark();
+  if (auto name = text(reader, map, "name", false)) m.name = *name;
+  m.id = static_cast<int>(integer(reader, map, "id", 0, kMaxMotorId).value_or(-1));
+  m.spool_radius =
+      quantity(reader, map, "spool_radius", dims::kLength, Bound::kPositive).value_or(0);
+  m.torque_constant =
+      quantity(reader, map, "torque_constant", dims::kTorqueConstant, Bound::kPositive).value_or(0);
+  m.current_unit =
+      quantity(reader, map, "current_unit", dims::kCurrent, Bound::kPositive).value_or(0);
+  m.current_limit = static_cast<int>(integer(reader, map, "current_limit", 1, 32767).value_or(0));
+  m.speed_limit =
+      quantity(reader, map, "speed_limit", dims::kAngularVelocity, Bound::kPositive).value_or(0);
+  constexpr std::string_view kDirection = "+1 or -1";
+  if (const Entry* e = lookup(reader, map, "direction", true, kDirection)) {
+    const auto d = e->value.IsScalar() ? parseInteger(e->value.Scalar()) : std::nullopt;
+    if (d && (*d == 1 || *d == -1)) {
+      m.direction = static_cast<int>(*d);
+    } else {
+      reader.failValue(e->value, map.childPath("direction"), kDirection);
+    }
+  }
+}
+
+std::optional<Matrix3> inertia(Reader& reader, const YAML::Node& node, const std::string& path) {
+  constexpr std::string_view kShape =
+      "a list [Ixx, Iyy, Izz] or [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] of moments of inertia [kg*m^2]";
+  if (!node.IsSequence() || (node.size() != 3 && node.size() != 6)) {
+    reader.failValue(node, path, kShape);
+    return std::nullopt;
+  }
+  std::array<double, 6> v{};
+  bool ok = true;
+  for (std::size_t k = 0; k < node.size(); ++k) {
+    auto x = quantityNode(reader,
+                          node[k],
+                          fmt::format("{}[{}]", path, k),
+                          dims::kInertia,
+                          k < 3 ? Bound::kNonNegative : Bound::kAny);
+    ok = ok && x.has_value();
+    v[k] = x.value_or(0.0);
+  }
+  if (!ok) return std::nullopt;
+  Matrix3 inertia_matrix;
+  inertia_matrix << v[0], v[3], v[4], v[3], v[1], v[5], v[4], v[5], v[2];
+  const Eigen::SelfAdjointEigenSolver<Matrix3> solver(inertia_matrix);
+  const Vector3 p = solver.eigenvalues();  // ascending
+  const double tol = 1e-9 * std::max(1e-12, p.cwiseAbs().maxCoeff());
+  if (p(0) < -tol || p(0) + p(1) < p(2) - tol) {
+    reader.failValue(node,
+                     path,
+                     "a physical inertia: principal moments >= 0 satisfying the triangle "
+                     "inequality I1 + I2 >= I3");
+    return std::nullopt;
+  }
+  return inertia_matrix;
+}
+
+void parseRigidBody(Reader& reader,
+                    const YAML::Node& node,
+                    const std::string& path,
+                    std::size_t index,
+                    const std::vector<std::string>& segment_names,
+                    RigidBodyDescription& b,
+                    ItemMarks& marks) {
+  MapView map(reader, node, path, {"name", "segment", "mass", "com", "inertia"});
+  marks.item = node.Mark();
+  marks.name = node.Mark();
+  if (!map.valid()) return;
+  b.name = fmt::format("body{}", index);
+  if (const Entry* e = map.find("name")) marks.name = e->value.Mark();
+  if (auto name = text(reader, map, "name", false)) b.name = *name;
+  b.segment = reference(reader, map, "segment", "segment", segment_names).value_or(-1);
+  b.mass = quantity(reader, map, "mass", dims::kMass, Bound::kPositive).value_or(0);
+  if (const Entry* e = lookup(reader, map, "com", true, "a list of 3 lengths")) {
+    if (auto c = vector3(reader, e->value, map.childPath("com"), dims::kLength, Bound::kAny)) {
+      b.com = *c;
+    }
+  }
+  if (const Entry* e = lookup(reader, map, "inertia", true, "a list of moments of inertia")) {
+    if (auto i = inertia(reader, e->value, map.childPath("inertia"))) b.inertia = *i;
+  }
+}
+
+void parseTendon(Reader& reader,
+                 const YAML::Node& node,
+                 const std::string& path,
+                 std::size_t index,
+                 const RobotDescription& robot,
+                 const std::vector<std::string>& segment_names,
+                 const std::vector<std::string>& motor_names,
+                 TendonDescription& t,
+                 ItemMarks& marks) {
+  MapView map(reader, node, path, {"name", "segment", "offset", "min_tension", "motor"});
+  marks.item = node.Mark();
+  marks.name = node.Mark();
+  if (!map.valid()) return;
+  t.name = fmt::format("tendon{}", index);
+  if (const Entry* e = map.find("name")) marks.name = e->value.Mark();
+  if (auto name = text(reader, map, "name", false)) t.name = *name;
+  t.segment = reference(reader, map, "segment", "segment", segment_names).value_or(-1);
+  if (t.segment >= 0) {
+    const auto& s = robot.segments[static_cast<std::size_t>(t.segment)];
+    if (!s.actuated) {
+      reader.failValue(
+          map.find("segment")->value,
+          map.childPath("segment"),
+          fmt::format(
+              "an actuated segment (segments[{}] '{}' has actuated: false)", t.segment, s.name));
+    }
+  }
+  if (const Entry* e = lookup(reader, map, "offset", true, "a list [d_x, d_y] of 2 lengths")) {
+    const std::array<Dimension, 2> entry_dims{dims::kLength, dims::kLength};
+    auto v = quantityList(
+        reader, e->value, map.childPath("offset"), entry_dims, Bound::kAny, "lengths [d_x, d_y]");
+    if (v) t.offset = Eigen::Vector2d((*v)[0], (*v)[1]);
+  }
+  t.min_tension =
+      quantity(reader, map, "min_tension", dims::kForce, Bound::kNonNegative).value_or(0);
+  t.motor = reference(reader, map, "motor", "motor", motor_names).value_or(-1);
+}
+
+void parseImu(Reader& reader,
+              const YAML::Node& node,
+              const std::string& path,
+              std::size_t index,
+              const std::vector<std::string>& segment_names,
+              ImuDescription& imu,
+              ItemMarks& marks) {
+  MapView map(reader, node, path, {"name", "segment", "mount"});
+  marks.item = node.Mark();
+  marks.name = node.Mark();
+  if (!map.valid()) return;
+  imu.name = fmt::format("imu{}", index);
+  if (const Entry* e = map.find("name")) marks.name = e->value.Mark();
+  if (auto name = text(reader, map, "name", false)) imu.name = *name;
+  imu.segment = reference(reader, map, "segment", "segment", segment_names).value_or(-1);
+  if (const Entry* e = lookup(reader, map, "mount", false, "a rotation")) {
+    if (auto q = rotation(reader, e->value, map.childPath("mount"))) imu.mount = *q;
+  }
+}
+
+void parseWorkspace(Reader& reader, const MapView& top, RobotDescription& robot) {
+  const Entry* e = lookup(reader,
+                          top,
+                          "workspace",
+                          true,
+                          "a map with keys max_bending, min_elongation, max_elongation");
+  if (e == nullptr) return;
+  MapView map(reader, e->value, "workspace", {"max_bending", "min_elongation", "max_elongation"});
+  if (!map.valid()) return;
+  if (auto b = quantity(reader, map, "max_bending", dims::kAngle, Bound::kPositive)) {
+    if (*b > std::numbers::pi) {
+      reader.failValue(
+          map.find("max_bending")->value, map.childPath("max_bending"), "an angle in (0, pi] rad");
+    } else {
+      robot.limits.max_bending = *b;
+    }
+  }
+  if (auto lo = quantity(reader, map, "min_elongation", dims::kLength, Bound::kNonPositive)) {
+    robot.limits.min_elongation = *lo;
+    for (std::size_t i = 0; i < robot.segments.size(); ++i) {
+      const double l0 = robot.segments[i].rest_length;
+      if (l0 > 0.0 && !(*lo > -l0)) {
+        reader.failValue(map.find("min_elongation")->value,
+                         map.childPath("min_elongation"),
+                         fmt::format("a length > -rest_length of every segment (> {} m for "
+                                     "segments[{}])",
+                                     -l0,
+                                     i));
+        break;
+      }
+    }
+  }
+  if (auto hi = quantity(reader, map, "max_elongation", dims::kLength, Bound::kNonNegative)) {
+    robot.limits.max_elongation = *hi;
+  }
+}
+
+template <class Item, class Parse>
+void parseList(Reader& reader,
+               const MapView& top,
+               std::string_view key,
+               bool required,
+               std::string_view what,
+               std::vector<Item>& items,
+               std::vector<ItemMarks>& marks,
+               Parse&& parse) {
+  const auto node = list(reader, top, key, required, what);
+  if (!node) return;
+  items.resize(node->size());
+  marks.resize(node->size());
+  for (std::size_t i = 0; i < node->size(); ++i) {
+    parse((*node)[i], fmt::format("{}[{}]", key, i), i, items[i], marks[i]);
+  }
+}
+
+template <class Item>
+void checkUniqueNames(Reader& reader,
+                      std::string_view key,
+                      const std::vector<Item>& items,
+                      const std::vector<ItemMarks>& marks) {
+  for (std::size_t j = 0; j < items.size(); ++j) {
+    for (std::size_t i = 0; i < j; ++i) {
+      if (!items[j].name.empty() && items[i].name == items[j].name) {
+        reader.fail(marks[j].name,
+                    fmt::format("{}[{}].name", key, j),
+                    fmt::format("value {}", items[j].name),
+                    fmt::format("a name not used by {}[{}]", key, i));
+        break;
+      }
+    }
+  }
+}
+
+std::vector<std::string> namesOf(const auto& items) {
+  std::vector<std::string> names;
+  for (const auto& item : items) names.push_back(item.name);
+  return names;
+}
+
+void parseRobot(Reader& reader, const YAML::Node& root, RobotDescription& robot) {
+  MapView top(reader,
+              root,
+              "",
+              {"name",
+               "description",
+               "gravity",
+               "base",
+               "segments",
+               "rigid_bodies",
+               "tendons",
+               "motors",
+               "imus",
+               "workspace",
+               "quadrature_points"});
+  if (!top.valid()) return;
+
+  if (auto name = text(reader, top, "name", true)) robot.name = *name;
+  (void)text(reader, top, "description", false);
+  if (const Entry* e = lookup(reader, top, "gravity", true, "a list of 3 accelerations")) {
+    if (auto g = vector3(reader, e->value, "gravity", dims::kAcceleration, Bound::kAny)) {
+      robot.gravity = *g;
+    }
+  }
+  if (const Entry* e = lookup(reader, top, "base", false, "a transform")) {
+    if (auto t = transform(reader, e->value, "base")) robot.base = *t;
+  }
+
+  std::vector<ItemMarks> segment_marks;
+  parseList(reader,
+            top,
+            "segments",
+            true,
+            "segments",
+            robot.segments,
+            segment_marks,
+            [&](const YAML::Node& n, const std::string& p, std::size_t i, auto& s, auto& m) {
+              parseSegment(reader, n, p, i, s, m);
+            });
+  checkUniqueNames(reader, "segments", robot.segments, segment_marks);
+  const auto segment_names = namesOf(robot.segments);
+
+  std::vector<ItemMarks> motor_marks;
+  parseList(reader,
+            top,
+            "motors",
+            false,
+            "motors",
+            robot.motors,
+            motor_marks,
+            [&](const YAML::Node& n, const std::string& p, std::size_t i, auto& m, auto& mk) {
+              parseMotor(reader, n, p, i, m, mk);
+            });
+  checkUniqueNames(reader, "motors", robot.motors, motor_marks);
+  for (std::size_t j = 0; j < robot.motors.size(); ++j) {
+    for (std::size_t i = 0; i < j; ++i) {
+      if (robot.motors[j].id >= 0 && robot.motors[i].id == robot.motors[j].id) {
+        const YAML::Node id_node = top.find("motors")->value[j]["id"];
+        reader.fail(id_node.Mark(),
+                    fmt::format("motors[{}].id", j),
+                    fmt::format("value {}", robot.motors[j].id),
+                    fmt::format("a bus ID not used by another motor (motors[{}] has ID {})",
+                                i,
+                                robot.motors[i].id));
+        break;
+      }
+    }
+  }
+  const auto motor_names = namesOf(robot.motors);
+
+  std::vector<ItemMarks> tendon_marks;
+  parseList(reader,
+            top,
+            "tendons",
+            false,
+            "tendons",
+            robot.tendons,
+            tendon_marks,
+            [&](const YAML::Node& n, const std::string& p, std::size_t i, auto& t, auto& m) {
+              parseTendon(reader, n, p, i, robot, segment_names, motor_names, t, m);
+            });
+  checkUniqueNames(reader, "tendons", robot.tendons, tendon_marks);
+  for (std::size_t j = 0; j < robot.tendons.size(); ++j) {
+    for (std::size_t i = 0; i < j; ++i) {
+      if (robot.tendons[j].motor >= 0 && robot.tendons[i].motor == robot.tendons[j].motor) {
+        const YAML::Node motor_node = top.find("tendons")->value[j]["motor"];
+        reader.failValue(motor_node,
+                         fmt::format("tendons[{}].motor", j),
+                         fmt::format("a motor not driving another tendon (tendons[{}] uses "
+                                     "motors[{}])",
+                                     i,
+                                     robot.tendons[i].motor));
+        break;
+      }
+    }
+  }
+
+  std::vector<ItemMarks> body_marks;
+  parseList(reader,
+            top,
+            "rigid_bodies",
+            false,
+            "rigid bodies",
+            robot.rigid_bodies,
+            body_marks,
+            [&](const YAML::Node& n, const std::string& p, std::size_t i, auto& b, auto& m) {
+              parseRigidBody(reader, n, p, i, segment_names, b, m);
+            });
+  checkUniqueNames(reader, "rigid_bodies", robot.rigid_bodies, body_marks);
+
+  std::vector<ItemMarks> imu_marks;
+  parseList(reader,
+            top,
+            "imus",
+            false,
+            "IMUs",
+            robot.imus,
+            imu_marks,
+            [&](const YAML::Node& n, const std::string& p, std::size_t i, auto& imu, auto& m) {
+              parseImu(reader, n, p, i, segment_names, imu, m);
+            });
+  checkUniqueNames(reader, "imus", robot.imus, imu_marks);
+
+  parseWorkspace(reader, top, robot);
+  if (top.find("quadrature_points") != nullptr) {
+    if (auto n =
+            integer(reader, top, "quadrature_points", kMinQuadraturePoints, kMaxQuadraturePoints)) {
+      robot.quadrature_points = static_cast<int>(*n);
+    }
+  }
+
+  // Segment-level cross checks (actuation).
+  for (std::size_t i = 0; i < robot.segments.size(); ++i) {
+    const auto& s = robot.segments[i];
+    if (!s.actuated || !segment_marks[i].actuated) continue;
+    const bool has_tendon =
+        std::any_of(robot.tendons.begin(), robot.tendons.end(), [i](const TendonDescription& t) {
+          return t.segment == static_cast<int>(i);
+        });
+    if (!has_tendon) {
+      reader.failValue(segment_marks[i].actuated,
+                       fmt::format("segments[{}].actuated", i),
+                       "false for a segment that no tendon ends at (add a tendon or set "
+                       "actuated: false)");
+    }
+    // Decision (robots/README.md): a frozen bending coordinate on an actuated segment is
+    // rejected: the tendon moments on it would vanish into a constraint. A frozen δL is allowed.
+    if ((s.frozen[0] || s.frozen[1]) && segment_marks[i].frozen) {
+      reader.failValue(segment_marks[i].frozen,
+                       fmt::format("segments[{}].frozen", i),
+                       "no frozen bending coordinate (dx, dy) on an actuated segment: only dL "
+                       "may be frozen where tendons act");
+    }
+  }
+}
+
+}  // namespace
+
+Expected<RobotDescription> parseRobotYaml(const std::string& text, const std::string& source_name) {
+  RobotDescription robot;
+  robot.source = source_name;
+  Reader reader(source_name);
+  try {
+    const YAML::Node root = YAML::Load(text);
+    parseRobot(reader, root, robot);
+  } catch (const YAML::ParserException& e) {
+    return Error{fmt::format(
+        "{}:{}:{}: YAML syntax error: {}", source_name, e.mark.line + 1, e.mark.column + 1, e.msg)};
+  } catch (const std::exception& e) {
+    return Error{fmt::format("{}: cannot read the robot file: {}", source_name, e.what())};
+  }
+  if (!reader.ok()) return reader.error();
+  return robot;
+}
+
+Expected<RobotDescription> parseRobotFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Error{fmt::format("{}: cannot open the robot file", path)};
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  if (in.bad()) return Error{fmt::format("{}: cannot read the robot file", path)};
+  return parseRobotYaml(buffer.str(), path);
+}
+
+Expected<RobotDescription> loadRobot(const std::string& name_or_path) {
+  for (const auto& r : detail::embeddedRobots()) {
+    if (r.name != nullptr && name_or_path == r.name) return parseRobotYaml(r.text, r.source);
+  }
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(name_or_path, ec)) {
+    std::string builtins;
+    for (const auto& n : listBuiltinRobots()) builtins += (builtins.empty() ? "" : ", ") + n;
+    return Error{fmt::format(
+        "robot '{}': not a built-in robot ({}) and not a readable file", name_or_path, builtins)};
+  }
+  return parseRobotFile(name_or_path);
+}
+
+std::vector<std::string> listBuiltinRobots() {
+  std::vector<std::string> names;
+  for (const auto& r : detail::embeddedRobots()) {
+    if (r.name != nullptr) names.emplace_back(r.name);
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::optional<std::string_view> builtinRobotYaml(std::string_view name) {
+  for (const auto& r : detail::embeddedRobots()) {
+    if (r.name != nullptr && name == r.name) return std::string_view(r.text);
+  }
+  return std::nullopt;
+}
+
+}  // namespace softshape
