@@ -250,6 +250,7 @@ extern "C" void customHandler(int) {
 }
 
 TEST(PeriodicLoop, SigtermAndSigintStopTheLoopAndThePreviousHandlersAreRestored) {
+  g_custom_handler_calls.store(0);
   struct sigaction custom {};
   custom.sa_handler = &customHandler;
   sigemptyset(&custom.sa_mask);
