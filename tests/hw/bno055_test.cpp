@@ -14,6 +14,7 @@
 #include <gtest/gtest.h>
 #include <memory>
 #include <mutex>
+#include <random>
 #include <span>
 #include <string>
 #include <vector>
@@ -346,14 +347,15 @@ TEST(Bno055Emulator, ModeSwitchTakesTable3_6TimeAndOutputsStartAtZero) {
 /// Raw byte exchange with the emulator (no driver).
 std::vector<std::uint8_t> exchange(SerialPort& port,
                                    std::vector<std::uint8_t> command,
-                                   std::size_t expect) {
+                                   std::size_t expect,
+                                   std::chrono::nanoseconds timeout = 1s) {
   port.flushInput();
   EXPECT_EQ(port.write(command), IoStatus::kOk);
   std::vector<std::uint8_t> got(expect);
   std::size_t have = 0;
   while (have < expect) {
     std::size_t n = 0;
-    if (port.read(std::span(got).subspan(have), 1s, n) != IoStatus::kOk) break;
+    if (port.read(std::span(got).subspan(have), timeout, n) != IoStatus::kOk) break;
     have += n;
   }
   got.resize(have);
@@ -375,6 +377,38 @@ TEST(Bno055Emulator, AnswersGoldenFramesAndProtocolErrors) {
   // A command cut short: after 30 ms without the next byte the receiver resets with EE 0A.
   EXPECT_EQ(exchange(*rig.port, {0xAA, 0x01}, 2), (Bytes{0xEE, 0x0A}));
   EXPECT_EQ(exchange(*rig.port, {0xAA, 0x01, 0x00, 0x01}, 3), (Bytes{0xBB, 0x01, 0xA0}));
+}
+
+// Seeded random byte streams (bounded): the emulator never wedges; after its 30 ms receiver reset
+// it answers a valid command again.
+TEST(Bno055Emulator, SurvivesRandomBytesAndResynchronises) {
+  VirtualBno055Config cfg = Rig::fastBootConfig();
+  cfg.boot_time = 0ms;  // random bytes may hit SYS_TRIGGER.RST_SYS
+  cfg.model_wire_time = false;
+  Rig rig(cfg);
+  std::mt19937_64 rng(99);
+  std::uniform_int_distribution<int> byte(0, 255);
+  for (int round = 0; round < 4; ++round) {
+    std::vector<std::uint8_t> junk(256);
+    for (auto& b : junk) b = static_cast<std::uint8_t>(byte(rng));
+    junk[0] = bno055::kStartByte;
+    ASSERT_EQ(rig.port->write(junk), IoStatus::kOk);
+    // Drain the replies to the junk until the line has been quiet for longer than the emulator's
+    // 30 ms receiver reset (a late one is tolerated by the retry loop below).
+    std::array<std::uint8_t, 64> sink{};
+    std::size_t n = 0;
+    while (rig.port->read(sink, 60ms, n) == IoStatus::kOk && n > 0) {
+    }
+    bool answered = false;
+    for (int attempt = 0; attempt < 20 && !answered; ++attempt) {
+      const auto page = exchange(*rig.port, {0xAA, 0x00, 0x07, 0x01, 0x00}, 2, 100ms);
+      const auto id = exchange(*rig.port, {0xAA, 0x01, 0x00, 0x01}, 3, 100ms);
+      answered = page == std::vector<std::uint8_t>{0xEE, 0x01} &&
+                 id == std::vector<std::uint8_t>{0xBB, 0x01, 0xA0};
+    }
+    EXPECT_TRUE(answered) << "round " << round;
+  }
+  EXPECT_GT(rig.emulator->stats().replies, 0U);
 }
 
 TEST(Bno055Emulator, SilentDeviceAnswersNothing) {
