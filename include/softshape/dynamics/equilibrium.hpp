@@ -1,5 +1,6 @@
 #pragma once
-// Static equilibria and the underactuated reference (model-notes §3.3, DESIGN.md §3 "Underactuation").
+// Static equilibria and the underactuated reference (model-notes §3.3, DESIGN.md §3
+// "Underactuation").
 
 #include <string>
 #include <vector>
@@ -21,17 +22,17 @@ const char* toString(SolveStatus status) noexcept;
 
 struct EquilibriumOptions {
   int max_iterations{100};
-  double tolerance{1e-10};    ///< on the residual norm [N·m or N]
+  double tolerance{1e-10};  ///< on the residual norm [N·m or N]
   double finite_difference_step{1e-7};
-  double max_step{0.3};       ///< largest Newton step norm in q [rad / m]
+  double max_step{0.3};  ///< largest Newton step norm in q [rad / m]
 };
 
 struct EquilibriumResult {
   SolveStatus status{SolveStatus::kMaxIterations};
-  VectorX q;              ///< the configuration found (nq)
-  double residual{};      ///< |G(q) + K q − τ|
+  VectorX q;          ///< the configuration found (nq)
+  double residual{};  ///< |G(q) + K q − τ|
   int iterations{};
-  std::string message;    ///< human-readable outcome
+  std::string message;  ///< human-readable outcome
 };
 
 /// Solves G(q) + K q = τ (τ over all nq coordinates) by damped Newton from q0.
@@ -43,11 +44,11 @@ EquilibriumResult solveEquilibrium(const Model& model,
 
 struct ReferenceResult {
   SolveStatus status{SolveStatus::kMaxIterations};
-  VectorX q_bar;      ///< full reference configuration (nq): q̄_a solved, q̄_u as requested
-  VectorX q_bar_a;    ///< actuated part (model.numActuated()), ordered as model.actuated_indices
-  VectorX tau_bar_a;  ///< steady actuation τ̄ = G_a(q̄) + K_aa q̄_a (numActuated)
-  double residual{};  ///< |G_u(q̄) + K_uu q̄_u|
-  double condition{}; ///< condition number of ∂G_u/∂q̄_a(free) at the solution
+  VectorX q_bar;       ///< full reference configuration (nq): q̄_a solved, q̄_u as requested
+  VectorX q_bar_a;     ///< actuated part (model.numActuated()), ordered as model.actuated_indices
+  VectorX tau_bar_a;   ///< steady actuation τ̄ = G_a(q̄) + K_aa q̄_a (numActuated)
+  double residual{};   ///< |G_u(q̄) + K_uu q̄_u|
+  double condition{};  ///< condition number of ∂G_u/∂q̄_a(free) at the solution
   int iterations{};
   std::string message;
 };
@@ -55,8 +56,8 @@ struct ReferenceResult {
 /// For a desired passive shape q̄_u (numUnactuated, ordered as model.unactuated_indices) finds the
 /// actuated reference q̄_a with G_u(q̄_a, q̄_u) + K_uu q̄_u = 0. The free unknowns are the actuated
 /// coordinates not listed in `fixed_actuated` (by q index; by default every δL of an actuated
-/// segment), which keep their value from `q_a_guess`. Damped Gauss–Newton, warm-started from the guess.
-/// For a fully actuated model it returns q̄ = (q_a_guess) with τ̄ = G_a + K_aa q̄_a.
+/// segment), which keep their value from `q_a_guess`. Damped Gauss–Newton, warm-started from the
+/// guess. For a fully actuated model it returns q̄ = (q_a_guess) with τ̄ = G_a + K_aa q̄_a.
 ReferenceResult solveUnderactuatedReference(const Model& model,
                                             Data& data,
                                             const ConstVectorRef& q_u_target,
