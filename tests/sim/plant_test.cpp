@@ -1,0 +1,111 @@
+#include "softshape/sim/plant.hpp"
+
+#include <gtest/gtest.h>
+#include <random>
+
+#include "sim_test_support.hpp"
+#include "softshape_testing.hpp"
+
+namespace softshape::sim {
+namespace {
+
+using testing_support::bentState;
+using testing_support::sv1;
+using testing_support::sv2;
+
+TEST(SimPlant, CurrentIsQuantisedToTheLsbAndClamped) {
+  MotorParams m;                        // 2.69 mA/LSB, 648 LSB, 2.6 N·m/A, 10 mm spool
+  EXPECT_EQ(currentToLsb(m, 0.1), 37);  // 0.1 / 2.69e-3 = 37.17
+  EXPECT_EQ(currentToLsb(m, (37 + 0.4) * 2.69e-3), 37);
+  EXPECT_EQ(currentToLsb(m, (37 + 0.6) * 2.69e-3), 38);
+  EXPECT_EQ(currentToLsb(m, 5.0), 648);
+  EXPECT_EQ(currentToLsb(m, -5.0), -648);
+  EXPECT_DOUBLE_EQ(tensionFromCurrent(m, 0.1), 37 * 2.69e-3 * 2.6 / 0.01);
+  EXPECT_DOUBLE_EQ(tensionFromCurrent(m, 10.0), 648 * 2.69e-3 * 2.6 / 0.01);
+  EXPECT_EQ(tensionFromCurrent(m, -0.5), 0.0);  // unwinding: slack tendon
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> dist(0.0, 1.7);
+  for (int i = 0; i < 1000; ++i) {
+    const double current = dist(rng);
+    const double f = tensionFromCurrent(m, current);
+    const double f_exact = current * m.torque_constant / m.spool_radius;
+    EXPECT_LE(std::abs(f - f_exact),
+              0.5 * m.current_unit * m.torque_constant / m.spool_radius + 1e-12);
+  }
+}
+
+TEST(SimPlant, TendonsNeverPush) {
+  const Model model = sv1();
+  Plant plant(model);
+  ASSERT_EQ(plant.numTendons(), 4);
+  Input u = Input::zero(4, model.nq);
+  u.tension << -3.0, 2.0, -1.0, 0.5;
+  plant.setInput(u);
+  EXPECT_TRUE(
+      softshape::testing::compareMatrices(plant.heldTension(), Eigen::Vector4d(0, 2, 0, 0.5), 0));
+  const State x = bentState(model);
+  const VectorX tau = plant.generalizedForce(x);
+  EXPECT_TRUE(softshape::testing::compareMatrices(
+      tau, model.tendon_jacobian * Eigen::Vector4d(0, 2, 0, 0.5), 1e-15));
+  // Currents: negative current → no tension.
+  u.mode = TensionCommand::kCurrent;
+  u.current_a << -0.3, 0.2, 0.0, -1e-3;
+  plant.setInput(u);
+  EXPECT_EQ(plant.heldTension()[0], 0.0);
+  EXPECT_DOUBLE_EQ(plant.heldTension()[1], tensionFromCurrent(MotorParams{}, 0.2));
+  EXPECT_EQ(plant.heldTension()[3], 0.0);
+}
+
+TEST(SimPlant, SpeedLimitReducesTensionOfAFastRetractingTendon) {
+  const Model model = sv1();
+  PlantOptions opt;
+  opt.speed_limit = true;
+  Plant plant(model, opt);
+  Input u = Input::zero(4, model.nq);
+  u.tension.setConstant(5.0);
+  plant.setInput(u);
+  const MotorParams& m = plant.motors()[0];
+  const double s_max = m.spool_radius * m.speed_limit;
+  State x = bentState(model);
+  // Pure shortening δL̇ < 0: every tendon retracts at −δL̇ (column entry −1).
+  const int dl = model.segments[0].q_index[2];
+  x[model.nq + dl] = -0.5 * s_max;
+  (void)plant.generalizedForce(x);
+  EXPECT_TRUE(softshape::testing::compareMatrices(plant.appliedTension(), u.tension, 0));
+  x[model.nq + dl] = -(1.0 + 0.5 * opt.speed_limit_band) * s_max;
+  (void)plant.generalizedForce(x);
+  for (int j = 0; j < 4; ++j) EXPECT_NEAR(plant.appliedTension()[j], 2.5, 1e-9);
+  x[model.nq + dl] = -2.0 * s_max;
+  (void)plant.generalizedForce(x);
+  for (int j = 0; j < 4; ++j) EXPECT_EQ(plant.appliedTension()[j], 0.0);
+  // Lengthening is not limited.
+  x[model.nq + dl] = 3.0 * s_max;
+  (void)plant.generalizedForce(x);
+  for (int j = 0; j < 4; ++j) EXPECT_EQ(plant.appliedTension()[j], 5.0);
+}
+
+TEST(SimPlant, JacobianMatchesFiniteDifferencesOfTheRhs) {
+  const Model model = sv2();
+  Plant plant(model);
+  Input u = Input::zero(4, model.nq);
+  u.tension << 1.0, 2.0, 0.5, 3.0;
+  plant.setInput(u);
+  State x = bentState(model);
+  for (int k = 0; k < model.nq; ++k) x[model.nq + k] = 0.1 * (k + 1);
+  MatrixX jac(plant.stateSize(), plant.stateSize());
+  plant.jacobian(x, jac);
+  const MatrixX fd = softshape::testing::finiteDifferenceJacobian(
+      [&](const Eigen::VectorXd& y) {
+        VectorX f(y.size());
+        plant.rhs(y, f);
+        return f;
+      },
+      x,
+      1e-6);
+  EXPECT_TRUE(
+      softshape::testing::compareMatrices(jac, fd, 1e-4 * (1.0 + fd.cwiseAbs().maxCoeff())));
+  EXPECT_EQ(jac.topLeftCorner(model.nq, model.nq).cwiseAbs().maxCoeff(), 0.0);
+}
+
+}  // namespace
+}  // namespace softshape::sim
