@@ -816,12 +816,11 @@ std::string mutate(std::string text, std::mt19937_64& rng) {
   }
 }
 
-TEST(RobotFileRobustness, RandomMutationsNeverCrashAndAreReportedOrValid) {
-  const std::string base(*builtinRobotYaml("sv2"));
-  std::mt19937_64 rng(20240611);
+void runMutations(const std::string& base, std::uint64_t seed, int iterations) {
+  std::mt19937_64 rng(seed);
   int accepted = 0;
   int rejected = 0;
-  for (int iteration = 0; iteration < 1500; ++iteration) {
+  for (int iteration = 0; iteration < iterations; ++iteration) {
     std::string text = base;
     const int rounds = 1 + static_cast<int>(rng() % 3);
     for (int k = 0; k < rounds; ++k) text = mutate(text, rng);
@@ -839,12 +838,20 @@ TEST(RobotFileRobustness, RandomMutationsNeverCrashAndAreReportedOrValid) {
     }
     if (::testing::Test::HasFailure()) {
       ADD_FAILURE() << "mutated input:\n" << text;
-      break;
+      return;
     }
   }
   // Both paths must have been exercised (comment and whitespace edits keep files valid).
-  EXPECT_GT(accepted, 50);
-  EXPECT_GT(rejected, 300);
+  EXPECT_GT(accepted, iterations / 30);
+  EXPECT_GT(rejected, iterations / 5);
+}
+
+TEST(RobotFileRobustness, RandomMutationsOfSv2NeverCrashAndAreReportedOrValid) {
+  runMutations(std::string(*builtinRobotYaml("sv2")), 20240611, 1200);
+}
+
+TEST(RobotFileRobustness, RandomMutationsOfTheTestRobotNeverCrashAndAreReportedOrValid) {
+  runMutations(kValid, 77, 1200);
 }
 
 }  // namespace
