@@ -1,0 +1,82 @@
+// Forward kinematics, dynamics terms (M, C, G, K, D) and forward dynamics for SV1, SV2 and
+// N-segment chains. Run: build/release/benchmarks/dynamics/dynamics_benchmark
+#include <benchmark/benchmark.h>
+
+#include "sample_robots.hpp"
+#include "softshape/dynamics/dynamics.hpp"
+#include "softshape/kinematics/kinematics.hpp"
+
+namespace softshape {
+namespace {
+
+RobotDescription robotFor(int64_t id) {
+  if (id == -1) return testing::sampleSv1();
+  if (id == -2) return testing::sampleSv2();
+  return testing::sampleChain(static_cast<int>(id));
+}
+
+struct Setup {
+  Model model;
+  Data data;
+  VectorX q, v, tau;
+  explicit Setup(int64_t id)
+      : model(buildModel(robotFor(id)).value()),
+        data(model),
+        q(VectorX::LinSpaced(model.nq, 0.3, -0.2)),
+        v(VectorX::LinSpaced(model.nq, -0.5, 0.4)),
+        tau(VectorX::Constant(model.nq, 0.1)) {
+    for (int k = 0; k < model.nq; ++k) {
+      if (model.coordinate_kind[static_cast<std::size_t>(k)] == 2) q[k] *= 0.01;
+    }
+  }
+};
+
+void label(benchmark::State& state) {
+  const auto id = state.range(0);
+  state.SetLabel(id == -1 ? "SV1" : id == -2 ? "SV2" : std::to_string(id) + " segments");
+}
+
+void BM_ForwardKinematics(benchmark::State& state) {
+  Setup s(state.range(0));
+  for (auto _ : state) {
+    forwardKinematics(s.model, s.data, s.q, s.v);
+    benchmark::DoNotOptimize(s.data.segment_tip.back());
+  }
+  label(state);
+}
+
+void BM_DynamicsTerms(benchmark::State& state) {
+  Setup s(state.range(0));
+  for (auto _ : state) {
+    computeDynamicsTerms(s.model, s.data, s.q, s.v);
+    benchmark::DoNotOptimize(s.data.C.data());
+  }
+  label(state);
+}
+
+void BM_ForwardDynamics(benchmark::State& state) {
+  Setup s(state.range(0));
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(forwardDynamics(s.model, s.data, s.q, s.v, s.tau).data());
+  }
+  label(state);
+}
+
+void BM_Gravity(benchmark::State& state) {
+  Setup s(state.range(0));
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(computeGravity(s.model, s.data, s.q).data());
+  }
+  label(state);
+}
+
+#define SOFTSHAPE_ROBOTS Arg(-1)->Arg(-2)->Arg(1)->Arg(2)->Arg(5)->Arg(10)->Arg(20)
+BENCHMARK(BM_ForwardKinematics)->SOFTSHAPE_ROBOTS;
+BENCHMARK(BM_DynamicsTerms)->SOFTSHAPE_ROBOTS;
+BENCHMARK(BM_ForwardDynamics)->SOFTSHAPE_ROBOTS;
+BENCHMARK(BM_Gravity)->SOFTSHAPE_ROBOTS;
+
+}  // namespace
+}  // namespace softshape
+
+BENCHMARK_MAIN();
