@@ -109,8 +109,10 @@ class Reader {
             std::string_view expectation) {
     ++count_;
     if (errors_.size() >= kMaxReportedErrors) return;
-    std::string where =
-        mark.line >= 0 ? fmt::format("{}:{}:{}", source_, mark.line + 1, mark.column + 1) : source_;
+    // A node without a position (an empty document) is reported at 1:1.
+    const int line = mark.line >= 0 ? mark.line + 1 : 1;
+    const int column = mark.line >= 0 ? mark.column + 1 : 1;
+    const std::string where = fmt::format("{}:{}:{}", source_, line, column);
     errors_.push_back(fmt::format("{}: field '{}': {}: expected {}",
                                   where,
                                   path.empty() ? "(document)" : path,

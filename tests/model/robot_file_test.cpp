@@ -691,6 +691,7 @@ TEST(RobotFileParse, NotAMapAtTheTop) {
     const auto r = parseRobotYaml(text, kSource);
     ASSERT_FALSE(r.hasValue()) << text;
     EXPECT_THAT(r.error().message, HasSubstr("field '(document)': value "));
+    EXPECT_THAT(r.error().message, StartsWith("test.yaml:1:1: "));
     EXPECT_THAT(r.error().message,
                 HasSubstr("expected a map with keys name, description, gravity"));
   }
