@@ -412,18 +412,16 @@ void DynamixelBus::fetchHardwareErrors() noexcept {
     }
     std::array<std::uint8_t, 1> v{};
     const std::uint8_t keep = s.error_byte;
-    if (read(options_.ids[k], xh430::kAddrHardwareErrorStatus, v) == IoStatus::kOk ||
-        dxl::decodeErrorByte(last_error_byte_).error == dxl::DeviceError::kNone) {
+    // A reply with only the Alert bit is kOk: its data is valid.
+    if (read(options_.ids[k], xh430::kAddrHardwareErrorStatus, v) == IoStatus::kOk)
       s.hardware_error = v[0];
-    }
     s.error_byte = keep;
   }
 }
 
 IoStatus DynamixelBus::syncReadState() noexcept {
   const IoStatus st = options_.use_fast_sync_read ? syncReadFast() : syncReadStandard();
-  if (st == IoStatus::kDeviceError || severity(st) > severity(IoStatus::kDeviceError))
-    fetchHardwareErrors();
+  if (severity(st) >= severity(IoStatus::kDeviceError)) fetchHardwareErrors();  // only on alerts
   return st;
 }
 
@@ -439,11 +437,7 @@ IoStatus DynamixelBus::torqueOff() noexcept {
   if (result != IoStatus::kOk) return result;
   for (const std::uint8_t id : options_.ids) {
     std::array<std::uint8_t, 1> v{1};
-    IoStatus st = read(id, xh430::kAddrTorqueEnable, v);
-    if (st == IoStatus::kDeviceError &&
-        dxl::decodeErrorByte(last_error_byte_).error == dxl::DeviceError::kNone) {
-      st = IoStatus::kOk;  // only the alert bit: the data is valid
-    }
+    IoStatus st = read(id, xh430::kAddrTorqueEnable, v);  // kOk also with only the Alert bit
     if (st == IoStatus::kOk && v[0] != 0) st = IoStatus::kDeviceError;
     result = worse(result, st);
   }
