@@ -1,0 +1,8 @@
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+file(GLOB app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(softshape ${app_sources})
+target_link_libraries(softshape PRIVATE softshape::dynamics softshape::model CLI11::CLI11
+                      nlohmann_json::nlohmann_json fmt::fmt)
+softshape_target_warnings(softshape)
+install(TARGETS softshape RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
