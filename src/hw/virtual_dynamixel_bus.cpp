@@ -434,11 +434,22 @@ void VirtualDynamixelBus::queueStatus(Motor& m,
 }
 
 void VirtualDynamixelBus::flushOutgoing() noexcept {
-  for (std::size_t i = 0; i < outgoing_count_; ++i) {
-    const Outgoing& o = outgoing_[i];
-    if (o.at != SteadyTime{}) sleepUntil(o.at);
+  // Replies that follow each other within kCoalesce go out in one write at the time of the last
+  // one: the client sees the burst complete at the same moment, with one wake-up instead of many.
+  constexpr auto kCoalesce = std::chrono::microseconds(200);
+  for (std::size_t i = 0; i < outgoing_count_;) {
+    std::size_t j = i;
+    while (j + 1 < outgoing_count_ && outgoing_[j + 1].at - outgoing_[j].at < kCoalesce &&
+           outgoing_[j + 1].offset == outgoing_[j].offset + outgoing_[j].size) {
+      ++j;
+    }
+    const Outgoing& last = outgoing_[j];
+    if (last.at != SteadyTime{}) sleepUntil(last.at);
     if (stop_.load()) break;
-    (void)pty_->write(std::span<const std::uint8_t>(out_bytes_).subspan(o.offset, o.size));
+    const std::size_t begin = outgoing_[i].offset;
+    (void)pty_->write(
+        std::span<const std::uint8_t>(out_bytes_).subspan(begin, last.offset + last.size - begin));
+    i = j + 1;
   }
   outgoing_count_ = 0;
   out_used_ = 0;
