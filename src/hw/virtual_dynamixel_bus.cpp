@@ -178,13 +178,27 @@ void VirtualDynamixelBus::setSilent(std::uint8_t id, bool silent) {
 
 void VirtualDynamixelBus::injectHardwareError(std::uint8_t id, xh430::HardwareErrorBit bit) {
   std::lock_guard lock(mutex_);
-  Motor* m = motorById(id);
-  if (m == nullptr) return;
-  const std::uint8_t mask = xh430::bitMask(bit);
-  m->table[xh430::kAddrHardwareErrorStatus] |= mask;
-  if ((m->table[xh430::kAddrShutdown] & mask) != 0) {
-    m->table[xh430::kAddrTorqueEnable] = 0;
-    updateCommand(*m);
+  if (Motor* m = motorById(id)) setHardwareError(*m, xh430::bitMask(bit));
+}
+
+void VirtualDynamixelBus::setHardwareError(Motor& m, std::uint8_t mask) noexcept {
+  m.table[xh430::kAddrHardwareErrorStatus] |= mask;
+  if ((m.table[xh430::kAddrShutdown] & mask) != 0) {
+    m.table[xh430::kAddrTorqueEnable] = 0;
+    updateCommand(m);
+  }
+}
+
+void VirtualDynamixelBus::applyTimedFaults(double t_s) noexcept {
+  const auto& f = options_.faults;
+  if (f.silent_motor_id && !silent_fault_done_ && t_s >= f.silent_after_s) {
+    silent_fault_done_ = true;
+    if (Motor* m = motorById(*f.silent_motor_id)) m->silent = true;
+  }
+  if (f.overload_motor_id && !overload_fault_done_ && t_s >= f.overload_after_s) {
+    overload_fault_done_ = true;
+    if (Motor* m = motorById(*f.overload_motor_id))
+      setHardwareError(*m, xh430::bitMask(xh430::HardwareErrorBit::kOverload));
   }
 }
 
@@ -520,6 +534,7 @@ void VirtualDynamixelBus::handlePacket(const dxl::DecodedPacket& d,
   std::lock_guard lock(mutex_);
   ++stats_.requests;
   plant_.advanceTo(plantTime(t_rx));
+  applyTimedFaults(plantTime(t_rx));
   startRequest(d.wire_size, t_rx);
   const bool broadcast = d.id == dxl::kBroadcastId;
   const auto inst = static_cast<Instruction>(d.instruction);

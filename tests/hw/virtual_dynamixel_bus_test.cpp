@@ -386,6 +386,22 @@ TEST_F(VirtualBusTest, OverloadCutsTorqueSetsAlertUntilReboot) {
   EXPECT_LT(bus_->states()[1].position_pulses, 4096 + 64);
 }
 
+TEST_F(VirtualBusTest, TimedFaultOptionsTakeEffect) {
+  auto o = fourMotors();
+  o.faults.overload_motor_id = 3;
+  o.faults.overload_after_s = 0.0;  // from the first request on
+  o.faults.silent_motor_id = 4;
+  o.faults.silent_after_s = 1e6;  // never within this test
+  start(o);
+  const Status s = bus_->checkAndConfigure(DynamixelMotorConfig{});
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.message().find("motor ID 3: Hardware Error Status(70) = 32 (Overload Error)"),
+            std::string::npos)
+      << s.message();
+  EXPECT_EQ(bus_->reboot(3), IoStatus::kOk);  // the fault fires once; a reboot clears it
+  EXPECT_TRUE(bus_->checkAndConfigure(DynamixelMotorConfig{}));
+}
+
 TEST_F(VirtualBusTest, TorqueOffReachesEveryMotorAndIsConfirmed) {
   start();
   configure();
@@ -441,6 +457,7 @@ class RawClient {
       buf_.erase(buf_.begin(), buf_.begin() + static_cast<long>(skip));
       const auto d = dxl::decodeStatus(buf_, params);
       if (d.ok()) {
+        last_error_ = d.error_byte;
         buf_.erase(buf_.begin(), buf_.begin() + static_cast<long>(d.wire_size));
         params.resize(d.param_count);
         return {d.id, params};
@@ -458,9 +475,12 @@ class RawClient {
     }
   }
 
+  std::uint8_t lastError() const { return last_error_; }
+
  private:
   SerialPort& port_;
   std::vector<std::uint8_t> buf_;
+  std::uint8_t last_error_{0};
 };
 
 TEST_F(VirtualBusTest, BulkReadAndBroadcastPingAnswerInOrder) {
@@ -500,9 +520,40 @@ TEST_F(VirtualBusTest, RegWriteTakesEffectOnAction) {
   EXPECT_EQ(emu_->readItem(2, xh430::kAddrRegisteredInstruction, 1), 0);
   // Action without a registered write: Instruction Error.
   client.send(std::span(tx).first(dxl::encodeAction(2, tx)));
-  const auto [id, params] = client.next();
+  EXPECT_EQ(client.next().first, 2);
+  EXPECT_EQ(client.lastError(), static_cast<std::uint8_t>(dxl::DeviceError::kInstructionError));
+}
+
+TEST_F(VirtualBusTest, CorruptRequestGetsCrcErrorStatus) {
+  start();
+  RawClient client(*port_);
+  std::array<std::uint8_t, 16> tx{};
+  const std::size_t n = dxl::encodePing(2, tx);
+  tx[n - 1] ^= 0x01;
+  client.send(std::span(tx).first(n));
+  auto [id, p] = client.next();
   EXPECT_EQ(id, 2);
-  (void)params;
+  EXPECT_EQ(client.lastError(), static_cast<std::uint8_t>(dxl::DeviceError::kCrcError));
+  EXPECT_EQ(emu_->stats().bad_requests, 1u);
+}
+
+TEST_F(VirtualBusTest, ClearResetsMultiTurnPositionOfAStillMotor) {
+  start();
+  plant_.setAngle(0, 3.0 * 2.0 * 3.14159265358979323846 + 0.5);  // three turns and a bit
+  RawClient client(*port_);
+  std::array<std::uint8_t, 32> tx{};
+  client.send(std::span(tx).first(dxl::encodeRead(1, xh430::kAddrPresentPosition, 4, tx)));
+  auto before = client.next();
+  ASSERT_EQ(before.first, 1);
+  EXPECT_GT(static_cast<std::int32_t>(dxl::getU32(before.second, 0)), 3 * 4096);
+  client.send(std::span(tx).first(dxl::encodeClear(1, tx)));
+  EXPECT_EQ(client.next().first, 1);
+  EXPECT_EQ(client.lastError(), 0);
+  client.send(std::span(tx).first(dxl::encodeRead(1, xh430::kAddrPresentPosition, 4, tx)));
+  auto after = client.next();
+  ASSERT_EQ(after.first, 1);
+  EXPECT_EQ(static_cast<std::int32_t>(dxl::getU32(after.second, 0)),
+            static_cast<std::int32_t>(dxl::getU32(before.second, 0)) % 4096);
 }
 
 TEST(VirtualBusSetupTest, RejectsInconsistentOptions) {

@@ -40,6 +40,13 @@ struct VirtualBusFaultOptions {
   double drop_reply_probability{0.0};   ///< reply not sent
   double late_reply_probability{0.0};   ///< reply sent `late_reply_delay` late
   std::chrono::nanoseconds late_reply_delay{std::chrono::milliseconds(20)};
+  /// The motor with this ID stops answering once the emulator time reaches `silent_after_s` [s].
+  std::optional<std::uint8_t> silent_motor_id;
+  double silent_after_s{0.0};
+  /// The motor with this ID gets an Overload Error (Hardware Error Status bit 5) at
+  /// `overload_after_s` [s].
+  std::optional<std::uint8_t> overload_motor_id;
+  double overload_after_s{0.0};
 };
 
 struct VirtualDynamixelBusOptions {
@@ -143,6 +150,8 @@ class VirtualDynamixelBus {
   void refreshPresent(Motor& m) noexcept;
   void updateCommand(Motor& m) noexcept;
   void resetMotor(Motor& m, bool keep_id, bool keep_baud, bool ram_only) noexcept;
+  void applyTimedFaults(double t_s) noexcept;
+  void setHardwareError(Motor& m, std::uint8_t mask) noexcept;
   std::uint8_t errorByte(const Motor& m, std::uint8_t error_number) const noexcept;
   /// Queues a status packet from `m`; applies faults; advances the bus cursor.
   void queueStatus(Motor& m,
@@ -176,6 +185,8 @@ class VirtualDynamixelBus {
   std::vector<Outgoing> outgoing_;
   std::size_t outgoing_count_{0};
   int wake_fd_{-1};
+  bool silent_fault_done_{false};
+  bool overload_fault_done_{false};
   std::atomic<bool> stop_{false};
   std::thread thread_;
 };
