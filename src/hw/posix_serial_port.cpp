@@ -4,7 +4,9 @@
 #include <cstring>
 #include <fcntl.h>
 #include <fstream>
+#include <linux/serial.h>
 #include <poll.h>
+#include <sys/ioctl.h>
 #include <termios.h>
 #include <unistd.h>
 #include <utility>
@@ -191,6 +193,9 @@ Expected<std::unique_ptr<PosixSerialPort>> PosixSerialPort::open(const std::stri
   auto port = std::unique_ptr<PosixSerialPort>(new PosixSerialPort(fd, path, baud));
   port->custom_baud_ = custom;
   port->latency_timer_ms_ = readFtdiLatencyTimerMs(path);
+  serial_struct ss{};
+  if (::ioctl(fd, TIOCGSERIAL, &ss) == 0)
+    port->low_latency_ = (static_cast<unsigned>(ss.flags) & ASYNC_LOW_LATENCY) != 0;
   return port;
 }
 

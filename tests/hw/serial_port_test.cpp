@@ -70,7 +70,8 @@ class PtyTest : public ::testing::Test {
 TEST_F(PtyTest, BytesFlowBothWaysUnmodified) {
   auto client = PosixSerialPort::open(pty_->slavePath(), 4'000'000);
   ASSERT_TRUE(client) << client.error().message;
-  EXPECT_FALSE(client.value()->latencyTimerMs().has_value());
+  EXPECT_FALSE(client.value()->latencyTimerMs().has_value());  // no sysfs file for a pty
+  EXPECT_FALSE(client.value()->lowLatencyFlag().has_value());  // TIOCGSERIAL: ENOTTY on a pty
   EXPECT_FALSE(client.value()->usesCustomBaud());
   // Bytes a cooked tty would alter: CR, LF, ^C, ^D, XON/XOFF, 0xFF.
   const std::array<std::uint8_t, 8> out{0x0D, 0x0A, 0x03, 0x04, 0x11, 0x13, 0xFF, 0x00};

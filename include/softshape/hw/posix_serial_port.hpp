@@ -40,6 +40,9 @@ class PosixSerialPort final : public SerialPort {
   /// FTDI latency timer [ms] read from /sys/bus/usb-serial/devices/ttyUSBn/latency_timer at open;
   /// empty for devices without one (pseudo-terminals, non-FTDI adapters).
   [[nodiscard]] std::optional<int> latencyTimerMs() const noexcept { return latency_timer_ms_; }
+  /// ASYNC_LOW_LATENCY flag from TIOCGSERIAL at open; empty where the ioctl is not supported
+  /// (ENOTTY on a pseudo-terminal).
+  [[nodiscard]] std::optional<bool> lowLatencyFlag() const noexcept { return low_latency_; }
   /// True when the rate was set through termios2/BOTHER rather than a Bxxx constant.
   [[nodiscard]] bool usesCustomBaud() const noexcept { return custom_baud_; }
 
@@ -50,6 +53,7 @@ class PosixSerialPort final : public SerialPort {
   std::string path_;
   std::uint32_t baud_{0};
   std::optional<int> latency_timer_ms_;
+  std::optional<bool> low_latency_;
   bool custom_baud_{false};
 };
 
