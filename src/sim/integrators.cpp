@@ -170,8 +170,11 @@ class SdirkIntegrator final : public Integrator {
   AdvanceStatus advance(
       Plant& plant, VectorRef x, double t0, double t1, const Input& input) override {
     plant.setInput(input);
-    plant.rhs(x, k0_);  // f at the start of the hold (the input changed): Newton's first guess
-    ++stats_.rhs_evals;
+    if (!k0_valid_) {  // f at the current state: the first stage's predictor
+      plant.rhs(x, k0_);
+      ++stats_.rhs_evals;
+      k0_valid_ = true;
+    }  // else: f at the end of the last step (old input), good enough as a predictor
     double t = t0;
     double h = h_ > 0.0 ? h_ : options_.initial_step;
     if (options_.max_step > 0.0) h = std::min(h, options_.max_step);
@@ -264,6 +267,8 @@ class SdirkIntegrator final : public Integrator {
     jac_valid_ = false;
     h_lu_ = -1.0;
     h_ = 0.0;
+    eta_ = 1.0;
+    k0_valid_ = false;
   }
   [[nodiscard]] IntegratorKind kind() const noexcept override { return IntegratorKind::kSdirk; }
 
@@ -278,7 +283,10 @@ class SdirkIntegrator final : public Integrator {
     (void)x;
     z_ = base + hg * guess;
     double prev = 0.0;
-    constexpr double kKappa = 0.01;
+    // Stop when the estimated remaining error η·‖Δ‖ (weighted norm, 1 = tolerance) is below κ;
+    // on the first iteration η is carried from the previous stage (Hairer & Wanner, SDIRK4).
+    constexpr double kKappa = 0.05;
+    eta_ = std::pow(std::max(eta_, 1e-16), 0.8);
     for (int it = 0; it < options_.max_newton_iterations; ++it) {
       plant.rhs(z_, fz_);
       ++stats_.rhs_evals;
@@ -289,14 +297,20 @@ class SdirkIntegrator final : public Integrator {
       const double dn =
           std::sqrt(dz_.cwiseProduct(w_).squaredNorm() / static_cast<double>(dz_.size()));
       if (!std::isfinite(dn)) return false;
-      if (dn <= kKappa) break;
       if (it > 0) {
         const double theta = dn / prev;
-        if (theta >= 0.9) return false;
-        if (theta / (1.0 - theta) * dn <= kKappa) break;
+        if (theta >= 0.9) {
+          eta_ = 1.0;
+          return false;
+        }
+        eta_ = theta / (1.0 - theta);
       }
+      if (eta_ * dn <= kKappa || dn <= 1e-3 * kKappa) break;
       prev = dn;
-      if (it + 1 == options_.max_newton_iterations) return false;
+      if (it + 1 == options_.max_newton_iterations) {
+        eta_ = 1.0;
+        return false;
+      }
     }
     k = (z_ - base) / hg;
     return true;
@@ -306,8 +320,10 @@ class SdirkIntegrator final : public Integrator {
   Eigen::PartialPivLU<MatrixX> lu_;
   VectorX k0_, k1_, k2_, k3_, base_, z_, fz_, r_, dz_, err_, w_;
   bool jac_valid_{false};
+  bool k0_valid_{false};
   double h_lu_{-1.0};
   double h_{0.0};
+  double eta_{1.0};
 };
 
 }  // namespace
