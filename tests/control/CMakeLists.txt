@@ -1,0 +1,6 @@
+softshape_add_test(control_test SOURCES saturation_test.cpp controller_test.cpp
+  LIBS softshape::control LABELS unit)
+softshape_add_test(control_reference_test SOURCES reference_test.cpp
+  LIBS softshape::control LABELS unit)
+softshape_add_test(control_closed_loop_test SOURCES closed_loop_test.cpp
+  LIBS softshape::control LABELS unit)
