@@ -229,10 +229,15 @@ class SdirkIntegrator final : public Integrator {
       err_ = (h_try * kE1) * k1_ + (h_try * kE2) * k2_ + (h_try * kE3) * k3_;
       err_ = lu_.solve(err_).eval();
       double sum = 0.0;
+      const Index nq = x.size() / 2;
       for (Index i = 0; i < x.size(); ++i) {
+        // q̇'s error counts as the q error it causes over one step (h·e_q̇) when
+        // position_error_only; otherwise with its own weight.
+        const Index iw = (options_.position_error_only && i >= nq) ? i - nq : i;
+        const double scale = (options_.position_error_only && i >= nq) ? h_try : 1.0;
         const double wi =
-            1.0 / (options_.atol + options_.rtol * std::max(std::abs(x[i]), std::abs(z_[i])));
-        sum += (err_[i] * wi) * (err_[i] * wi);
+            1.0 / (options_.atol + options_.rtol * std::max(std::abs(x[iw]), std::abs(z_[iw])));
+        sum += (scale * err_[i] * wi) * (scale * err_[i] * wi);
       }
       const double err = std::sqrt(sum / static_cast<double>(x.size()));
       if (!std::isfinite(err)) {

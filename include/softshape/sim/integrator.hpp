@@ -26,13 +26,16 @@ enum class IntegratorKind { kCvode, kSdirk, kRk4, kImplicitEuler };
 
 /// Integrator settings; each integrator reads the fields that apply to it.
 struct IntegratorOptions {
-  double rtol{1e-6};  ///< relative tolerance (cvode, sdirk) [-]
-  double atol{1e-9};  ///< absolute tolerance on every state component (cvode, sdirk)
+  double rtol{1e-5};  ///< relative tolerance (cvode, sdirk) [-]
+  double atol{1e-8};  ///< absolute tolerance on every state component (cvode, sdirk)
   double fixed_step{
       1e-4};  ///< largest step of the fixed-step methods [s]; the hold is split evenly
   double initial_step{1e-4};  ///< first step of sdirk [s]
   double max_step{0.0};       ///< upper bound on the step (sdirk, cvode); 0 = none [s]
   double newton_tolerance{1e-10};  ///< implicit Euler: Newton stop on ‖Δx‖_∞ relative to 1 + ‖x‖_∞
+  /// sdirk: error test on q only (the first half of x); q̇'s local error inside a fast, strongly
+  /// damped transient (a hold's input jump on δL) is not tested, q's is.
+  bool position_error_only{true};
   int max_steps{500000};         ///< per advance() call
   int max_newton_iterations{7};  ///< per stage / step (sdirk, implicit Euler)
 };
