@@ -23,8 +23,8 @@ Data::Data(const Model& model)
       qdd(VectorX::Zero(model.nq)),
       tau(VectorX::Zero(model.nq)),
       M_llt(model.nq),
-      J(Eigen::Matrix<double, 9, Eigen::Dynamic>::Zero(9, model.nq)),
-      J_rate(Eigen::Matrix<double, 9, Eigen::Dynamic>::Zero(9, model.nq)),
+      segment_inertia(Eigen::Matrix<double, 50, Eigen::Dynamic>::Zero(50, model.num_segments)),
+      coordinate_terms(Eigen::Matrix<double, 15, Eigen::Dynamic>::Zero(15, model.nq)),
       rhs(VectorX::Zero(model.nq)),
       v_scratch(VectorX::Zero(model.nq)) {}
 

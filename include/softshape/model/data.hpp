@@ -45,8 +45,10 @@ struct Data {
   Eigen::LLT<MatrixX> M_llt;  ///< factorisation of M (forwardDynamics)
 
   // --- scratch, private to the algorithms ---
-  Eigen::Matrix<double, 9, Eigen::Dynamic> J;       ///< stacked weighted Jacobians of one element
-  Eigen::Matrix<double, 9, Eigen::Dynamic> J_rate;  ///< and their rates
+  /// Per-segment inertia sums (Gauss-point mass, then rigid bodies at its tip), world frame.
+  Eigen::Matrix<double, 50, Eigen::Dynamic> segment_inertia;
+  /// Per-coordinate projections of a segment's own mass onto its Jacobian columns and rates.
+  Eigen::Matrix<double, 15, Eigen::Dynamic> coordinate_terms;
   VectorX rhs;
   VectorX v_scratch;
 };
