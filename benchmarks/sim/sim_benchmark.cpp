@@ -1,0 +1,126 @@
+// Simulation speed (simulated time / wall time) of a 10 s closed-loop SV2 run with a 100 Hz hold
+// and a PD on the actuated coordinates (τ = Kp(q̄ − q) − Kd q̇ as generalised force), per integrator,
+// with the largest deviation of q from a CVODE rtol 1e-10 run as a counter.
+#include <array>
+#include <benchmark/benchmark.h>
+
+#include "softshape/sim/integrator.hpp"
+#include "softshape/sim/plant.hpp"
+#include "softshape/sim/zoh_loop.hpp"
+
+#include "sample_robots.hpp"
+
+namespace {
+
+using namespace softshape;
+using namespace softshape::sim;
+
+constexpr double kDuration = 10.0;
+
+const Model& sv2() {
+  static const Model m = buildModel(softshape::testing::sampleSv2()).value();
+  return m;
+}
+
+struct RunResult {
+  MatrixX q;
+  IntegratorStats stats;
+};
+
+RunResult runPd(IntegratorKind kind, const IntegratorOptions& options) {
+  const Model& m = sv2();
+  Plant plant(m);
+  auto integ = makeIntegrator(kind, plant.stateSize(), options);
+  ZeroOrderHoldLoop loop(plant, *integ, LoopOptions{kDuration, 0.01});
+  // Target for S1 (Δx, Δy, δL) = q indices 0, 1, 2 of SV2.
+  const std::array<double, 3> q_bar{0.4, -0.3, 0.003};
+  const auto res = loop.run(State::Zero(2 * m.nq), [&](double, const State& x, Input& u) {
+    for (const int i : m.actuated_indices) {
+      const auto k = static_cast<Index>(i);
+      u.tau[k] = 2.0 * m.stiffness[k] * (q_bar[static_cast<std::size_t>(i)] - x[k]) -
+                 0.05 * m.stiffness[k] * x[m.nq + k];
+    }
+    return true;
+  });
+  RunResult r;
+  if (res.status != LoopStatus::kCompleted) return r;
+  const TickLog& log = loop.log();
+  r.q.resize(log.rows, m.nq);
+  for (int row = 0; row < log.rows; ++row) {
+    for (int k = 0; k < m.nq; ++k) r.q(row, k) = log.at(row, 1 + k);
+  }
+  r.stats = integ->stats();
+  return r;
+}
+
+const MatrixX& reference() {
+  static const MatrixX ref = [] {
+    IntegratorOptions o;
+    o.rtol = 1e-10;
+    o.atol = 1e-12;
+    return runPd(IntegratorKind::kCvode, o).q;
+  }();
+  return ref;
+}
+
+void runBenchmark(benchmark::State& state, IntegratorKind kind, IntegratorOptions options) {
+  const MatrixX& ref = reference();
+  RunResult r;
+  for (auto _ : state) {
+    r = runPd(kind, options);
+    benchmark::DoNotOptimize(r.q.data());
+  }
+  if (r.q.rows() != ref.rows()) {
+    state.SkipWithError("integration failed");
+    return;
+  }
+  state.counters["realtime_factor"] =
+      benchmark::Counter(kDuration, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["max_dev"] = (r.q - ref).cwiseAbs().maxCoeff();
+  state.counters["steps"] = static_cast<double>(r.stats.steps);
+  state.counters["rejected"] = static_cast<double>(r.stats.rejected_steps);
+  state.counters["rhs_per_hold"] = static_cast<double>(r.stats.rhs_evals) / (kDuration / 0.01);
+  state.counters["jac_evals"] = static_cast<double>(r.stats.jacobian_evals);
+}
+
+IntegratorOptions tol(double rtol, double atol) {
+  IntegratorOptions o;
+  o.rtol = rtol;
+  o.atol = atol;
+  return o;
+}
+IntegratorOptions step(double dt) {
+  IntegratorOptions o;
+  o.fixed_step = dt;
+  return o;
+}
+
+void BM_SimSv2Pd_SdirkDefault(benchmark::State& s) {
+  runBenchmark(s, IntegratorKind::kSdirk, {});
+}
+void BM_SimSv2Pd_SdirkRtol1e4(benchmark::State& s) {
+  runBenchmark(s, IntegratorKind::kSdirk, tol(1e-4, 1e-7));
+}
+void BM_SimSv2Pd_CvodeRtol1e5(benchmark::State& s) {
+  runBenchmark(s, IntegratorKind::kCvode, {});
+}
+void BM_SimSv2Pd_CvodeRtol1e3(benchmark::State& s) {
+  runBenchmark(s, IntegratorKind::kCvode, tol(1e-3, 1e-6));
+}
+void BM_SimSv2Pd_Rk4Dt1e4(benchmark::State& s) {
+  runBenchmark(s, IntegratorKind::kRk4, step(1e-4));
+}
+void BM_SimSv2Pd_ImplicitEulerDt1e3(benchmark::State& s) {
+  runBenchmark(s, IntegratorKind::kImplicitEuler, step(1e-3));
+}
+
+BENCHMARK(BM_SimSv2Pd_SdirkDefault)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_SimSv2Pd_SdirkRtol1e4)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_SimSv2Pd_CvodeRtol1e5)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_SimSv2Pd_CvodeRtol1e3)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_SimSv2Pd_ImplicitEulerDt1e3)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_SimSv2Pd_Rk4Dt1e4)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+}  // namespace
+
+BENCHMARK_MAIN();
