@@ -33,7 +33,8 @@ Expected<ShapeEstimator> ShapeEstimator::build(const Model& model,
   if (!imu) return imu.error();
   auto enc = TendonEncoderMap::create(model);
   if (!enc) return enc.error();
-  auto vel = VelocityFilter::create(model.nq, options.velocity_cutoff_hz, options.sample_period);
+  auto vel = VelocityFilter::create(
+      model.nq, options.velocity_cutoff_hz, options.sample_period, options.velocity_filter);
   if (!vel) return vel.error();
   ShapeEstimator e;
   e.options_ = options;

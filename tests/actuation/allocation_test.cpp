@@ -293,6 +293,13 @@ TEST(TendonAllocator, GeneralThreeTendonsUniqueSolution) {
   sweepGeneral(segmentWithTendons(polygonOffsets(3, 0.02, 0.0), kFmin), 24, 3000);
 }
 
+TEST(TendonAllocator, GeneralDuplicateAndEightTendons) {
+  std::vector<Eigen::Vector2d> dup = quadrantOffsets(kD);
+  dup.push_back(dup[1]);  // two tendons in the same channel
+  sweepGeneral(segmentWithTendons(dup, kFmin), 25, 1500);
+  sweepGeneral(segmentWithTendons(polygonOffsets(8, 0.02, 0.1), kFmin), 26, 300);
+}
+
 TEST(TendonAllocator, InfeasibleFallbackKeepsBending) {
   TendonAllocator alloc(buildOrDie(segmentWithTendons(polygonOffsets(5, 0.02, 0.0), kFmin)));
   VectorX F(5);

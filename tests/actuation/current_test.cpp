@@ -22,6 +22,12 @@ TEST(MotorCurrent, GoldenValue) {
   EXPECT_DOUBLE_EQ(currentLsbToAmpere(xh430(), 14), 14 * 2.69e-3);
   EXPECT_DOUBLE_EQ(currentLsbToTension(xh430(), 14), 14 * 2.69e-3 * 2.6 / 0.01);
   EXPECT_DOUBLE_EQ(tensionToTorque(xh430(), 10.0), 0.1);
+  EXPECT_DOUBLE_EQ(currentLsbToTorque(xh430(), 14), 14 * 2.69e-3 * 2.6);
+  MotorConstants reversed = xh430();
+  reversed.direction = -1;
+  EXPECT_EQ(tensionToCurrentLsb(reversed, 10.0, lsb), CurrentStatus::kOk);
+  EXPECT_EQ(lsb, -14);
+  EXPECT_DOUBLE_EQ(currentLsbToTension(reversed, -14), currentLsbToTension(xh430(), 14));
 }
 
 TEST(MotorCurrent, RoundTripWithinHalfLsbInTorque) {

@@ -122,6 +122,51 @@ TEST(VelocityFilter, DelayOnAVelocityRampMatchesPrediction) {
   }
 }
 
+TEST(VelocityFilter, ButterworthDcGainAndRampDelay) {
+  for (double cutoff : {3.0, 15.0, 40.0}) {
+    auto filter = VelocityFilter::create(1, cutoff, 0.01, VelocityFilterKind::kButterworth2);
+    ASSERT_TRUE(filter.hasValue());
+    VectorX est(1), q(1);
+    // Constant velocity: unit DC gain.
+    for (int k = 0; k <= 1000; ++k) {
+      q[0] = 0.7 * 0.01 * k;
+      (void)filter->update(q, 0.01, est);
+    }
+    EXPECT_NEAR(est[0], 0.7, 1e-12) << cutoff;
+    filter->reset();
+    const double a = -0.9;
+    double t = 0.0;
+    for (int k = 0; k <= 1000; ++k) {
+      t = 0.01 * k;
+      q[0] = 0.5 * a * t * t;
+      (void)filter->update(q, 0.01, est);
+    }
+    EXPECT_NEAR(t - est[0] / a, filter->delay(), 1e-9) << cutoff;
+    // Continuous Butterworth: √2/ω_c at DC (plus half a sample), close for f_c ≪ 1/dt.
+    if (cutoff == 3.0) {
+      EXPECT_NEAR(filter->delay(), std::sqrt(2.0) / (2 * 3.14159265 * 3.0) + 0.005, 2e-3);
+    }
+  }
+  // Attenuation above the cutoff: sharper than the first-order filter at 4 f_c.
+  auto first = VelocityFilter::create(1, 5.0, 0.001);
+  auto second = VelocityFilter::create(1, 5.0, 0.001, VelocityFilterKind::kButterworth2);
+  double peak1 = 0.0, peak2 = 0.0;
+  VectorX e1(1), e2(1), q(1);
+  for (int k = 0; k <= 4000; ++k) {
+    const double t = 0.001 * k;
+    q[0] = std::sin(2 * 3.14159265358979 * 20.0 * t) / (2 * 3.14159265358979 * 20.0);
+    (void)first->update(q, 0.001, e1);
+    (void)second->update(q, 0.001, e2);
+    if (k > 2000) {
+      peak1 = std::max(peak1, std::abs(e1[0]));
+      peak2 = std::max(peak2, std::abs(e2[0]));
+    }
+  }
+  EXPECT_NEAR(peak1, 1.0 / std::sqrt(1.0 + 16.0), 0.02);   // |H(4 f_c)| first order
+  EXPECT_NEAR(peak2, 1.0 / std::sqrt(1.0 + 256.0), 0.01);  // |H(4 f_c)| Butterworth
+  EXPECT_FALSE(VelocityFilter::create(1, 60.0, 0.01, VelocityFilterKind::kButterworth2).hasValue());
+}
+
 TEST(VelocityFilter, InvalidSamplesKeepTheEstimate) {
   auto filter = VelocityFilter::create(1, 10.0, 0.01);
   VectorX est(1);

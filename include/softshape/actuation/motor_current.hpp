@@ -37,6 +37,10 @@ CurrentStatus tensionToCurrentLsb(const MotorConstants& motor,
 double currentLsbToTension(const MotorConstants& motor, std::int32_t current_lsb) noexcept;
 /// Current [LSB] → current [A] (direction applied: positive winds the tendon).
 double currentLsbToAmpere(const MotorConstants& motor, std::int32_t current_lsb) noexcept;
+/// Current [LSB] → spool torque [N·m] (direction applied: positive winds the tendon).
+inline double currentLsbToTorque(const MotorConstants& motor, std::int32_t current_lsb) noexcept {
+  return currentLsbToAmpere(motor, current_lsb) * motor.torque_constant;
+}
 /// Spool torque [N·m] for a tension [N].
 inline double tensionToTorque(const MotorConstants& motor, double tension) noexcept {
   return tension * motor.spool_radius;

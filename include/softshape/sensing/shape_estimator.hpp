@@ -26,7 +26,8 @@ struct SensorMeasurement {
 };
 
 struct EstimatorOptions {
-  double velocity_cutoff_hz{15.0};    ///< low-pass cutoff of the q̇ estimate [Hz]
+  double velocity_cutoff_hz{15.0};  ///< low-pass cutoff of the q̇ estimate [Hz]
+  VelocityFilterKind velocity_filter{VelocityFilterKind::kFirstOrder};  ///< q̇ filter type
   double sample_period{0.01};         ///< nominal tick period [s] (100 Hz)
   double max_imu_age{0.05};           ///< an IMU older than this at the tick is stale [s]
   double quaternion_tolerance{0.05};  ///< allowed | |q| − 1 | before flagging [-]
