@@ -140,3 +140,43 @@ TEST(SimIntegrators, ResetClearsStatistics) {
 
 }  // namespace
 }  // namespace softshape::sim
+
+namespace softshape::sim {
+namespace {
+
+using namespace testing_support;
+
+/// q at every tick of a 1 s SV2 run under a PD on the actuated coordinates (generalised force).
+MatrixX pdRun(IntegratorKind kind, IntegratorOptions o) {
+  const Model m = sv2();
+  Plant plant(m);
+  auto integ = makeIntegrator(kind, plant.stateSize(), o);
+  ZeroOrderHoldLoop loop(plant, *integ, LoopOptions{1.0, 0.01});
+  const double q_bar[3] = {0.4, -0.3, 0.003};
+  const auto res = loop.run(State::Zero(2 * m.nq), [&](double, const State& x, Input& u) {
+    for (int k = 0; k < 3; ++k) {
+      u.tau[k] = 2.0 * m.stiffness[k] * (q_bar[k] - x[k]) - 0.05 * m.stiffness[k] * x[m.nq + k];
+    }
+    return true;
+  });
+  EXPECT_EQ(res.status, LoopStatus::kCompleted);
+  MatrixX q(loop.log().rows, m.nq);
+  for (int r = 0; r < q.rows(); ++r)
+    for (int k = 0; k < m.nq; ++k) q(r, k) = loop.log().at(r, 1 + k);
+  return q;
+}
+
+TEST(SimIntegrators, ClosedLoopPdAgreesWithCvode) {
+  const MatrixX ref = pdRun(IntegratorKind::kCvode, cvodeReference());
+  EXPECT_GT(ref.row(ref.rows() - 1).head(2).cwiseAbs().minCoeff(), 0.1);  // it moved
+  EXPECT_LE((pdRun(IntegratorKind::kSdirk, {}) - ref).cwiseAbs().maxCoeff(), 1e-5);
+  IntegratorOptions rk4;
+  rk4.fixed_step = 1e-4;
+  EXPECT_LE((pdRun(IntegratorKind::kRk4, rk4) - ref).cwiseAbs().maxCoeff(), 1e-7);
+  IntegratorOptions ie;
+  ie.fixed_step = 1e-3;
+  EXPECT_LE((pdRun(IntegratorKind::kImplicitEuler, ie) - ref).cwiseAbs().maxCoeff(), 2e-3);
+}
+
+}  // namespace
+}  // namespace softshape::sim
