@@ -5,4 +5,6 @@ add_executable(softshape ${app_sources})
 target_link_libraries(softshape PRIVATE softshape::dynamics softshape::model CLI11::CLI11
                       nlohmann_json::nlohmann_json fmt::fmt)
 softshape_target_warnings(softshape)
+# CLI11 2.1 templates trip GCC 12 -Wnull-dereference false positives inside std::string.
+target_compile_options(softshape PRIVATE -Wno-null-dereference)
 install(TARGETS softshape RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
