@@ -25,12 +25,14 @@ constexpr auto kAlpha = seriesCoefficients(2);
 constexpr auto kBeta = seriesCoefficients(1);
 constexpr auto kGamma = seriesCoefficients(3);
 
-// Horner evaluation of f, f', f'' from the coefficients.
-PccFunction evalSeries(const std::array<double, kTerms>& c, double u) noexcept {
+// Horner evaluation of f, f', f'' from the first `terms` coefficients.
+PccFunction evalSeries(const std::array<double, kTerms>& c,
+                       double u,
+                       std::size_t terms = kTerms) noexcept {
   double f = 0.0;
   double d1 = 0.0;
   double d2 = 0.0;
-  for (std::size_t i = kTerms; i-- > 0;) {
+  for (std::size_t i = terms; i-- > 0;) {
     const double k = static_cast<double>(i);
     f = f * u + c[i];
     if (i >= 1) d1 = d1 * u + k * c[i];
@@ -96,10 +98,18 @@ PccFunction gammaClosedForm(double u) noexcept {
   return closedForms(u).g;
 }
 
+// Terms the hot path needs for u < kU2 (= 1): the first omitted term of f'' is below 5e-21
+// (11 terms), and below 1e-26 with 8 terms for u < 0.01; both far under rounding.
+constexpr std::size_t kTermsBelowOne = 11;
+constexpr std::size_t kTermsSmall = 8;
+constexpr double kUSmall = 0.01;
+static_assert(kU2 <= 1.0, "kTermsBelowOne assumes the series is used for u < 1 only");
+
 void alphaBeta(double u, PccFunction& a, PccFunction& b) noexcept {
   if (u < kU2) {
-    a = evalSeries(kAlpha, u);
-    b = evalSeries(kBeta, u);
+    const std::size_t terms = (u < kUSmall) ? kTermsSmall : kTermsBelowOne;
+    a = evalSeries(kAlpha, u, terms);
+    b = evalSeries(kBeta, u, terms);
     if (u < kU1) return;
   }
   const Closed closed = closedForms(u);
