@@ -2,9 +2,10 @@
 // N-segment chains. Run: build/release/benchmarks/dynamics/dynamics_benchmark
 #include <benchmark/benchmark.h>
 
-#include "sample_robots.hpp"
 #include "softshape/dynamics/dynamics.hpp"
 #include "softshape/kinematics/kinematics.hpp"
+
+#include "sample_robots.hpp"
 
 namespace softshape {
 namespace {
