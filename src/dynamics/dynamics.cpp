@@ -167,8 +167,9 @@ void chainPass(
         Vector3 ddr[3][2];
         for (int k = 0; k < 3; ++k) {
           dtr[k] = w.cross(dt[k]) + R * local.translationRateGradient(k);
-          const Matrix3 RdR = R * local.rotationGradient(k);
-          const Matrix3 RdR_rate = R * local.rotationRateGradient(k);
+          const Eigen::Matrix<double, 3, 2> RdR = R * local.rotationGradient(k).leftCols<2>();
+          const Eigen::Matrix<double, 3, 2> RdR_rate =
+              R * local.rotationRateGradient(k).leftCols<2>();
           Vector3 tau = dm * p.cross(dt[k]);
           Vector3 kappa = dm * pd.cross(dt[k]);
           Vector3 taur = dm * p.cross(dtr[k]);
