@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "softshape/kinematics/kinematics.hpp"
+#include "softshape/math/pcc_functions.hpp"
 #include "softshape/math/so3.hpp"
 
 namespace softshape {
@@ -84,6 +85,27 @@ constexpr int kKappa = 6;
 constexpr int kFr = 9;
 constexpr int kTaur = 12;
 
+// Local translation t(σ) of the PCC map and its gradient in (Δx, Δy, δL) (columns), without the
+// rotation and rate parts of evaluateSegmentLocal: enough for gravity.
+void localTranslation(
+    double rest_length, double sigma, const Vector3& c, Vector3& t, Matrix3& dT) noexcept {
+  const double x = c[0];
+  const double y = c[1];
+  const double len = rest_length + c[2];
+  const double s2 = sigma * sigma;
+  math::PccFunction fa;
+  math::PccFunction fb;
+  math::alphaBeta(s2 * (x * x + y * y), fa, fb);
+  const double A = s2 * fa.value;
+  const double Au2 = 2.0 * s2 * s2 * fa.d1;  // 2 ∂A/∂u
+  const double B = sigma * fb.value;
+  const double Bu2 = 2.0 * sigma * s2 * fb.d1;
+  t = Vector3(len * A * x, len * A * y, len * B);
+  dT.col(0) = Vector3(len * (A + x * x * Au2), len * x * y * Au2, len * x * Bu2);
+  dT.col(1) = Vector3(len * x * y * Au2, len * (A + y * y * Au2), len * y * Bu2);
+  dT.col(2) = Vector3(A * x, A * y, B);
+}
+
 struct Options {
   bool mass{true};  // M and C
   bool rate{true};  // C (needs velocities)
@@ -127,7 +149,20 @@ void chainPass(
     Matrix3 C_local = Matrix3::Zero();
     Vector3 G_local = Vector3::Zero();
 
-    if (seg.mass > 0.0) {
+    if (seg.mass > 0.0 && !opt.mass) {
+      const Vector3 gl = R.transpose() * g;
+      for (std::size_t gp = 0; gp < num_nodes; ++gp) {
+        Vector3 t;
+        Matrix3 dT;
+        localTranslation(seg.rest_length, model.quadrature_nodes[gp], c, t, dT);
+        const Vector3 p = o + R * t;
+        const double dm = model.quadrature_weights[gp] * seg.mass;
+        data.gravity_energy -= dm * g.dot(p);
+        own.m += dm;
+        own.h += dm * p;
+        G_local.noalias() -= dm * (dT.transpose() * gl);
+      }
+    } else if (seg.mass > 0.0) {
       for (std::size_t gp = 0; gp < num_nodes; ++gp) {
         const double weight = model.quadrature_weights[gp];
         kinematics::evaluateSegmentLocal(seg.rest_length, model.quadrature_nodes[gp], c, cd, local);
