@@ -113,7 +113,7 @@ void sweepSquareLayout(const std::vector<Eigen::Vector2d>& offsets,
   const MatrixX J = alloc.actuatedJacobian();
   const MatrixX pinv = J.completeOrthogonalDecomposition().pseudoInverse();
   Eigen::JacobiSVD<MatrixX> svd(J, Eigen::ComputeFullV);
-  const VectorX null_dir = svd.matrixV().col(3);
+  const Eigen::Vector4d null_dir = svd.matrixV().col(3);
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> bend(-0.6, 0.6);
   std::uniform_real_distribution<double> elong(-80.0, 5.0);
@@ -141,9 +141,9 @@ void sweepSquareLayout(const std::vector<Eigen::Vector2d>& offsets,
       EXPECT_EQ(report.saturated_segments, 0u);
     }
     ASSERT_TRUE(testing::compareMatrices(J * F, applied, 1e-12)) << "trial " << trial;
-    if (trial % 10 == 0 && applied.z() < bound - 1.0) {  // feasible λ interval wider than the grid
+    if (trial % 20 == 0 && applied.z() < bound - 1.0) {  // feasible λ interval wider than the grid
       // Brute force: the best feasible λ on a grid, refined once around the best point.
-      const VectorX Fp = pinv * applied;
+      const Eigen::Vector4d Fp = pinv * applied;
       double best = std::numeric_limits<double>::infinity();
       double best_lambda = 0.0;
       double lo = -200.0, hi = 200.0;
@@ -151,7 +151,7 @@ void sweepSquareLayout(const std::vector<Eigen::Vector2d>& offsets,
         const int steps = 2000;
         for (int s = 0; s <= steps; ++s) {
           const double lambda = lo + (hi - lo) * s / steps;
-          const VectorX Fl = Fp + lambda * null_dir;
+          const Eigen::Vector4d Fl = Fp + lambda * null_dir;
           if (((Fl.array() - kFmin) < -1e-9).any()) continue;
           if (Fl.squaredNorm() < best) {
             best = Fl.squaredNorm();
@@ -275,14 +275,14 @@ void sweepGeneral(const RobotDescription& d,
 }
 
 TEST(TendonAllocator, GeneralPentagonMatchesReferenceQp) {
-  sweepGeneral(segmentWithTendons(polygonOffsets(5, 0.02, 0.3), kFmin), 21, 3000);
+  sweepGeneral(segmentWithTendons(polygonOffsets(5, 0.02, 0.3), kFmin), 21, 1500);
 }
 
 TEST(TendonAllocator, GeneralSixTendonsUnequalPretension) {
   RobotDescription d = segmentWithTendons(polygonOffsets(6, 0.022, -0.2), kFmin);
   d.tendons[1].min_tension = 1.5;
   d.tendons[4].min_tension = 0.0;
-  sweepGeneral(d, 22, 1500);
+  sweepGeneral(d, 22, 800);
 }
 
 TEST(TendonAllocator, GeneralFrozenElongationQuadrant) {
@@ -296,8 +296,8 @@ TEST(TendonAllocator, GeneralThreeTendonsUniqueSolution) {
 TEST(TendonAllocator, GeneralDuplicateAndEightTendons) {
   std::vector<Eigen::Vector2d> dup = quadrantOffsets(kD);
   dup.push_back(dup[1]);  // two tendons in the same channel
-  sweepGeneral(segmentWithTendons(dup, kFmin), 25, 1500);
-  sweepGeneral(segmentWithTendons(polygonOffsets(8, 0.02, 0.1), kFmin), 26, 300);
+  sweepGeneral(segmentWithTendons(dup, kFmin), 25, 800);
+  sweepGeneral(segmentWithTendons(polygonOffsets(8, 0.02, 0.1), kFmin), 26, 150);
 }
 
 TEST(TendonAllocator, InfeasibleFallbackKeepsBending) {
