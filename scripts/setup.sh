@@ -5,7 +5,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build ccache pkg-config git
-  libeigen3-dev libsundials-dev libyaml-cpp-dev libcli11-dev libfmt-dev libspdlog-dev
+  libeigen3-dev libsundials-dev libyaml-cpp-dev libcli11-dev libfmt-dev libspdlog-dev libnlopt-cxx-dev
   nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev libceres-dev
   python3 python3-numpy python3-matplotlib
 )

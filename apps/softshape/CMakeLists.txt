@@ -2,8 +2,15 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 file(GLOB app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(softshape ${app_sources})
-target_link_libraries(softshape PRIVATE softshape::dynamics softshape::model softshape::control softshape::sim
-                      softshape::experiment CLI11::CLI11
+# Every module library the subcommands use; a module that is skipped or absent is left out.
+set(app_libs softshape::dynamics softshape::model softshape::control softshape::sim softshape::experiment)
+foreach(extra actuation sensing hw rt twin rig ident vision)
+  if(TARGET softshape_${extra})
+    list(APPEND app_libs softshape::${extra})
+  endif()
+endforeach()
+target_link_libraries(softshape PRIVATE ${app_libs}
+                      CLI11::CLI11
                       nlohmann_json::nlohmann_json fmt::fmt)
 softshape_target_warnings(softshape)
 # CLI11 2.1 templates trip GCC 12 -Wnull-dereference false positives inside std::string.

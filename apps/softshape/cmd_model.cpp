@@ -40,6 +40,7 @@ void printMatrix(const char* name, const MatrixX& m) {
 
 }  // namespace
 
+namespace {
 void addModelCommand(CLI::App& app, int& exit_code) {
   auto* cmd = app.add_subcommand("model", "Evaluate kinematics and dynamics terms at (q, q̇)");
   auto robot = std::make_shared<std::string>("sv2");
@@ -137,5 +138,8 @@ void addModelCommand(CLI::App& app, int& exit_code) {
                 data.elastic_energy);
   });
 }
+
+const SubcommandRegistrar kRegistrar{10, addModelCommand};
+}  // namespace
 
 }  // namespace softshape::cli

@@ -170,6 +170,7 @@ int runSimulate(const SimulateArgs& a) {
 
 }  // namespace
 
+namespace {
 void addSimulateCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<SimulateArgs>();
   auto* cmd = app.add_subcommand("simulate", "One closed-loop run on the simulated robot");
@@ -190,5 +191,8 @@ void addSimulateCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--out", args->out, "CSV log with a JSON metadata header");
   cmd->callback([args, &exit_code]() { exit_code = runSimulate(*args); });
 }
+
+const SubcommandRegistrar kRegistrar{20, addSimulateCommand};
+}  // namespace
 
 }  // namespace softshape::cli

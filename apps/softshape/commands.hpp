@@ -1,8 +1,31 @@
 #pragma once
+// Subcommand registry: each cmd_*.cpp registers its subcommand with a static SubcommandRegistrar,
+// so adding a command is adding a file (the folder is globbed).
+
+#include <functional>
+#include <string>
+#include <vector>
+
 #include <CLI/CLI.hpp>
 
 namespace softshape::cli {
-/// Each subcommand registers itself; `exit_code` is set by its callback on failure.
-void addModelCommand(CLI::App& app, int& exit_code);
-void addSimulateCommand(CLI::App& app, int& exit_code);
+
+/// Adds one subcommand to `app`; its callback sets `exit_code` on failure (2: bad input, 1: run failed).
+using SubcommandFactory = std::function<void(CLI::App& app, int& exit_code)>;
+
+struct SubcommandEntry {
+  int order;  ///< position in --help (model 10, simulate 20, experiment 30, tune 40, identify 50,
+              ///< run 60, emulate 70, track 80, plot 90)
+  SubcommandFactory factory;
+};
+
+std::vector<SubcommandEntry>& subcommandRegistry();
+
+/// `static const SubcommandRegistrar registrar{order, addXCommand};` in a command's .cpp file.
+struct SubcommandRegistrar {
+  SubcommandRegistrar(int order, SubcommandFactory factory) {
+    subcommandRegistry().push_back({order, std::move(factory)});
+  }
+};
+
 }  // namespace softshape::cli
