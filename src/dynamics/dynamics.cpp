@@ -149,6 +149,7 @@ void chainPass(
     Matrix3 C_local = Matrix3::Zero();
     Vector3 G_local = Vector3::Zero();
 
+    const bool upstream = seg.first_index > 0;
     if (seg.mass > 0.0 && !opt.mass) {
       const Vector3 gl = R.transpose() * g;
       for (std::size_t gp = 0; gp < num_nodes; ++gp) {
@@ -170,12 +171,8 @@ void chainPass(
         const Vector3 p = o + Rt;
         const double dm = weight * seg.mass;
         data.gravity_energy -= dm * g.dot(p);
-        if (opt.mass) {
-          own.addPoint(dm, p);
-        } else {
-          own.m += dm;
-          own.h += dm * p;
-        }
+        // this segment's own inertia and projections only act on upstream coordinates
+        if (upstream) own.addPoint(dm, p);
         Vector3 dt[3];
         for (int k = 0; k < 3; ++k) {
           dt[k] = R * local.translationGradient(k);
@@ -192,10 +189,14 @@ void chainPass(
         for (int e = 0; e < 2; ++e) {
           dvec[e] = R * Rl.col(e);
           dvec_rate[e] = w.cross(dvec[e]) + R * Rl_rate.col(e);
-          own.addDirector(wd, dvec[e]);
         }
-        own.addPointRate(dm, p, pd);
-        for (int e = 0; e < 2; ++e) own.addDirectorRate(wd, dvec[e], dvec_rate[e]);
+        if (upstream) {
+          own.addPointRate(dm, p, pd);
+          for (int e = 0; e < 2; ++e) {
+            own.addDirector(wd, dvec[e]);
+            own.addDirectorRate(wd, dvec[e], dvec_rate[e]);
+          }
+        }
 
         Vector3 dtr[3];
         Vector3 dd[3][2];
@@ -205,12 +206,15 @@ void chainPass(
           const Eigen::Matrix<double, 3, 2> RdR = R * local.rotationGradient(k).leftCols<2>();
           const Eigen::Matrix<double, 3, 2> RdR_rate =
               R * local.rotationRateGradient(k).leftCols<2>();
+          for (int e = 0; e < 2; ++e) {
+            dd[k][e] = RdR.col(e);
+            ddr[k][e] = w.cross(dd[k][e]) + RdR_rate.col(e);
+          }
+          if (!upstream) continue;
           Vector3 tau = dm * p.cross(dt[k]);
           Vector3 kappa = dm * pd.cross(dt[k]);
           Vector3 taur = dm * p.cross(dtr[k]);
           for (int e = 0; e < 2; ++e) {
-            dd[k][e] = RdR.col(e);
-            ddr[k][e] = w.cross(dd[k][e]) + RdR_rate.col(e);
             tau += wd * dvec[e].cross(dd[k][e]);
             kappa += wd * dvec_rate[e].cross(dd[k][e]);
             taur += wd * dvec[e].cross(ddr[k][e]);
