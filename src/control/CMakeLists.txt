@@ -1,3 +1,3 @@
 softshape_add_module(control
-  SOURCES saturation.cpp controller.cpp gains.cpp reference.cpp
-  DEPS softshape::dynamics)
+  SOURCES saturation.cpp controller.cpp gains.cpp reference.cpp control_stack.cpp
+  DEPS softshape::dynamics softshape::actuation softshape::sensing)

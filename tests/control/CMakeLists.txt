@@ -4,3 +4,5 @@ softshape_add_test(control_reference_test SOURCES reference_test.cpp
   LIBS softshape::control LABELS unit)
 softshape_add_test(control_closed_loop_test SOURCES closed_loop_test.cpp
   LIBS softshape::control LABELS unit)
+softshape_add_test(control_stack_test SOURCES control_stack_test.cpp
+  LIBS softshape::control softshape::kinematics LABELS unit)

@@ -3,9 +3,8 @@
 // virtual devices and the real rig — sensing → reference → controller → tendon allocation →
 // motor currents. Built once (validated, allocates); tick() is noexcept and allocation-free.
 
-#include <cstdint>
-
 #include <Eigen/Core>
+#include <cstdint>
 
 #include "softshape/actuation/motor_current.hpp"
 #include "softshape/actuation/tendon_allocator.hpp"
@@ -26,11 +25,11 @@ struct ControlStackOptions {
 
 /// Everything one tick produced, preallocated by ControlStack::makeOutput().
 struct ControlOutput {
-  VectorX q;              ///< estimated configuration (nq)
-  VectorX qdot;           ///< estimated velocity (nq)
-  VectorX q_bar_a;        ///< actuated reference in force at this tick (n_a)
-  VectorX tau_a;          ///< controller output over the actuated coordinates (n_a) [N·m, N]
-  VectorX tensions;       ///< allocated tendon tensions (n_tendons) [N]
+  VectorX q;                    ///< estimated configuration (nq)
+  VectorX qdot;                 ///< estimated velocity (nq)
+  VectorX q_bar_a;              ///< actuated reference in force at this tick (n_a)
+  VectorX tau_a;                ///< controller output over the actuated coordinates (n_a) [N·m, N]
+  VectorX tensions;             ///< allocated tendon tensions (n_tendons) [N]
   Eigen::VectorXi current_lsb;  ///< goal currents per motor (n_motors) [LSB]
   EstimatorStatus estimator_status{EstimatorStatus::kOk};
   ControlStatus control_status{ControlStatus::kOk};
@@ -42,10 +41,10 @@ struct ControlOutput {
 
 /// Outcome of one tick: kOk, or the most important condition (the commands are still valid unless
 /// kUnusable, in which case every goal current is 0).
-enum class [[nodiscard]] TickStatus {
-  kOk,
-  kDegraded,  ///< a stage reported a condition (stale IMU, saturation, clamping, integral limit)
-  kUnusable,  ///< the controller output was not usable (non-finite input): currents set to 0
+enum class [[nodiscard]] TickStatus{
+    kOk,
+    kDegraded,  ///< a stage reported a condition (stale IMU, saturation, clamping, integral limit)
+    kUnusable,  ///< the controller output was not usable (non-finite input): currents set to 0
 };
 
 class ControlStack {
