@@ -1,0 +1,154 @@
+#pragma once
+// The rig runner: setup of a (real or emulated) rig and the real-time control loop of DESIGN.md
+// §1 — per tick: BNO055 quaternions + one sync read of the motors → SensorMeasurement →
+// ControlStack::tick → SafetySupervisor → one sync write of goal currents, and one log record to a
+// LogWriter thread. Any fault, a stop request, SIGINT/SIGTERM and the end of the run lead to zero
+// current and torque off (docs/rig.md "Safety policy").
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "softshape/control/control_stack.hpp"
+#include "softshape/core/clock.hpp"
+#include "softshape/core/expected.hpp"
+#include "softshape/hw/bno055.hpp"
+#include "softshape/hw/dynamixel_bus.hpp"
+#include "softshape/hw/serial_port.hpp"
+#include "softshape/rig/rig_config.hpp"
+#include "softshape/rt/periodic_loop.hpp"
+#include "softshape/rt/safety_supervisor.hpp"
+#include "softshape/rt/timing_stats.hpp"
+
+namespace softshape::rig {
+
+/// Fixed sizes of a log record (larger robots are refused at setup).
+inline constexpr std::size_t kMaxLogMotors = 8;
+inline constexpr std::size_t kMaxLogImus = 4;
+inline constexpr std::size_t kMaxLogCoordinates = 12;
+/// Log queue capacity [records]: 8192 ticks of backlog (82 s at 100 Hz, 8 s at 1 kHz).
+inline constexpr std::size_t kLogQueueCapacity = 8192;
+
+/// Rig-level faults beyond the supervisor's (each forces torque off at once).
+enum class RigFault : std::uint8_t {
+  kNone = 0,
+  kSafety,              ///< the SafetySupervisor ordered ramp-down / torque off
+  kMotorHardwareError,  ///< a motor reported Hardware Error Status ≠ 0 (Alert bit)
+  kImuReset,            ///< a BNO055 was found reset (CONFIGMODE, zero outputs)
+  kControllerUnusable,  ///< ControlStack returned kUnusable
+};
+[[nodiscard]] const char* toString(RigFault fault) noexcept;
+
+/// One tick (plain data, copied through the lock-free queue).
+struct RigLogRecord {
+  std::uint64_t tick{0};
+  double t{0.0};               ///< [s] since the loop started
+  double io_s{0.0};            ///< device I/O time of the tick [s]
+  std::uint8_t bus_status{0};  ///< hw::IoStatus of the sync read
+  std::uint8_t imu_status[kMaxLogImus]{};
+  std::uint8_t stack_status{0};   ///< control::TickStatus
+  std::uint8_t safety_action{0};  ///< rt::SafetyAction applied
+  std::uint8_t safety_reason{0};  ///< rt::SafetyReason
+  std::uint8_t fault{0};          ///< RigFault
+  std::uint8_t stopping{0};       ///< 1 while ramping down for a stop request / the end of the run
+  double q[kMaxLogCoordinates]{};
+  double q_bar_a[kMaxLogCoordinates]{};
+  double motor_angle[kMaxLogMotors]{};                ///< robot-motor frame [rad]
+  std::int16_t goal_current_lsb[kMaxLogMotors]{};     ///< sent, device frame
+  std::int16_t present_current_lsb[kMaxLogMotors]{};  ///< read, device frame
+  double imu_quat[kMaxLogImus][4]{};                  ///< (w, x, y, z) as read
+};
+
+/// Called at the start of every tick (before any I/O) with the tick index, its time [s] and the
+/// number of packets the bus driver has sent so far. For emulated rigs in lockstep (the twin
+/// steps the simulated robot) and for tests injecting faults; must not throw.
+using PreTickHook = std::function<void(std::uint64_t tick, double t_s, std::uint64_t bus_packets)>;
+
+/// What a run does.
+struct RunOptions {
+  double duration_s{20.0};
+  std::string log_path;  ///< CSV log (header line with the column names); empty = no file
+  PreTickHook pre_tick{};
+  bool handle_signals{true};  ///< SIGINT/SIGTERM start the ramp-down
+};
+
+/// Outcome of a run.
+struct RunReport {
+  std::uint64_t ticks{0};
+  std::uint64_t log_written{0};
+  std::uint64_t log_dropped{0};
+  RigFault fault{RigFault::kNone};
+  rt::SafetyVerdict verdict{};  ///< the latched safety verdict (when fault == kSafety)
+  std::string fault_message;    ///< readable description (empty when none)
+  std::uint64_t fault_tick{0};
+  bool stopped_by_request{false};  ///< stop request or signal
+  int signal{0};
+  bool torque_off_confirmed{false};  ///< every motor read back Torque Enable = 0
+  VectorX final_q;                   ///< last estimate
+  VectorX final_q_bar;               ///< full reference at the end
+  std::string timing_summary;        ///< rt::TimingStats::summary()
+  hw::DynamixelBusCounters bus_counters{};
+  std::vector<hw::Bno055Counters> imu_counters;
+  std::vector<std::string> notes;  ///< real-time setup outcomes (mlockall, SCHED_FIFO)
+};
+
+/// One rig: owns the drivers on caller-owned ports and the control stack.
+class RigRunner {
+ public:
+  /// Checks sizes (motors, IMUs against the model, log limits). Ports and clock must outlive it.
+  [[nodiscard]] static Expected<std::unique_ptr<RigRunner>> create(
+      const Model& model,
+      control::ControlStack stack,
+      RigConfig config,
+      hw::SerialPort& bus_port,
+      const std::vector<hw::SerialPort*>& imu_ports,
+      Clock& clock);
+  ~RigRunner();
+  RigRunner(const RigRunner&) = delete;
+  RigRunner& operator=(const RigRunner&) = delete;
+  RigRunner(RigRunner&&) = delete;
+  RigRunner& operator=(RigRunner&&) = delete;
+
+  /// Device setup: DynamixelBus::checkAndConfigure, BNO055 setup (NDOF), then calibration at the
+  /// straight start pose: encoder zero offsets (mean of a few sync reads) and each IMU's world
+  /// alignment from its straight-pose quaternion. Leaves torque on with zero goal current; on
+  /// failure torque is switched off again.
+  [[nodiscard]] Status setup();
+
+  /// Runs the loop until the duration, a fault, a stop request or a signal; always ends with zero
+  /// current and torque off, and the log flushed.
+  [[nodiscard]] RunReport run(const RunOptions& options);
+
+  /// Asks the loop to ramp down and stop (any thread).
+  void requestStop() noexcept { stop_requested_.store(true, std::memory_order_release); }
+
+  [[nodiscard]] hw::DynamixelBus& bus() noexcept { return *bus_; }
+  [[nodiscard]] control::ControlStack& stack() noexcept { return stack_; }
+  [[nodiscard]] const RigConfig& config() const noexcept { return config_; }
+  [[nodiscard]] const rt::SafetyConfig& safetyConfig() const noexcept { return safety_config_; }
+
+ private:
+  RigRunner(const Model& model, control::ControlStack stack, RigConfig config, Clock& clock);
+  class Loop;
+
+  const Model* model_;
+  control::ControlStack stack_;
+  RigConfig config_;
+  Clock& clock_;
+  std::unique_ptr<hw::DynamixelBus> bus_;
+  std::vector<std::unique_ptr<hw::Bno055>> imus_;
+  rt::SafetyConfig safety_config_;
+  std::atomic<bool> stop_requested_{false};
+};
+
+/// The safety configuration of a rig: per-motor current limits, tendon tension bounds from the
+/// motor model, the workspace box from the robot file (+ margins), sensor ages, bus errors.
+[[nodiscard]] rt::SafetyConfig makeSafetyConfig(const Model& model, const RigConfig& config);
+
+/// Human-readable run report (final error per coordinate, faults, timing, counters).
+[[nodiscard]] std::string formatReport(const Model& model, const RunReport& report);
+
+}  // namespace softshape::rig

@@ -1,0 +1,73 @@
+#pragma once
+// DigitalTwinDevices: the emulated rig of DESIGN.md §1 — one VirtualDynamixelBus (an XH430-W350
+// per robot motor) and one VirtualBno055 per robot IMU on pseudo-terminals, all driven by one
+// SimulatedRobot, so the real drivers and wire protocols run end to end without hardware.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "softshape/core/clock.hpp"
+#include "softshape/core/expected.hpp"
+#include "softshape/hw/bno055_emulator.hpp"
+#include "softshape/hw/virtual_dynamixel_bus.hpp"
+#include "softshape/model/model.hpp"
+#include "softshape/twin/simulated_robot.hpp"
+
+namespace softshape::twin {
+
+/// Options of the emulated rig.
+struct DigitalTwinOptions {
+  SimulatedRobotOptions robot{};
+  /// Bus emulator options; `motors` empty = one XH430 per robot motor with the robot file's IDs
+  /// and direction +1. `wire_baud` is the line rate clients must use.
+  hw::VirtualDynamixelBusOptions bus{};
+  /// BNO055 emulator options (one per IMU; the fault seed is offset by the IMU index).
+  hw::VirtualBno055Config imu{};
+  /// Start the robot frozen (time runs, state does not) until setFrozen(false) / release().
+  bool start_frozen{false};
+};
+
+/// Device paths of a running emulated rig.
+struct DigitalTwinPaths {
+  std::string bus;                ///< the Dynamixel bus (Protocol 2.0), e.g. /dev/pts/5
+  std::vector<std::string> imus;  ///< one BNO055 (UART) per robot IMU, in robot-file order
+};
+
+/// The emulators and their robot. The clock drives the BNO055 device time (fusion at 100 Hz, mode
+/// switches); with SteadyClock and robot.lockstep = false everything runs in real time.
+class DigitalTwinDevices {
+ public:
+  /// Builds the robot and starts the emulators. `model` and `clock` must outlive the object.
+  [[nodiscard]] static Expected<std::unique_ptr<DigitalTwinDevices>> create(
+      const Model& model, Clock& clock, DigitalTwinOptions options = {});
+  ~DigitalTwinDevices();
+  DigitalTwinDevices(const DigitalTwinDevices&) = delete;
+  DigitalTwinDevices& operator=(const DigitalTwinDevices&) = delete;
+  DigitalTwinDevices(DigitalTwinDevices&&) = delete;
+  DigitalTwinDevices& operator=(DigitalTwinDevices&&) = delete;
+
+  [[nodiscard]] DigitalTwinPaths paths() const;
+  [[nodiscard]] SimulatedRobot& robot() noexcept { return *robot_; }
+  [[nodiscard]] hw::VirtualDynamixelBus& bus() noexcept { return *bus_; }
+  [[nodiscard]] hw::VirtualBno055& imu(std::size_t k) noexcept { return *imus_.at(k); }
+  [[nodiscard]] std::size_t imuCount() const noexcept { return imus_.size(); }
+  /// Bus IDs of the emulated motors, in robot motor order.
+  [[nodiscard]] const std::vector<std::uint8_t>& motorIds() const noexcept { return ids_; }
+  /// Line rate of the bus [bit/s].
+  [[nodiscard]] std::uint32_t busBaud() const noexcept { return bus_baud_; }
+
+  /// Creates symlinks `dir`/dxl_bus and `dir`/imu_<k> (replacing old links) to the device paths.
+  [[nodiscard]] Status linkInto(const std::string& dir) const;
+
+ private:
+  DigitalTwinDevices() = default;
+  std::unique_ptr<SimulatedRobot> robot_;
+  std::unique_ptr<hw::VirtualDynamixelBus> bus_;
+  std::vector<std::unique_ptr<hw::VirtualBno055>> imus_;
+  std::vector<std::uint8_t> ids_;
+  std::uint32_t bus_baud_{0};
+};
+
+}  // namespace softshape::twin

@@ -1,0 +1,514 @@
+#include "softshape/rig/rig_runner.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fmt/format.h>
+#include <limits>
+
+#include "softshape/hw/xh430.hpp"
+#include "softshape/rt/log_writer.hpp"
+#include "softshape/rt/realtime_setup.hpp"
+
+namespace softshape::rig {
+
+const char* toString(RigFault fault) noexcept {
+  switch (fault) {
+    case RigFault::kNone:
+      return "none";
+    case RigFault::kSafety:
+      return "safety supervisor";
+    case RigFault::kMotorHardwareError:
+      return "motor hardware error";
+    case RigFault::kImuReset:
+      return "IMU reset";
+    case RigFault::kControllerUnusable:
+      return "controller output unusable";
+  }
+  return "?";
+}
+
+rt::SafetyConfig makeSafetyConfig(const Model& model, const RigConfig& config) {
+  rt::SafetyConfig s;
+  const auto& motors = model.description.motors;
+  for (const auto& m : motors) {
+    const double lim = m.current_unit * static_cast<double>(std::min<int>(
+                                            m.current_limit, config.current_limit_lsb));
+    s.max_abs_current.push_back(
+        config.safety.max_current_a > 0.0 ? std::min(config.safety.max_current_a, lim) : lim);
+  }
+  for (const auto& t : model.description.tendons) {
+    double max_tension = 1e3;
+    if (t.motor >= 0 && t.motor < static_cast<int>(motors.size())) {
+      const auto& m = motors[static_cast<std::size_t>(t.motor)];
+      max_tension = 1.01 * m.torque_constant * m.current_unit *
+                    static_cast<double>(m.current_limit) / m.spool_radius;
+    }
+    s.min_tension.push_back(0.0);
+    s.max_tension.push_back(max_tension);
+  }
+  rt::BoundBox box;
+  const auto& lim = model.description.limits;
+  for (int k = 0; k < model.nq; ++k) {
+    const int kind = model.coordinate_kind[static_cast<std::size_t>(k)];
+    if (kind == 2) {
+      box.lower.push_back(lim.min_elongation - config.safety.workspace_margin_m);
+      box.upper.push_back(lim.max_elongation + config.safety.workspace_margin_m);
+    } else {
+      box.lower.push_back(-lim.max_bending - config.safety.workspace_margin_rad);
+      box.upper.push_back(lim.max_bending + config.safety.workspace_margin_rad);
+    }
+  }
+  s.workspace.push_back(box);
+  // Sensors: the IMUs first, then the motors.
+  s.max_sensor_age.assign(model.description.imus.size() + motors.size(),
+                          config.safety.max_sensor_age_s);
+  s.max_consecutive_bus_errors = config.safety.max_consecutive_bus_errors;
+  s.ramp_down_ticks = config.safety.ramp_down_ticks;
+  return s;
+}
+
+RigRunner::RigRunner(const Model& model,
+                     control::ControlStack stack,
+                     RigConfig config,
+                     Clock& clock)
+    : model_(&model), stack_(std::move(stack)), config_(std::move(config)), clock_(clock) {}
+
+RigRunner::~RigRunner() = default;
+
+Expected<std::unique_ptr<RigRunner>> RigRunner::create(
+    const Model& model,
+    control::ControlStack stack,
+    RigConfig config,
+    hw::SerialPort& bus_port,
+    const std::vector<hw::SerialPort*>& imu_ports,
+    Clock& clock) {
+  const auto& d = model.description;
+  if (config.motors.size() != d.motors.size())
+    return Error{config.source + ": " + std::to_string(config.motors.size()) +
+                 " motors: expected " + std::to_string(d.motors.size()) + " (robot '" + model.name +
+                 "')"};
+  if (config.imus.size() != d.imus.size() || imu_ports.size() != d.imus.size())
+    return Error{config.source + ": " + std::to_string(imu_ports.size()) + " IMU ports: expected " +
+                 std::to_string(d.imus.size())};
+  if (d.motors.size() > kMaxLogMotors || d.imus.size() > kMaxLogImus ||
+      static_cast<std::size_t>(model.nq) > kMaxLogCoordinates)
+    return Error{"robot '" + model.name +
+                 "' is larger than the rig log record (motors <= 8, IMUs <= 4, nq <= 12)"};
+  if (!(config.rate_hz >= 1.0 && config.rate_hz <= 1000.0))
+    return Error{config.source + ": loop.rate: value " + std::to_string(config.rate_hz) +
+                 ": expected 1 .. 1000 Hz"};
+  for (auto* p : imu_ports)
+    if (p == nullptr) return Error{"RigRunner: null IMU port"};
+
+  std::unique_ptr<RigRunner> r(new RigRunner(model, std::move(stack), std::move(config), clock));
+  r->safety_config_ = makeSafetyConfig(model, r->config_);
+  if (Status s = rt::validateSafetyConfig(r->safety_config_); !s)
+    return Error{"rig safety config: " + s.message()};
+  hw::DynamixelBusOptions bo;
+  for (const auto& m : r->config_.motors) bo.ids.push_back(m.id);
+  bo.reply_timeout =
+      std::chrono::nanoseconds(static_cast<std::int64_t>(r->config_.reply_timeout_ms * 1e6));
+  bo.use_fast_sync_read = r->config_.fast_sync_read;
+  try {
+    r->bus_ = std::make_unique<hw::DynamixelBus>(bus_port, bo);
+  } catch (const SetupError& e) {
+    return Error{r->config_.source + ": " + e.what()};
+  }
+  for (std::size_t k = 0; k < imu_ports.size(); ++k) {
+    hw::Bno055Config bc;
+    bc.port_name = r->config_.imus[k].name + " on " + r->config_.imus[k].port;
+    r->imus_.push_back(std::make_unique<hw::Bno055>(*imu_ports[k], clock, bc));
+  }
+  return r;
+}
+
+Status RigRunner::setup() {
+  hw::DynamixelMotorConfig mc;
+  mc.return_delay_time = config_.return_delay_time;
+  mc.current_limit_lsb = config_.current_limit_lsb;
+  mc.enable_torque = true;
+  if (Status s = bus_->checkAndConfigure(mc); !s)
+    return Error{"bus " + config_.bus_port + ": " + s.message()};
+  auto fail = [&](const std::string& message) -> Status {
+    (void)bus_->torqueOff();
+    return Error{message};
+  };
+  for (auto& imu : imus_) {
+    if (Status s = imu->setup(); !s) return fail(s.message());
+  }
+
+  // Encoder zero offsets at the straight start pose: mean of a few complete sync reads.
+  const std::size_t nm = bus_->motorCount();
+  VectorX angles = VectorX::Zero(static_cast<Index>(nm));
+  int good = 0;
+  for (int attempt = 0; attempt < 50 && good < 5; ++attempt) {
+    if (bus_->syncReadState() != hw::IoStatus::kOk) continue;
+    for (std::size_t k = 0; k < nm; ++k)
+      angles[static_cast<Index>(k)] +=
+          static_cast<double>(config_.motors[k].sign) * bus_->states()[k].position_rad;
+    ++good;
+  }
+  if (good < 5)
+    return fail("bus " + config_.bus_port +
+                ": no 5 complete sync reads for the encoder calibration");
+  angles /= static_cast<double>(good);
+  if (Status s = stack_.estimator().encoders().calibrate(angles); !s)
+    return fail("encoder calibration: " + s.message());
+
+  // IMU mounts (robot file or rig.yaml) and each IMU's world alignment at the straight pose:
+  // P = Wᵀ Q M = C (product of the segment mounts), so W = Q⁰ M Cᵀ.
+  ImuMap& map = stack_.estimator().imuMap();
+  ImuCalibration cal = ImuMap::nominalCalibration(*model_);
+  for (std::size_t k = 0; k < imus_.size(); ++k) {
+    if (config_.imus[k].mount)
+      cal.imu_tip[k] = config_.imus[k].mount->toRotationMatrix().transpose();
+    hw::QuaternionReading reading;
+    bool ok = false;
+    for (int attempt = 0; attempt < 20 && !ok; ++attempt) {
+      reading = imus_[k]->readQuaternion();
+      ok = reading.status == hw::IoStatus::kOk || reading.status == hw::IoStatus::kStale;
+    }
+    if (!ok)
+      return fail("IMU " + config_.imus[k].name + " on " + config_.imus[k].port +
+                  ": no quaternion for the calibration (" + hw::toString(reading.status) + ")");
+    Matrix3 c = Matrix3::Identity();
+    const int seg = map.segmentOfImu(static_cast<int>(k));
+    for (int i = 0; i <= seg; ++i) c = c * map.mountRotation(i);
+    cal.world_base[k] =
+        reading.orientation.normalized().toRotationMatrix() * cal.imu_tip[k] * c.transpose();
+  }
+  if (Status s = map.setCalibration(cal); !s) return fail("IMU calibration: " + s.message());
+  stack_.reset();
+  return Status::ok();
+}
+
+namespace {
+
+bool writeCsvRecord(std::FILE* f,
+                    const RigLogRecord& r,
+                    std::size_t nq,
+                    std::size_t na,
+                    std::size_t nm,
+                    std::size_t ni) {
+  int rc = std::fprintf(f,
+                        "%llu,%.6f,%.6f,%u",
+                        static_cast<unsigned long long>(r.tick),
+                        r.t,
+                        r.io_s * 1e3,
+                        r.bus_status);
+  for (std::size_t k = 0; k < ni; ++k) rc |= std::fprintf(f, ",%u", r.imu_status[k]);
+  rc |= std::fprintf(
+      f, ",%u,%u,%u,%u,%u", r.stack_status, r.safety_action, r.safety_reason, r.fault, r.stopping);
+  for (std::size_t k = 0; k < nq; ++k) rc |= std::fprintf(f, ",%.9g", r.q[k]);
+  for (std::size_t k = 0; k < na; ++k) rc |= std::fprintf(f, ",%.9g", r.q_bar_a[k]);
+  for (std::size_t k = 0; k < nm; ++k) rc |= std::fprintf(f, ",%.9g", r.motor_angle[k]);
+  for (std::size_t k = 0; k < nm; ++k) rc |= std::fprintf(f, ",%d", r.goal_current_lsb[k]);
+  for (std::size_t k = 0; k < nm; ++k) rc |= std::fprintf(f, ",%d", r.present_current_lsb[k]);
+  for (std::size_t k = 0; k < ni; ++k)
+    rc |= std::fprintf(f,
+                       ",%.7f,%.7f,%.7f,%.7f",
+                       r.imu_quat[k][0],
+                       r.imu_quat[k][1],
+                       r.imu_quat[k][2],
+                       r.imu_quat[k][3]);
+  rc |= std::fprintf(f, "\n");
+  return rc >= 0;
+}
+
+std::string csvHeader(const Model& model) {
+  std::string h = "tick,t,io_ms,bus_status";
+  const std::size_t ni = model.description.imus.size();
+  const std::size_t nm = model.description.motors.size();
+  for (std::size_t k = 0; k < ni; ++k) h += ",imu" + std::to_string(k) + "_status";
+  h += ",stack_status,safety_action,safety_reason,fault,stopping";
+  for (int k = 0; k < model.nq; ++k) h += "," + model.coordinateName(k);
+  for (int k = 0; k < model.numActuated(); ++k)
+    h += ",ref_" + model.coordinateName(model.actuated_indices[static_cast<std::size_t>(k)]);
+  for (std::size_t k = 0; k < nm; ++k) h += ",angle_" + model.description.motors[k].name;
+  for (std::size_t k = 0; k < nm; ++k) h += ",goal_lsb_" + model.description.motors[k].name;
+  for (std::size_t k = 0; k < nm; ++k) h += ",present_lsb_" + model.description.motors[k].name;
+  for (std::size_t k = 0; k < ni; ++k) {
+    const std::string& n = model.description.imus[k].name;
+    h += "," + n + "_w," + n + "_x," + n + "_y," + n + "_z";
+  }
+  return h + "\n";
+}
+
+double seconds(Clock::Duration d) {
+  return std::chrono::duration<double>(d).count();
+}
+
+}  // namespace
+
+RunReport RigRunner::run(const RunOptions& options) {
+  RunReport report;
+  const Model& model = *model_;
+  const std::size_t nm = bus_->motorCount();
+  const std::size_t ni = imus_.size();
+  const auto nq = static_cast<std::size_t>(model.nq);
+  const auto na = static_cast<std::size_t>(model.numActuated());
+
+  if (config_.lock_memory) report.notes.push_back(rt::lockMemory().message);
+  if (config_.sched_fifo_priority > 0)
+    report.notes.push_back(rt::configureSchedFifo(config_.sched_fifo_priority).message);
+
+  // Log: CSV through the LogWriter thread (the loop only pushes).
+  std::FILE* file = nullptr;
+  if (!options.log_path.empty()) {
+    file = std::fopen(options.log_path.c_str(), "w");
+    if (file == nullptr) {
+      report.notes.push_back("cannot write the log '" + options.log_path + "': running without it");
+    } else {
+      std::fputs(csvHeader(model).c_str(), file);
+    }
+  }
+  using Writer = rt::LogWriter<RigLogRecord, kLogQueueCapacity>;
+  auto writer = std::make_unique<Writer>(
+      [file, nq, na, nm, ni](const RigLogRecord& r) {
+        return file == nullptr || writeCsvRecord(file, r, nq, na, nm, ni);
+      },
+      [file] {
+        if (file != nullptr) std::fflush(file);
+      });
+  writer->start();
+
+  rt::SafetySupervisor supervisor(safety_config_);
+  rt::LoopConfig lc;
+  lc.period =
+      std::chrono::nanoseconds(static_cast<std::int64_t>(std::llround(1e9 / config_.rate_hz)));
+  lc.handle_signals = false;  // signals start the ramp-down instead of ending the loop at once
+  rt::PeriodicLoop loop(clock_, lc);
+  std::optional<rt::ScopedStopSignals> signals;
+  if (options.handle_signals) signals.emplace();
+
+  SensorMeasurement meas = stack_.makeMeasurement();
+  control::ControlOutput out = stack_.makeOutput();
+  std::vector<double> currents(nm, 0.0);
+  std::vector<double> units(nm);
+  std::vector<int> limits(nm);
+  for (std::size_t k = 0; k < nm; ++k) {
+    units[k] = model.description.motors[k].current_unit;
+    limits[k] = std::min<int>(model.description.motors[k].current_limit, config_.current_limit_lsb);
+  }
+  std::vector<std::int16_t> goal(nm, 0);
+  std::vector<double> ages(ni + nm, 0.0);
+  std::vector<double> last_fresh(ni + nm, 0.0);
+  std::vector<double> ramp_start(nm, 0.0);
+  std::uint32_t ramp_k = 0;
+  bool stopping = false;
+  RigFault fault = RigFault::kNone;
+  rt::SafetyVerdict last_verdict{};
+  std::uint64_t fault_tick = 0;
+  hw::IoStatus torque_status = hw::IoStatus::kTimeout;
+  bool torque_sent = false;
+  const std::uint32_t ramp_ticks = std::max<std::uint32_t>(1, config_.safety.ramp_down_ticks);
+  const Clock::TimePoint origin = clock_.now();
+  stop_requested_.store(false, std::memory_order_release);
+
+  auto tick = [&](const rt::TickInfo& info) noexcept -> bool {
+    const double t = seconds(info.deadline - origin);
+    if (options.pre_tick) {
+      try {
+        options.pre_tick(info.index, t, bus_->counters().transactions);
+      } catch (...) {
+      }
+    }
+    RigLogRecord rec;
+    rec.tick = info.index;
+    rec.t = t;
+    const Clock::TimePoint io0 = clock_.now();
+    bool imu_reset = false;
+    for (std::size_t k = 0; k < ni; ++k) {
+      const hw::QuaternionReading r = imus_[k]->readQuaternion();
+      rec.imu_status[k] = static_cast<std::uint8_t>(r.status);
+      // A repeated sample (kStale) still shows a live device: the fusion runs at 100 Hz and a
+      // still robot gives identical bytes. The watchdog measures the time since it last answered.
+      if (r.status == hw::IoStatus::kOk || r.status == hw::IoStatus::kStale) last_fresh[k] = t;
+      if (r.device_reset) imu_reset = true;
+      const auto& o = r.orientation;
+      meas.imu_quaternions.col(static_cast<Index>(k)) << o.w(), o.x(), o.y(), o.z();
+      meas.imu_time[static_cast<Index>(k)] = last_fresh[k];
+      rec.imu_quat[k][0] = o.w();
+      rec.imu_quat[k][1] = o.x();
+      rec.imu_quat[k][2] = o.y();
+      rec.imu_quat[k][3] = o.z();
+    }
+    const hw::IoStatus bus_status = bus_->syncReadState();
+    Clock::Duration io = clock_.now() - io0;
+    rec.bus_status = static_cast<std::uint8_t>(bus_status);
+    bool hardware_error = false;
+    const auto states = bus_->states();
+    for (std::size_t k = 0; k < nm; ++k) {
+      const auto& s = states[k];
+      if (s.status == hw::IoStatus::kOk) last_fresh[ni + k] = t;
+      if (s.hardware_error != 0 || (s.error_byte & 0x80u) != 0) hardware_error = true;
+      meas.motor_angles[static_cast<Index>(k)] =
+          static_cast<double>(config_.motors[k].sign) * s.position_rad;
+      rec.motor_angle[k] = meas.motor_angles[static_cast<Index>(k)];
+      rec.present_current_lsb[k] = s.current_lsb;
+    }
+    meas.time = t;
+    const control::TickStatus ts = stack_.tick(meas, out);
+    rec.stack_status = static_cast<std::uint8_t>(ts);
+    for (std::size_t k = 0; k < nm; ++k)
+      currents[k] = static_cast<double>(out.current_lsb[static_cast<Index>(k)]) * units[k];
+    for (std::size_t k = 0; k < ages.size(); ++k) ages[k] = t - last_fresh[k];
+
+    rt::SafetyInputs in;
+    in.motor_current = currents;
+    in.tendon_tension =
+        std::span<const double>(out.tensions.data(), static_cast<std::size_t>(out.tensions.size()));
+    in.q = std::span<const double>(out.q.data(), nq);
+    in.sensor_age = ages;
+    in.bus_error = bus_status != hw::IoStatus::kOk && !hardware_error;
+    const rt::SafetyVerdict verdict = supervisor.check(in);
+    supervisor.apply(verdict, currents);
+
+    bool torque_off_now = false;
+    if (fault == RigFault::kNone) {
+      if (hardware_error)
+        fault = RigFault::kMotorHardwareError;
+      else if (imu_reset)
+        fault = RigFault::kImuReset;
+      else if (ts == control::TickStatus::kUnusable)
+        fault = RigFault::kControllerUnusable;
+      else if (verdict.action >= rt::SafetyAction::kRampDown)
+        fault = RigFault::kSafety;
+      if (fault != RigFault::kNone) fault_tick = info.index;
+    }
+    if (fault == RigFault::kSafety) {
+      last_verdict = supervisor.latchedFault();
+      torque_off_now = verdict.action == rt::SafetyAction::kTorqueOff;
+    } else if (fault != RigFault::kNone) {
+      torque_off_now = true;
+    } else {
+      if (!stopping && (stop_requested_.load(std::memory_order_acquire) ||
+                        rt::ScopedStopSignals::pendingSignal() != 0 || t >= options.duration_s)) {
+        stopping = true;
+        ramp_start = currents;
+      }
+      if (stopping) {
+        ++ramp_k;
+        const double f = std::max(0.0, 1.0 - static_cast<double>(ramp_k) / ramp_ticks);
+        for (std::size_t k = 0; k < nm; ++k) currents[k] = ramp_start[k] * f;
+        torque_off_now = ramp_k >= ramp_ticks;
+      }
+    }
+    if (torque_off_now) std::fill(currents.begin(), currents.end(), 0.0);
+    for (std::size_t k = 0; k < nm; ++k) {
+      const double lsb =
+          std::round(static_cast<double>(config_.motors[k].sign) * currents[k] / units[k]);
+      goal[k] = static_cast<std::int16_t>(std::clamp<double>(lsb, -limits[k], limits[k]));
+      rec.goal_current_lsb[k] = goal[k];
+    }
+    const Clock::TimePoint io1 = clock_.now();
+    (void)bus_->syncWriteGoalCurrents(goal);
+    if (torque_off_now) {
+      torque_status = bus_->torqueOff();
+      torque_sent = true;
+    }
+    io += clock_.now() - io1;
+    loop.reportIoTime(io);
+    rec.io_s = seconds(io);
+    rec.safety_action =
+        static_cast<std::uint8_t>(torque_off_now ? rt::SafetyAction::kTorqueOff : verdict.action);
+    rec.safety_reason = static_cast<std::uint8_t>(
+        supervisor.faulted() ? supervisor.latchedFault().reason : verdict.reason);
+    rec.fault = static_cast<std::uint8_t>(fault);
+    rec.stopping = stopping ? 1 : 0;
+    for (std::size_t k = 0; k < nq; ++k) rec.q[k] = out.q[static_cast<Index>(k)];
+    for (std::size_t k = 0; k < na && k < static_cast<std::size_t>(out.q_bar_a.size()); ++k)
+      rec.q_bar_a[k] = out.q_bar_a[static_cast<Index>(k)];
+    (void)writer->push(rec);
+    return !torque_off_now;
+  };
+  const rt::LoopResult lr = loop.run(tick);
+  (void)lr;
+
+  // Whatever ended the loop: zero current, torque off (retried), log flushed.
+  if (!torque_sent || torque_status != hw::IoStatus::kOk) {
+    std::fill(goal.begin(), goal.end(), std::int16_t{0});
+    for (int attempt = 0; attempt < 3; ++attempt) {
+      (void)bus_->syncWriteGoalCurrents(goal);
+      torque_status = bus_->torqueOff();
+      if (torque_status == hw::IoStatus::kOk) break;
+    }
+  }
+  writer->stop();
+  if (file != nullptr) std::fclose(file);
+
+  report.ticks = lr.ticks;
+  const auto counts = writer->counts();
+  report.log_written = counts.written;
+  report.log_dropped = counts.dropped;
+  report.fault = fault;
+  report.fault_tick = fault_tick;
+  report.verdict = last_verdict;
+  if (fault == RigFault::kSafety)
+    report.fault_message = rt::describe(last_verdict);
+  else if (fault != RigFault::kNone)
+    report.fault_message = toString(fault);
+  if (fault == RigFault::kMotorHardwareError) {
+    for (std::size_t k = 0; k < nm; ++k)
+      if (bus_->states()[k].hardware_error != 0)
+        report.fault_message +=
+            fmt::format("; ID {}: {}",
+                        config_.motors[k].id,
+                        hw::xh430::describeHardwareError(bus_->states()[k].hardware_error));
+  }
+  report.stopped_by_request =
+      fault == RigFault::kNone && stopping &&
+      (stop_requested_.load() || rt::ScopedStopSignals::pendingSignal() != 0);
+  report.signal = rt::ScopedStopSignals::pendingSignal();
+  report.torque_off_confirmed = torque_status == hw::IoStatus::kOk;
+  report.final_q = out.q;
+  report.final_q_bar =
+      stack_.reference().full(stack_.reference().size() > 0 ? stack_.reference().size() - 1 : 0);
+  report.timing_summary = loop.stats().summary();
+  report.bus_counters = bus_->counters();
+  for (const auto& imu : imus_) report.imu_counters.push_back(imu->counters());
+  return report;
+}
+
+std::string formatReport(const Model& model, const RunReport& r) {
+  std::string s = fmt::format(
+      "  ticks {}  log records {} (dropped {})\n", r.ticks, r.log_written, r.log_dropped);
+  if (r.fault != RigFault::kNone)
+    s += fmt::format("  FAULT at tick {}: {}\n", r.fault_tick, r.fault_message);
+  else if (r.stopped_by_request)
+    s += r.signal != 0 ? fmt::format("  stopped by signal {}\n", r.signal)
+                       : "  stopped by request\n";
+  s += fmt::format("  torque off confirmed: {}\n", r.torque_off_confirmed ? "yes" : "NO");
+  s += fmt::format("  {:<8} {:>12} {:>12} {:>12}\n", "coord", "target", "final", "error");
+  for (int k = 0; k < model.nq && k < r.final_q.size(); ++k) {
+    const double target = k < r.final_q_bar.size() ? r.final_q_bar[k] : 0.0;
+    s += fmt::format("  {:<8} {:>12.6g} {:>12.6g} {:>12.3g}\n",
+                     model.coordinateName(k),
+                     target,
+                     r.final_q[k],
+                     r.final_q[k] - target);
+  }
+  s += "  timing: " + r.timing_summary + "\n";
+  const auto& b = r.bus_counters;
+  s +=
+      fmt::format("  bus: {} packets, {} timeouts, {} CRC errors, {} malformed, {} device errors\n",
+                  b.transactions,
+                  b.timeouts,
+                  b.crc_errors,
+                  b.malformed,
+                  b.device_errors);
+  for (std::size_t k = 0; k < r.imu_counters.size(); ++k) {
+    const auto& c = r.imu_counters[k];
+    s += fmt::format("  imu {}: {} reads, {} repeated samples, {} retries, {} timeouts\n",
+                     k,
+                     c.quaternion_reads,
+                     c.stale_reads,
+                     c.retries,
+                     c.timeouts);
+  }
+  for (const auto& n : r.notes) s += "  note: " + n + "\n";
+  return s;
+}
+
+}  // namespace softshape::rig

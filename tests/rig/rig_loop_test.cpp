@@ -1,0 +1,374 @@
+// End-to-end rig tests: the real drivers (DynamixelBus, Bno055) and the RigRunner over real
+// pseudo-terminals against the emulators, driven by the simulated robot in lockstep with a
+// FakeClock (deterministic plant time; no timing assertions).
+#include <chrono>
+#include <fstream>
+#include <gtest/gtest.h>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "softshape/control/control_stack.hpp"
+#include "softshape/control/controller.hpp"
+#include "softshape/control/reference.hpp"
+#include "softshape/hw/posix_serial_port.hpp"
+#include "softshape/hw/xh430.hpp"
+#include "softshape/model/robot_file.hpp"
+#include "softshape/rig/rig_config.hpp"
+#include "softshape/rig/rig_runner.hpp"
+#include "softshape/twin/digital_twin_devices.hpp"
+
+namespace softshape::rig {
+namespace {
+
+constexpr double kDt = 0.01;
+const char* kController = "pdplus";
+const char* kGains = "kp=15,kd=0.5";
+
+const Model& sv2() {
+  static const Model model = buildModel(loadRobot("sv2").value()).value();
+  return model;
+}
+
+VectorX target() {
+  return (VectorX(3) << 0.25, -0.1, -0.002).finished();
+}
+
+control::ControlStack makeStack(const Model& model) {
+  auto params = control::makeController(model, kController, kGains).value();
+  std::vector<control::Setpoint> sp(1);
+  sp[0].target = target();
+  sp[0].hold_time = 100.0;
+  auto ref = control::SetpointReference::create(model, sp).value();
+  control::ControlStackOptions o;
+  o.period = kDt;
+  return control::ControlStack::create(model, params, ref, o).value();
+}
+
+/// Waits (bounded, real time) until the bus emulator has handled every packet the driver sent, so
+/// the goal currents of the previous tick are in force before the robot steps.
+void waitForBus(twin::DigitalTwinDevices& d, std::uint64_t packets) {
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+  while (d.bus().stats().requests < packets && std::chrono::steady_clock::now() < give_up)
+    std::this_thread::yield();
+}
+
+struct CsvLog {
+  std::vector<std::string> header;
+  std::vector<std::vector<double>> rows;
+  [[nodiscard]] int column(const std::string& name) const {
+    for (std::size_t i = 0; i < header.size(); ++i)
+      if (header[i] == name) return static_cast<int>(i);
+    return -1;
+  }
+};
+
+CsvLog readCsv(const std::string& path) {
+  CsvLog log;
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  std::stringstream hs(line);
+  for (std::string cell; std::getline(hs, cell, ',');) log.header.push_back(cell);
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::vector<double> row;
+    for (std::string cell; std::getline(ss, cell, ',');) row.push_back(std::stod(cell));
+    log.rows.push_back(row);
+  }
+  return log;
+}
+
+std::string logPath() {
+  std::string name = testing::UnitTest::GetInstance()->current_test_info()->name();
+  for (char& ch : name)
+    if (ch == '/') ch = '_';
+  return testing::TempDir() + "rig_test_log_" + name + ".csv";
+}
+
+/// One emulated rig plus a runner on it.
+class Rig {
+ public:
+  explicit Rig(twin::DigitalTwinOptions options = {}) {
+    const Model& model = sv2();
+    options.robot.lockstep = true;
+    options.robot.motor_zero_angle = 0.7;  // the encoders' arbitrary zero
+    options.bus.wire_baud = 1'000'000;
+    options.imu.model_wire_time = false;
+    devices_ = std::move(twin::DigitalTwinDevices::create(model, clock_, options).value());
+    const auto paths = devices_->paths();
+    bus_port_ = std::move(hw::PosixSerialPort::open(paths.bus, 1'000'000).value());
+    std::vector<hw::SerialPort*> imus;
+    for (const auto& p : paths.imus) {
+      imu_ports_.push_back(std::move(hw::PosixSerialPort::open(p, 115200).value()));
+      imus.push_back(imu_ports_.back().get());
+    }
+    config_ = defaultRigConfig(model, paths.bus, 1'000'000, paths.imus);
+    config_.safety.ramp_down_ticks = 5;
+    runner_ = std::move(
+        RigRunner::create(model, makeStack(model), config_, *bus_port_, imus, clock_).value());
+  }
+
+  /// Runs `duration` seconds; `inject(tick)` runs before each tick's I/O; the robot's true q at
+  /// t = snapshot_t is kept.
+  RunReport run(double duration,
+                const std::function<void(std::uint64_t)>& inject = {},
+                double snapshot_t = -1.0) {
+    RunOptions o;
+    o.duration_s = duration;
+    o.log_path = log_path_;
+    o.handle_signals = false;
+    o.pre_tick = [&](std::uint64_t tick, double t, std::uint64_t packets) {
+      waitForBus(*devices_, packets);
+      devices_->robot().stepTo(t);
+      if (std::abs(t - snapshot_t) < kDt / 2) snapshot_ = devices_->robot().configuration();
+      if (inject) inject(tick);
+    };
+    return runner_->run(o);
+  }
+
+  void expectTorqueOffOnEveryMotor() {
+    for (std::uint8_t id : devices_->motorIds())
+      EXPECT_EQ(devices_->bus().readItem(id, hw::xh430::kAddrTorqueEnable, 1), 0)
+          << "ID " << int(id);
+  }
+
+  /// One record per tick, tick indices 0, 1, 2, ... without gaps, the last one the final tick.
+  CsvLog expectCompleteLog(const RunReport& r) {
+    CsvLog log = readCsv(log_path_);
+    EXPECT_EQ(r.log_dropped, 0u);
+    EXPECT_EQ(r.log_written, r.ticks);
+    EXPECT_EQ(log.rows.size(), r.ticks);
+    for (std::size_t i = 0; i < log.rows.size(); ++i) {
+      EXPECT_EQ(log.rows[i][0], static_cast<double>(i)) << "gap at row " << i;
+      if (log.rows[i][0] != static_cast<double>(i)) break;
+    }
+    return log;
+  }
+
+  FakeClock clock_;
+  std::unique_ptr<twin::DigitalTwinDevices> devices_;
+  std::unique_ptr<hw::PosixSerialPort> bus_port_;
+  std::vector<std::unique_ptr<hw::PosixSerialPort>> imu_ports_;
+  RigConfig config_;
+  std::unique_ptr<RigRunner> runner_;
+  std::string log_path_{logPath()};
+  VectorX snapshot_;
+};
+
+/// The same controller on the same simulated robot, in process: perfect (unquantised) sensors,
+/// the same zero-order hold and tick times.
+VectorX inProcessRun(double duration) {
+  const Model& model = sv2();
+  twin::SimulatedRobotOptions ro;
+  ro.lockstep = true;
+  twin::SimulatedRobot robot(model, ro);
+  control::ControlStack stack = makeStack(model);
+  SensorMeasurement m = stack.makeMeasurement();
+  control::ControlOutput out = stack.makeOutput();
+  VectorX angles(4);
+  for (Index k = 0; k < 4; ++k)
+    angles[k] = robot.motorSample(static_cast<std::size_t>(k)).angle_rad;
+  EXPECT_TRUE(stack.estimator().encoders().calibrate(angles).isOk());
+  VectorX snapshot;
+  const int n = static_cast<int>(std::lround(duration / kDt));
+  for (int i = 0; i <= n; ++i) {
+    const double t = (i + 1) * kDt;
+    robot.stepTo(t);
+    if (i + 1 == n) snapshot = robot.configuration();
+    m.time = t;
+    for (std::size_t k = 0; k < 2; ++k) {
+      const Quaternion qk = robot.imuOrientation(k);
+      m.imu_quaternions.col(static_cast<Index>(k)) << qk.w(), qk.x(), qk.y(), qk.z();
+      m.imu_time[static_cast<Index>(k)] = t;
+    }
+    for (std::size_t k = 0; k < 4; ++k)
+      m.motor_angles[static_cast<Index>(k)] = robot.motorSample(k).angle_rad;
+    (void)stack.tick(m, out);
+    for (std::size_t k = 0; k < 4; ++k)
+      robot.setCommandedCurrent(k, out.current_lsb[static_cast<Index>(k)] * 2.69e-3);
+  }
+  return snapshot;
+}
+
+TEST(RigLoop, ClosedLoopThroughEmulatorsMatchesInProcessSimulation) {
+  constexpr double kDuration = 2.0;
+  Rig rig;
+  ASSERT_TRUE(rig.runner_->setup().isOk());
+  const RunReport r = rig.run(kDuration, {}, kDuration);
+  EXPECT_EQ(r.fault, RigFault::kNone) << r.fault_message;
+  EXPECT_TRUE(r.torque_off_confirmed);
+  rig.expectTorqueOffOnEveryMotor();
+  rig.expectCompleteLog(r);
+  ASSERT_EQ(rig.snapshot_.size(), 5);
+
+  const VectorX reference = inProcessRun(kDuration);
+  ASSERT_EQ(reference.size(), 5);
+  const VectorX q_bar = target();
+  // Both runs moved most of the way to the target ...
+  EXPECT_LT((reference.head(3) - q_bar).norm(), 0.5 * q_bar.norm());
+  EXPECT_LT((rig.snapshot_.head(3) - q_bar).norm(), 0.5 * q_bar.norm());
+  // ... and agree within the sensor quantisation's effect (IMU 2^-14, encoder 4096/rev, 2.69 mA).
+  for (Index k = 0; k < 5; ++k)
+    EXPECT_NEAR(rig.snapshot_[k],
+                reference[k],
+                sv2().coordinate_kind[static_cast<std::size_t>(k)] == 2 ? 5e-4 : 0.02)
+        << sv2().coordinateName(static_cast<int>(k));
+  // The estimate the rig ended with is close to the robot's true configuration.
+  EXPECT_NEAR(r.final_q[0], rig.devices_->robot().configuration()[0], 0.02);
+}
+
+struct FaultCase {
+  const char* name;
+  std::function<void(twin::DigitalTwinDevices&)> inject;
+  RigFault fault;
+  rt::SafetyReason reason;  ///< checked when fault == kSafety
+};
+
+class RigFaults : public ::testing::TestWithParam<int> {};
+
+std::vector<FaultCase> faultCases() {
+  return {
+      {"motor_stops_answering",
+       [](twin::DigitalTwinDevices& d) { d.bus().setSilent(2, true); },
+       RigFault::kSafety,
+       rt::SafetyReason::kBusErrors},
+      {"crc_burst",
+       [](twin::DigitalTwinDevices& d) { d.bus().corruptNextReplies(3, 10); },
+       RigFault::kSafety,
+       rt::SafetyReason::kBusErrors},
+      {"overload",
+       [](twin::DigitalTwinDevices& d) {
+         d.bus().injectHardwareError(1, hw::xh430::HardwareErrorBit::kOverload);
+       },
+       RigFault::kMotorHardwareError,
+       rt::SafetyReason::kNone},
+      {"imu_reset",
+       [](twin::DigitalTwinDevices& d) { d.imu(1).reset(); },
+       RigFault::kImuReset,
+       rt::SafetyReason::kNone},
+      {"imu_ee_replies",
+       [](twin::DigitalTwinDevices& d) {
+         hw::VirtualBno055Faults f;
+         f.over_run_probability = 1.0;
+         d.imu(0).setFaults(f);
+       },
+       RigFault::kSafety,
+       rt::SafetyReason::kSensorStale},
+      {"imu_stale",
+       [](twin::DigitalTwinDevices& d) { d.imu(0).setResponding(false); },
+       RigFault::kSafety,
+       rt::SafetyReason::kSensorStale},
+  };
+}
+
+TEST_P(RigFaults, LeadToTheDocumentedSafeReactionWithTorqueOffAndACompleteLog) {
+  const FaultCase c = faultCases()[static_cast<std::size_t>(GetParam())];
+  SCOPED_TRACE(c.name);
+  twin::DigitalTwinOptions o;
+  o.imu.boot_time = std::chrono::nanoseconds(0);  // a reset chip answers at once, in CONFIGMODE
+  Rig rig(o);
+  ASSERT_TRUE(rig.runner_->setup().isOk());
+  constexpr std::uint64_t kFaultTick = 40;
+  const RunReport r = rig.run(2.0, [&](std::uint64_t tick) {
+    if (tick == kFaultTick) c.inject(*rig.devices_);
+  });
+  EXPECT_EQ(r.fault, c.fault) << toString(r.fault) << ": " << r.fault_message;
+  if (c.fault == RigFault::kSafety) {
+    EXPECT_EQ(r.verdict.reason, c.reason) << r.fault_message;
+    EXPECT_GE(r.verdict.action, rt::SafetyAction::kRampDown) << r.fault_message;
+  }
+  EXPECT_GE(r.fault_tick, kFaultTick);
+  EXPECT_LT(r.fault_tick, kFaultTick + 10);
+  rig.expectTorqueOffOnEveryMotor();
+  const CsvLog log = rig.expectCompleteLog(r);
+  ASSERT_FALSE(log.rows.empty());
+  // The log runs up to the fault: the run ended within the ramp of the fault, the last record is
+  // the torque-off tick with zero goal currents.
+  EXPECT_LE(r.ticks, r.fault_tick + 1 + rig.config_.safety.ramp_down_ticks + 1);
+  const auto& last = log.rows.back();
+  EXPECT_EQ(last[static_cast<std::size_t>(log.column("safety_action"))],
+            static_cast<double>(rt::SafetyAction::kTorqueOff));
+  EXPECT_EQ(last[static_cast<std::size_t>(log.column("fault"))], static_cast<double>(c.fault));
+  for (const char* m : {"M1", "M2", "M3", "M4"})
+    EXPECT_EQ(last[static_cast<std::size_t>(log.column(std::string("goal_lsb_") + m))], 0.0) << m;
+  // Before the fault the loop was healthy.
+  EXPECT_EQ(log.rows[kFaultTick - 1][static_cast<std::size_t>(log.column("fault"))], 0.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Injected,
+                         RigFaults,
+                         ::testing::Range(0, 6),
+                         [](const ::testing::TestParamInfo<int>& param_info) {
+                           return std::string(
+                               faultCases()[static_cast<std::size_t>(param_info.param)].name);
+                         });
+
+TEST(RigLoop, ShortCrcBurstWithinTheToleranceIsRiddenThrough) {
+  Rig rig;
+  ASSERT_TRUE(rig.runner_->setup().isOk());
+  const RunReport r = rig.run(1.0, [&](std::uint64_t tick) {
+    if (tick == 30) rig.devices_->bus().corruptNextReplies(3, 2);  // 2 bad ticks, 2 tolerated
+  });
+  EXPECT_EQ(r.fault, RigFault::kNone) << r.fault_message;
+  EXPECT_GE(r.bus_counters.crc_errors, 2u);
+  EXPECT_TRUE(r.torque_off_confirmed);
+  rig.expectTorqueOffOnEveryMotor();
+  rig.expectCompleteLog(r);
+}
+
+TEST(RigLoop, StopRequestRampsDownAndLeavesTorqueOff) {
+  Rig rig;
+  ASSERT_TRUE(rig.runner_->setup().isOk());
+  constexpr std::uint64_t kStopTick = 50;
+  const RunReport r = rig.run(10.0, [&](std::uint64_t tick) {
+    if (tick == kStopTick) rig.runner_->requestStop();
+  });
+  EXPECT_EQ(r.fault, RigFault::kNone) << r.fault_message;
+  EXPECT_TRUE(r.stopped_by_request);
+  EXPECT_TRUE(r.torque_off_confirmed);
+  const std::uint32_t n = rig.config_.safety.ramp_down_ticks;
+  EXPECT_EQ(r.ticks, kStopTick + n);
+  rig.expectTorqueOffOnEveryMotor();
+  const CsvLog log = rig.expectCompleteLog(r);
+  // The goal current of a pulling motor falls linearly to zero over the ramp.
+  int col = -1;
+  double start = 0.0;
+  for (const char* m : {"M1", "M2", "M3", "M4"}) {
+    const int c = log.column(std::string("goal_lsb_") + m);
+    if (std::abs(log.rows[kStopTick - 1][static_cast<std::size_t>(c)]) > std::abs(start)) {
+      col = c;
+      start = log.rows[kStopTick - 1][static_cast<std::size_t>(c)];
+    }
+  }
+  ASSERT_GE(col, 0);
+  ASSERT_GT(std::abs(start), 10.0);
+  double previous = std::abs(start) + 1.0;
+  for (std::uint64_t i = kStopTick; i < r.ticks; ++i) {
+    const double v = std::abs(log.rows[i][static_cast<std::size_t>(col)]);
+    EXPECT_LT(v, previous) << "tick " << i;
+    previous = v;
+    EXPECT_EQ(log.rows[i][static_cast<std::size_t>(log.column("stopping"))], 1.0);
+  }
+  EXPECT_EQ(previous, 0.0);
+}
+
+TEST(RigLoop, SetupRefusesAMotorWithTheWrongModel) {
+  twin::DigitalTwinOptions o;
+  const auto& motors = sv2().description.motors;
+  for (std::size_t k = 0; k < motors.size(); ++k) {
+    hw::VirtualMotorSpec s;
+    s.id = static_cast<std::uint8_t>(motors[k].id);
+    s.plant_motor = k;
+    if (k == 2) s.model_number = 1020;
+    o.bus.motors.push_back(s);
+  }
+  Rig rig(o);
+  const Status s = rig.runner_->setup();
+  ASSERT_FALSE(s.isOk());
+  EXPECT_NE(s.message().find("3"), std::string::npos) << s.message();
+}
+
+}  // namespace
+}  // namespace softshape::rig

@@ -1,0 +1,1 @@
+softshape_add_test(twin_test SOURCES twin_test.cpp LIBS softshape::twin softshape::model LABELS integration)
