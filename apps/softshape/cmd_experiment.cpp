@@ -1,0 +1,195 @@
+// `softshape experiment`: the thesis's experiments (Table III) on the simulated robot as one
+// command → results tables (terminal, CSV, Markdown), logs, plots.
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fmt/format.h>
+#include <memory>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+#include "softshape/experiment/report.hpp"
+#include "softshape/experiment/runner.hpp"
+#include "softshape/experiment/spec.hpp"
+
+#include "cli_common.hpp"
+#include "commands.hpp"
+
+namespace softshape::cli {
+namespace {
+
+struct ExperimentArgs {
+  std::string experiment{"SI"};
+  std::string robot{"sv1"};
+  std::string out{"experiment-results"};
+  int jobs{0};
+  bool no_plots{false};
+  bool no_logs{false};
+  bool print_spec{false};
+  std::string python{"/usr/bin/python3"};
+  std::string plot_script;
+};
+
+int fail(const std::string& message) {
+  std::fprintf(stderr, "softshape experiment: %s\n", message.c_str());
+  return 2;
+}
+
+/// The plot script: --plot-script, $SOFTSHAPE_PLOT_SCRIPT, or python/plot_experiment.py next to
+/// the source tree / the executable.
+std::string findPlotScript(const ExperimentArgs& a) {
+  namespace fs = std::filesystem;
+  if (!a.plot_script.empty()) return a.plot_script;
+  if (const char* env = std::getenv("SOFTSHAPE_PLOT_SCRIPT")) return env;
+  std::error_code ec;
+  const fs::path rel = fs::path("python") / "plot_experiment.py";
+  if (fs::exists(fs::current_path() / rel, ec)) return (fs::current_path() / rel).string();
+  // Walk up from the executable (build/<folder>/apps/softshape/softshape) to the source tree.
+  fs::path dir = fs::read_symlink("/proc/self/exe", ec).parent_path();
+  for (int up = 0; up < 6 && !ec && !dir.empty(); ++up, dir = dir.parent_path()) {
+    if (fs::exists(dir / rel, ec)) return (dir / rel).string();
+    if (dir == dir.parent_path()) break;
+  }
+  return {};
+}
+
+void progressBar(const std::string& label, std::size_t done, std::size_t total) {
+  const int width = 30;
+  const int filled = static_cast<int>(static_cast<double>(width) * static_cast<double>(done) /
+                                      static_cast<double>(total));
+  std::fprintf(stderr,
+               "\r  %-4s [%s%s] %zu/%zu",
+               label.c_str(),
+               std::string(static_cast<std::size_t>(filled), '#').c_str(),
+               std::string(static_cast<std::size_t>(width - filled), '.').c_str(),
+               done,
+               total);
+  if (done == total) std::fprintf(stderr, "\n");
+  std::fflush(stderr);
+}
+
+int runExperiment(const ExperimentArgs& a) {
+  namespace ex = softshape::experiment;
+  // Which specs: built-in ids (with the M1/M2 variant from --robot) or a file.
+  std::vector<ex::ExperimentSpec> specs;
+  std::vector<std::string> ids;
+  if (a.experiment == "all") {
+    ids = ex::builtinExperimentIds();
+  } else if (a.experiment.size() > 5 &&
+             (a.experiment.ends_with(".yaml") || a.experiment.ends_with(".yml"))) {
+    auto spec = ex::parseExperimentFile(a.experiment);
+    if (!spec) return fail(spec.error().message);
+    specs.push_back(std::move(*spec));
+  } else {
+    ids.push_back(a.experiment);
+  }
+  auto model_or = loadModel(a.robot);
+  if (!model_or) return fail(model_or.error().message);
+  const Model& model = *model_or;
+  const int variant = model.numUnactuated() > 0 ? 2 : 1;
+  for (const auto& id : ids) {
+    auto spec = ex::builtinExperiment(id, variant);
+    if (!spec) return fail(spec.error().message);
+    spec->robot = a.robot;
+    if (a.print_spec) {
+      std::printf("%s\n", ex::builtinExperimentText(id, variant)->c_str());
+      continue;
+    }
+    specs.push_back(std::move(*spec));
+  }
+  if (a.print_spec) return 0;
+
+  const bool tty = isatty(fileno(stderr)) != 0;
+  const std::string script = a.no_plots ? std::string() : findPlotScript(a);
+  int worst = 0;
+  const auto campaign_start = std::chrono::steady_clock::now();
+  for (auto& spec : specs) {
+    // A spec file names its own robot; --robot overrides only built-in specs.
+    Expected<Model> spec_model =
+        spec.robot == a.robot ? Expected<Model>(model) : loadModel(spec.robot);
+    if (!spec_model) return fail(spec.source + ": robot: " + spec_model.error().message);
+    ex::CampaignOptions options;
+    options.jobs = a.jobs;
+    options.keep_logs = !a.no_logs || !spec.snapshot_times.empty();
+    if (tty) {
+      const std::string label = spec.id;
+      options.on_progress = [label](std::size_t done, std::size_t total) {
+        progressBar(label, done, total);
+      };
+    }
+    const auto start = std::chrono::steady_clock::now();
+    auto results = ex::runCampaign(*spec_model, spec, options);
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    auto table = ex::makeExperimentTable(*spec_model, spec, results);
+    if (!table) return fail(table.error().message);
+    std::printf("%s\n", ex::renderText(*table).c_str());
+    std::size_t failed = 0;
+    for (const auto& r : results) failed += r.ok() ? 0u : 1u;
+    const std::string dir = fmt::format("{}/{}/{}", a.out, spec_model->name, ex::slug(spec.id));
+    ex::ReportFiles files;
+    files.logs = !a.no_logs;
+    if (auto s = ex::writeExperimentReport(dir, *spec_model, spec, results, *table, files); !s)
+      return fail(s.message());
+    std::printf("  %zu cases (%zu failed) in %.2f s; tables, logs and summary in %s\n",
+                results.size(),
+                failed,
+                wall,
+                dir.c_str());
+    if (failed > 0) worst = 1;
+    if (!a.no_plots) {
+      std::error_code ec;
+      if (script.empty()) {
+        std::printf("  plots skipped: python/plot_experiment.py not found (--plot-script)\n");
+      } else if (!std::filesystem::exists(a.python, ec)) {
+        std::printf("  plots skipped: %s not found\n", a.python.c_str());
+      } else {
+        const std::string cmd = fmt::format("'{}' '{}' '{}'", a.python, script, dir);
+        const int rc = std::system(cmd.c_str());
+        if (rc != 0)
+          std::printf(
+              "  plots skipped or incomplete (plot script exit status %d; is "
+              "python3-matplotlib installed?)\n",
+              rc);
+        else
+          std::printf("  plots in %s/plots\n", dir.c_str());
+      }
+    }
+    std::printf("\n");
+  }
+  const double total =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - campaign_start).count();
+  if (specs.size() > 1) std::printf("campaign: %zu experiments in %.2f s\n", specs.size(), total);
+  return worst;
+}
+
+void addExperimentCommand(CLI::App& app, int& exit_code) {
+  auto args = std::make_shared<ExperimentArgs>();
+  auto* cmd = app.add_subcommand(
+      "experiment",
+      "The thesis's experiments (SI, M2D, M3D, MG, VP, VI, Vp) on the simulated robot");
+  cmd->add_option("experiment",
+                  args->experiment,
+                  "SI, M2D, M3D, MG, VP, VI, Vp, all, or an experiment YAML file")
+      ->required();
+  cmd->add_option("--robot", args->robot, "sv1 (M1 variant), sv2 (M2 variant) or robot YAML file")
+      ->capture_default_str();
+  cmd->add_option("--out", args->out, "output folder (<out>/<robot>/<experiment>/)")
+      ->capture_default_str();
+  cmd->add_option("--jobs,-j", args->jobs, "worker threads (0 = all cores)")->capture_default_str();
+  cmd->add_flag("--no-plots", args->no_plots, "do not run the plot script");
+  cmd->add_flag("--no-logs", args->no_logs, "do not write the per-run logs");
+  cmd->add_flag("--print-spec", args->print_spec, "print the built-in spec YAML and exit");
+  cmd->add_option("--python", args->python, "Python interpreter for the plots")
+      ->capture_default_str();
+  cmd->add_option("--plot-script", args->plot_script, "path of python/plot_experiment.py");
+  cmd->callback([args, &exit_code]() { exit_code = runExperiment(*args); });
+}
+
+const SubcommandRegistrar kRegistrar{30, addExperimentCommand};
+
+}  // namespace
+}  // namespace softshape::cli

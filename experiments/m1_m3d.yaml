@@ -1,0 +1,24 @@
+# M3D on M1 (simulated SV1) — 3-D set-point sequence (Table III: PID, PID+, P-SatI-D s_t)
+# Default gains: the thesis's tuned simulation gains, Table IV (M1); they were tuned for the
+# thesis's MATLAB model, see docs/reproduction.md for how they behave on this project's model.
+# Hardware gains of the thesis (Table VI, SV1), for reference only (tuned on the rig, not used here):
+#   PD 9.5/0.6/-, PID 4.8/0.3/0.9, PD+ 1.5/0.6/-, PID+ 0.56/0.4/0.2, P-SatI-D s_t 0.75/0.4/0.2,
+#   P-SatI-D s_p 0.75/0.4/0.3 (p = 2)  (K_P/K_D/K_I)
+# Targets: actuated q_a = (dx_S1 [rad], dy_S1 [rad], dL_S1 [m]) (thesis eq. 24).
+id: M3D
+robot: sv1
+targets: actuated
+title: 3-D set-point sequence, 3 s per set-point (our choice; the thesis shows the sequences only in Figs. 9-10)
+reference:
+  - {time: 0.0, target: [0.2, 0.0, 0.0]}
+  - {time: 3.0, target: [0.0, 0.2, 0.0]}
+  - {time: 6.0, target: [-0.15, -0.15, 0.0]}
+  - {time: 9.0, target: [0.15, 0.15, 0.0]}
+duration: 12.0
+control_rate: 100.0
+snapshot_times: [2.9, 5.9, 8.9, 11.9]
+seed: 1
+controllers:
+  - {label: "PID", law: pid, kp: 16, kd: 2, ki: 11}
+  - {label: "PID+", law: pidplus, kp: 15, kd: 0.5, ki: 10}
+  - {label: "P-SatI-D s_t", law: psatid-tanh, kp: 15, kd: 1, ki: 11}

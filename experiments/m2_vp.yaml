@@ -1,0 +1,24 @@
+# VP on M2 (simulated SV2) — K_P varied -20 % ... +20 % in 9 levels (Table III: all six)
+# Default gains: the thesis's tuned simulation gains, Table V (M2); they were tuned for the
+# thesis's MATLAB model, see docs/reproduction.md for how they behave on this project's model.
+# Hardware gains of the thesis (Table VII, SV2), for reference only (tuned on the rig, not used here):
+#   PD 2.4/0.5/-, PID 2.15/0.5/0.2, PD+ 0.57/0.1/-, PID+ 0.7/0.2/0.2, P-SatI-D s_t 1.1/0.3/0.5,
+#   P-SatI-D s_p 0.55/0.2/0.5 (p = 2)  (K_P/K_D/K_I)
+# Targets: passive q_u = (dx_S2, dy_S2) [rad] of the passive segment S2 (thesis eq. 25; dL_S2
+# is frozen in the sv2 model); q_a of S1 is solved by the underactuated reference solver.
+id: VP
+robot: sv2
+targets: passive
+title: proportional gain variation
+reference:
+  - {time: 0.0, target: [0.3, 0.0]}
+duration: 5.0
+sweep: {kind: kp, levels: [-0.20, -0.15, -0.10, -0.05, 0.0, 0.05, 0.10, 0.15, 0.20]}
+seed: 1
+controllers:
+  - {label: "PD", law: pd, kp: 52, kd: 3}
+  - {label: "PID", law: pid, kp: 15, kd: 1, ki: 7}
+  - {label: "PD+", law: pdplus, kp: 47, kd: 2}
+  - {label: "PID+", law: pidplus, kp: 10, kd: 1, ki: 5}
+  - {label: "P-SatI-D s_t", law: psatid-tanh, kp: 15, kd: 1, ki: 6}
+  - {label: "P-SatI-D s_p", law: psatid-poly, kp: 15, kd: 1, ki: 6, p: 2}

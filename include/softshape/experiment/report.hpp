@@ -1,0 +1,39 @@
+#pragma once
+// Reports of one experiment: the results table in the layout of the thesis's Tables IV–VII (with a
+// leading Variation column for sweeps and a trailing Status column), and the files of an output
+// folder: table.{txt,md,csv}, summary.json (everything the plot script needs), logs/NNN_*.csv
+// (every run, CSV with a JSON header line) and backbone.csv (backbone samples for the 3-D views).
+
+#include <span>
+#include <string>
+
+#include "softshape/core/expected.hpp"
+#include "softshape/experiment/report_table.hpp"
+#include "softshape/experiment/runner.hpp"
+#include "softshape/experiment/spec.hpp"
+#include "softshape/model/model.hpp"
+
+namespace softshape::experiment {
+
+/// The results table: one row per case (and per step of a sequence). Failed cases keep their gains
+/// and variation, print "—" for the metrics and their message in the Status column.
+[[nodiscard]] Expected<ReportTable> makeExperimentTable(const Model& model,
+                                                        const ExperimentSpec& spec,
+                                                        std::span<const CaseResult> results);
+
+/// A short file-name-safe slug ("P-SatI-D s_p" → "p-satid-d_s_p").
+[[nodiscard]] std::string slug(const std::string& text);
+
+struct ReportFiles {
+  bool logs{true};  ///< write logs/NNN_<controller>[_<variation>].csv
+};
+
+/// Creates `dir` (and parents) and writes the report files; Error names the file that failed.
+[[nodiscard]] Status writeExperimentReport(const std::string& dir,
+                                           const Model& model,
+                                           const ExperimentSpec& spec,
+                                           std::span<const CaseResult> results,
+                                           const ReportTable& table,
+                                           const ReportFiles& files = {});
+
+}  // namespace softshape::experiment

@@ -1,0 +1,96 @@
+#pragma once
+// Campaign runner: an ExperimentSpec expands into cases (controller × sweep level); each case is
+// one closed-loop run on the digital twin (sim plant with model mismatch, sensor noise, the
+// controller on the nominal model) → tick log, per-coordinate/per-step metrics and per-segment
+// summaries. A campaign runs the cases on a std::thread pool; every case's randomness comes from
+// its own seed (derived from the spec's seed and the case index), and results are stored by case
+// index, so they do not depend on the number of jobs or on scheduling. A failing case (bad gains,
+// infeasible reference, integrator failure, divergence) carries its message and never stops the
+// others.
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "softshape/core/expected.hpp"
+#include "softshape/core/types.hpp"
+#include "softshape/experiment/metrics.hpp"
+#include "softshape/experiment/spec.hpp"
+#include "softshape/model/model.hpp"
+#include "softshape/sim/zoh_loop.hpp"
+
+namespace softshape::experiment {
+
+/// One run of a campaign.
+struct CaseSpec {
+  std::size_t index{0};             ///< position in the campaign (results are stored in order)
+  std::size_t controller_index{0};  ///< into ExperimentSpec::controllers
+  std::size_t level_index{0};       ///< into the sweep (0 for kNone)
+  ControllerSpec controller;        ///< with the sweep's perturbation applied
+  std::vector<SetpointSpec> reference;
+  std::string variation;        ///< sweep label, e.g. "-20 %", "(0.3, 0, 0)", "p=5"; empty
+  double variation_value{0.0};  ///< numeric sweep value (relative change, goal index, p)
+  std::uint64_t seed{0};        ///< this case's seed
+};
+
+/// Per-case seed: a SplitMix64 mix of the campaign seed and the case index.
+[[nodiscard]] std::uint64_t caseSeed(std::uint64_t campaign_seed, std::size_t index) noexcept;
+
+/// The cases of an experiment: for each controller, for each sweep level.
+[[nodiscard]] std::vector<CaseSpec> expandCases(const ExperimentSpec& spec);
+
+enum class CaseStatus {
+  kOk,
+  kSetupError,         ///< bad gains, infeasible reference, ...: nothing was simulated
+  kIntegratorFailure,  ///< the integrator gave up; the log up to that point is kept
+  kDiverged,           ///< the configuration left the divergence bounds; log kept
+};
+[[nodiscard]] const char* toString(CaseStatus status) noexcept;
+
+/// Backbone of the robot at one time: 3 × points [m], world frame.
+struct BackboneSnapshot {
+  double time{0.0};
+  Matrix3X points;
+};
+
+struct CaseResult {
+  CaseSpec spec;
+  CaseStatus status{CaseStatus::kOk};
+  std::string message;  ///< why the case failed (empty when kOk)
+  sim::TickLog log;     ///< t, q, q̇, tensions, …, then q̄ (nq) and τ_a columns
+  /// Full targets q̄ (nq) of each set-point (actuated targets, or solved from passive ones).
+  std::vector<SetPoint> setpoints;
+  /// Metrics per step, one entry per coordinate of q (only when status == kOk).
+  std::vector<SequenceStepMetrics> steps;
+  /// [step][segment]: combineWorst over the segment's tabulated coordinates.
+  std::vector<std::vector<StepMetrics>> segments;
+  std::vector<BackboneSnapshot> backbones;
+  double wall_time{0.0};  ///< [s], informative only (never used in tables)
+  [[nodiscard]] bool ok() const { return status == CaseStatus::kOk; }
+};
+
+/// Runs one case. `model` is the nominal (controller) model; the plant gets the spec's mismatch.
+/// Never throws for bad input: problems are reported in the result.
+[[nodiscard]] CaseResult runCase(const Model& model,
+                                 const ExperimentSpec& spec,
+                                 const CaseSpec& case_spec);
+
+struct CampaignOptions {
+  int jobs{0};  ///< worker threads; 0 = std::thread::hardware_concurrency()
+  /// Called after each finished case with (finished, total), from worker threads but serialised.
+  std::function<void(std::size_t, std::size_t)> on_progress{};
+  bool keep_logs{true};  ///< false drops the tick logs after the metrics (saves memory)
+};
+
+/// Runs every case of `spec` on `model`; results in case order.
+[[nodiscard]] std::vector<CaseResult> runCampaign(const Model& model,
+                                                  const ExperimentSpec& spec,
+                                                  const CampaignOptions& options = {});
+
+/// The plant model with the spec's mismatch applied (stiffness, damping, masses scaled).
+[[nodiscard]] Model applyMismatch(const Model& model, const MismatchSpec& mismatch);
+
+}  // namespace softshape::experiment

@@ -1,0 +1,137 @@
+#pragma once
+// Experiment specifications (docs/experiments.md): what one experiment of the thesis's campaign
+// (Table III: SI, M2D, M3D, MG, VP, VI, Vp) runs — robot, controllers with gains, a set-point
+// sequence, duration and control rate, a perturbation sweep, sensor noise, model mismatch, seed and
+// metric options — parsed from YAML with errors that name file, line, field, value and expectation.
+//
+// Setup tier: everything here allocates and returns Expected; nothing throws on bad input.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "softshape/core/expected.hpp"
+#include "softshape/core/types.hpp"
+
+namespace softshape::experiment {
+
+/// One controller of an experiment. Gains are scalars (broadcast to every actuated coordinate) or
+/// one value per actuated coordinate, in the controller's units (model-notes §3.4).
+struct ControllerSpec {
+  std::string label;  ///< table label, e.g. "PD", "P-SatI-D s_p"
+  std::string law;  ///< control::parseControlLaw name: pd, pid, pdplus, pidplus, psatid-tanh, -poly
+  VectorX kp;       ///< K_P [N·m/rad, N/m]
+  VectorX kd;       ///< K_D [N·m·s/rad, N·s/m]
+  VectorX ki;       ///< K_I [N·m/(rad·s), N/(m·s)]; empty for laws without integral
+  int p{2};         ///< exponent of s_p (psatid-poly only)
+  double deadband{0.0};             ///< half-width [rad, m] (same on every coordinate), 0 = none
+  bool reset_integral{false};       ///< reset the integral at error zero crossings
+  bool gravity_compensation{true};  ///< P-SatI-D only: keep G_a(q) of eq. 20
+};
+
+/// Where the set-point targets live.
+enum class TargetCoordinates {
+  kActuated,  ///< q̄_a (numActuated, model.actuated_indices order)
+  kPassive,   ///< q̄_u (numUnactuated); q̄_a is solved by the underactuated reference solver
+};
+
+/// A set-point: `target` is active from `time` [s] until the next one.
+struct SetpointSpec {
+  double time{0.0};
+  VectorX target;
+};
+
+/// The perturbation an experiment sweeps over (one case per controller and level).
+enum class SweepKind {
+  kNone,          ///< one case per controller (SI, M2D, M3D)
+  kProportional,  ///< VP: K_P × (1 + level)
+  kIntegral,      ///< VI: K_I × (1 + level)
+  kGoal,          ///< MG: the single set-point replaced by each goal, gains unchanged
+  kExponent,      ///< Vp: p of s_p replaced by each value
+};
+
+/// "none", "kp", "ki", "goal", "p".
+[[nodiscard]] const char* toString(SweepKind kind) noexcept;
+
+struct SweepSpec {
+  SweepKind kind{SweepKind::kNone};
+  /// Relative gain changes for kProportional/kIntegral, e.g. −0.20 … +0.20 in 9 levels.
+  std::vector<double> levels;
+  /// Goals for kGoal (same coordinates and size as the reference targets).
+  std::vector<VectorX> goals;
+  /// p values for kExponent (integers >= 1).
+  std::vector<int> p_values;
+  /// Number of cases per controller (1 for kNone).
+  [[nodiscard]] std::size_t size() const;
+};
+
+/// Additive white Gaussian noise on what the controller sees, drawn per tick from the case's seed.
+struct NoiseSpec {
+  double angle_std{0.0};        ///< on Δx, Δy [rad]
+  double length_std{0.0};       ///< on δL [m]
+  double angle_rate_std{0.0};   ///< on Δ̇x, Δ̇y [rad/s]
+  double length_rate_std{0.0};  ///< on δ̇L [m/s]
+};
+
+/// Model mismatch: the plant's parameters are scaled, the controller keeps the nominal model.
+struct MismatchSpec {
+  double stiffness_scale{1.0};  ///< plant K × this (> 0)
+  double damping_scale{1.0};    ///< plant D × this (> 0)
+  double mass_scale{1.0};       ///< plant segment and rigid-body masses and inertias × this (> 0)
+};
+
+/// Which coordinates of a segment enter its table cell (combineWorst over them).
+enum class MetricCoordinates {
+  kBending,  ///< Δx, Δy only (default; δL is regulated but not tabulated)
+  kAll,      ///< Δx, Δy, δL
+};
+
+struct MetricSpec {
+  double band_fraction{0.02};  ///< settling band, fraction of the step
+  double angle_floor{1e-4};    ///< band floor and zero-step threshold on angles [rad]
+  double length_floor{1e-5};   ///< ... on lengths [m]
+  double steady_state_fraction{0.1};
+  bool settle_at_target{false};  ///< band centred on r instead of y_ss
+  bool peak_is_settling{true};   ///< without overshoot, peak time = settling time (Tables IV–V)
+  MetricCoordinates coordinates{MetricCoordinates::kBending};
+};
+
+/// A complete experiment.
+struct ExperimentSpec {
+  std::string id;            ///< e.g. "SI"
+  std::string title;         ///< free text for the table title
+  std::string robot{"sv1"};  ///< built-in robot name or robot YAML path
+  std::string source;        ///< where the spec came from (file name or "builtin:m1_si")
+  TargetCoordinates target_coordinates{TargetCoordinates::kActuated};
+  std::vector<SetpointSpec> reference;  ///< strictly increasing times, first at 0
+  double duration{5.0};                 ///< simulated time [s], > last set-point time
+  double control_rate{100.0};           ///< [Hz]
+  std::string integrator{"sdirk"};      ///< sdirk, cvode, rk4, implicit-euler
+  std::vector<ControllerSpec> controllers;
+  SweepSpec sweep;
+  NoiseSpec noise;
+  MismatchSpec mismatch;
+  std::uint64_t seed{1};
+  MetricSpec metrics;
+  /// Times [s] at which the backbone is sampled for the 3-D plots.
+  std::vector<double> snapshot_times;
+  /// A run stops as "diverged" when some |Δ| exceeds this [rad] or |δL| exceeds 0.5·L0.
+  double divergence_angle{6.0};
+};
+
+/// Parses an experiment from YAML text; `source` names it in error messages. Errors are
+/// "<source>:<line>:<col>: field '<path>': <what>: expected <expectation>", one per line.
+[[nodiscard]] Expected<ExperimentSpec> parseExperimentYaml(const std::string& text,
+                                                           const std::string& source);
+/// Reads and parses a file.
+[[nodiscard]] Expected<ExperimentSpec> parseExperimentFile(const std::string& path);
+
+/// Built-in experiment ids in campaign order: SI, M2D, M3D, MG, VP, VI, Vp.
+[[nodiscard]] const std::vector<std::string>& builtinExperimentIds();
+/// The built-in spec `id` (case-sensitive as above, "vp"/"VP" distinguished) for variant `variant`
+/// (1 = M1 on SV1, 2 = M2 on SV2).
+[[nodiscard]] Expected<ExperimentSpec> builtinExperiment(const std::string& id, int variant);
+/// YAML text of a built-in spec (for `--print-spec` and docs).
+[[nodiscard]] Expected<std::string> builtinExperimentText(const std::string& id, int variant);
+
+}  // namespace softshape::experiment

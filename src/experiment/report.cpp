@@ -1,0 +1,248 @@
+// Experiment tables and report files.
+#include "softshape/experiment/report.hpp"
+
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <fmt/format.h>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "softshape/sim/zoh_loop.hpp"
+
+namespace softshape::experiment {
+namespace {
+
+double first(const VectorX& v) {
+  return v.size() > 0 ? v[0] : 0.0;
+}
+
+nlohmann::json number(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
+
+nlohmann::json metricsJson(const StepMetrics& m) {
+  return {{"steady_state_error", number(m.steady_state_error)},
+          {"settling_time", number(m.settling_time)},
+          {"overshoot", number(m.overshoot)},
+          {"peak_time", number(m.peak_time)},
+          {"rise_time", number(m.rise_time)},
+          {"iae", number(m.iae)},
+          {"settled", m.settled},
+          {"zero_step", m.zero_step},
+          {"initial", m.initial},
+          {"target", m.target}};
+}
+
+std::string logName(const CaseResult& r) {
+  std::string name = fmt::format("{:03d}_{}", r.spec.index, slug(r.spec.controller.label));
+  if (!r.spec.variation.empty()) name += "_" + slug(r.spec.variation);
+  return "logs/" + name + ".csv";
+}
+
+}  // namespace
+
+std::string slug(const std::string& text) {
+  std::string out;
+  for (const char c : text) {
+    const auto ch = static_cast<unsigned char>(c);
+    if (std::isalnum(ch) != 0 || ch == '-' || ch == '.') {
+      out += static_cast<char>(std::tolower(ch));
+    } else if (ch == '+') {
+      out += "p";
+    } else if (!out.empty() && out.back() != '_') {
+      out += '_';
+    }
+  }
+  while (!out.empty() && out.back() == '_') out.pop_back();
+  return out.empty() ? std::string("case") : out;
+}
+
+Expected<ReportTable> makeExperimentTable(const Model& model,
+                                          const ExperimentSpec& spec,
+                                          std::span<const CaseResult> results) {
+  const auto num_segments = static_cast<std::size_t>(model.num_segments);
+  std::vector<ControllerResult> rows;
+  std::vector<const CaseResult*> row_case;
+  const bool sequence = spec.reference.size() > 1;
+  for (const auto& r : results) {
+    const std::size_t steps = r.ok() ? r.segments.size() : spec.reference.size();
+    for (std::size_t k = 0; k < steps; ++k) {
+      ControllerResult row;
+      row.controller = r.spec.controller.label;
+      if (sequence) row.step = std::to_string(k + 1);
+      row.k_p = first(r.spec.controller.kp);
+      row.k_d = first(r.spec.controller.kd);
+      row.k_i = first(r.spec.controller.ki);
+      if (r.spec.controller.law == "psatid-poly") row.p = r.spec.controller.p;
+      if (r.ok())
+        row.segments = r.segments[k];
+      else
+        row.segments.assign(num_segments, StepMetrics{});
+      rows.push_back(std::move(row));
+      row_case.push_back(&r);
+    }
+  }
+  ControllerTableOptions options;
+  options.title = fmt::format("{} — {} on {}{}",
+                              spec.id,
+                              spec.title.empty() ? std::string("controller results") : spec.title,
+                              model.name,
+                              spec.sweep.kind == SweepKind::kNone
+                                  ? std::string()
+                                  : fmt::format(" (sweep: {})", toString(spec.sweep.kind)));
+  auto base = makeControllerTable(rows, options);
+  if (!base) return base.error();
+
+  // Wrap: [Variation] + base columns + Status; blank the metrics of failed cases.
+  ReportTable table(base->title());
+  const bool sweep = spec.sweep.kind != SweepKind::kNone;
+  if (sweep) {
+    const char* header = spec.sweep.kind == SweepKind::kProportional ? "ΔK_P"
+                         : spec.sweep.kind == SweepKind::kIntegral   ? "ΔK_I"
+                         : spec.sweep.kind == SweepKind::kGoal       ? "Goal"
+                                                                     : "p value";
+    table.addColumn({header, "", "", {}, Align::kLeft});
+  }
+  std::size_t first_metric = 0;
+  for (std::size_t c = 0; c < base->columns().size(); ++c) {
+    table.addColumn(base->columns()[c]);
+    if (base->columns()[c].header == "p") first_metric = c + 1;
+  }
+  table.addColumn({"Status", "", "", {}, Align::kLeft});
+  for (std::size_t i = 0; i < base->rows().size(); ++i) {
+    const CaseResult& r = *row_case[i];
+    std::vector<Cell> cells;
+    if (sweep) cells.emplace_back(r.spec.variation);
+    for (std::size_t c = 0; c < base->rows()[i].size(); ++c) {
+      if (!r.ok() && c >= first_metric)
+        cells.emplace_back(std::monostate{});
+      else
+        cells.push_back(base->rows()[i][c]);
+    }
+    std::string status = r.ok() ? std::string("ok") : std::string(toString(r.status));
+    if (!r.message.empty()) status += ": " + r.message;
+    cells.emplace_back(status);
+    if (auto s = table.addRow(std::move(cells)); !s) return Error{s.message()};
+  }
+  return table;
+}
+
+Status writeExperimentReport(const std::string& dir,
+                             const Model& model,
+                             const ExperimentSpec& spec,
+                             std::span<const CaseResult> results,
+                             const ReportTable& table,
+                             const ReportFiles& files) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(fs::path(dir) / "logs", ec);
+  if (ec) return Error{fmt::format("{}: cannot create the folder ({})", dir, ec.message())};
+  auto write = [&](const std::string& name, const std::string& text) -> Status {
+    std::ofstream out(fs::path(dir) / name);
+    out << text;
+    if (!out) return Error{fmt::format("{}/{}: cannot write", dir, name)};
+    return {};
+  };
+  if (auto s = write("table.txt", renderText(table)); !s) return s;
+  if (auto s = write("table.md", renderMarkdown(table)); !s) return s;
+  if (auto s = write("table.csv", renderCsv(table)); !s) return s;
+
+  nlohmann::json summary;
+  summary["experiment"] = spec.id;
+  summary["title"] = spec.title;
+  summary["robot"] = model.name;
+  summary["source"] = spec.source;
+  summary["sweep"] = toString(spec.sweep.kind);
+  summary["duration"] = spec.duration;
+  summary["control_rate"] = spec.control_rate;
+  summary["seed"] = spec.seed;
+  summary["target_coordinates"] =
+      spec.target_coordinates == TargetCoordinates::kPassive ? "passive" : "actuated";
+  std::vector<std::string> coords, segments;
+  for (int k = 0; k < model.nq; ++k) coords.push_back(model.coordinateName(k));
+  for (const auto& s : model.segments) segments.push_back(s.name);
+  summary["coordinates"] = coords;
+  summary["segments"] = segments;
+  summary["unactuated_indices"] = model.unactuated_indices;
+  summary["actuated_indices"] = model.actuated_indices;
+  nlohmann::json cases = nlohmann::json::array();
+  std::ofstream backbone(fs::path(dir) / "backbone.csv");
+  backbone << "case,time,point,x,y,z\n";
+  for (const auto& r : results) {
+    nlohmann::json c;
+    c["index"] = r.spec.index;
+    c["controller"] = r.spec.controller.label;
+    c["law"] = r.spec.controller.law;
+    c["controller_index"] = r.spec.controller_index;
+    c["variation"] = r.spec.variation;
+    c["variation_value"] = r.spec.variation_value;
+    c["kp"] = first(r.spec.controller.kp);
+    c["kd"] = first(r.spec.controller.kd);
+    c["ki"] = first(r.spec.controller.ki);
+    c["p"] = r.spec.controller.p;
+    c["seed"] = r.spec.seed;
+    c["status"] = toString(r.status);
+    c["message"] = r.message;
+    c["wall_time"] = r.wall_time;
+    if (files.logs && r.log.rows > 0) {
+      const std::string name = logName(r);
+      std::ofstream out(fs::path(dir) / name);
+      sim::LogMetadata meta;
+      meta.robot = model.name;
+      meta.integrator = spec.integrator;
+      meta.seed = r.spec.seed;
+      nlohmann::json extra;
+      extra["experiment"] = spec.id;
+      extra["controller"] = r.spec.controller.label;
+      extra["law"] = r.spec.controller.law;
+      extra["variation"] = r.spec.variation;
+      extra["kp"] = first(r.spec.controller.kp);
+      extra["kd"] = first(r.spec.controller.kd);
+      extra["ki"] = first(r.spec.controller.ki);
+      extra["p"] = r.spec.controller.p;
+      extra["status"] = toString(r.status);
+      meta.extra_json = extra.dump();
+      sim::writeLogCsv(out, r.log, meta);
+      if (!out) return Error{fmt::format("{}/{}: cannot write", dir, name)};
+      c["log"] = name;
+    }
+    nlohmann::json setpoints = nlohmann::json::array();
+    for (const auto& sp : r.setpoints) {
+      setpoints.push_back(
+          {{"time", sp.time},
+           {"target", std::vector<double>(sp.target.data(), sp.target.data() + sp.target.size())}});
+    }
+    c["setpoints"] = setpoints;
+    nlohmann::json steps = nlohmann::json::array();
+    for (std::size_t k = 0; k < r.segments.size(); ++k) {
+      nlohmann::json step;
+      step["t_start"] = r.steps[k].t_start;
+      step["t_end"] = r.steps[k].t_end;
+      nlohmann::json seg = nlohmann::json::array();
+      for (const auto& m : r.segments[k]) seg.push_back(metricsJson(m));
+      step["segments"] = seg;
+      nlohmann::json coord = nlohmann::json::array();
+      for (const auto& m : r.steps[k].coordinates) coord.push_back(metricsJson(m));
+      step["coordinates"] = coord;
+      steps.push_back(step);
+    }
+    c["steps"] = steps;
+    for (const auto& b : r.backbones) {
+      for (Index p = 0; p < b.points.cols(); ++p)
+        backbone << fmt::format("{},{:.6g},{},{:.9g},{:.9g},{:.9g}\n",
+                                r.spec.index,
+                                b.time,
+                                p,
+                                b.points(0, p),
+                                b.points(1, p),
+                                b.points(2, p));
+    }
+    cases.push_back(c);
+  }
+  summary["cases"] = cases;
+  if (!backbone) return Error{fmt::format("{}/backbone.csv: cannot write", dir)};
+  return write("summary.json", summary.dump(1) + "\n");
+}
+
+}  // namespace softshape::experiment

@@ -1,0 +1,630 @@
+// Experiment spec parser (YAML), in the error style of src/model/robot_file.cpp.
+#include "softshape/experiment/spec.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <fstream>
+#include <initializer_list>
+#include <sstream>
+#include <string_view>
+
+#include <yaml-cpp/yaml.h>
+
+#include "builtin_specs.hpp"
+
+namespace softshape::experiment {
+namespace {
+
+std::string renderNode(const YAML::Node& node) {
+  if (!node.IsDefined() || node.IsNull()) return "(empty)";
+  if (node.IsScalar()) return "'" + node.Scalar() + "'";
+  if (node.IsSequence()) return "(a list)";
+  if (node.IsMap()) return "(a map)";
+  return "(?)";
+}
+
+class Reader {
+ public:
+  explicit Reader(std::string source) : source_(std::move(source)) {}
+  void fail(const YAML::Mark& mark,
+            std::string_view path,
+            std::string_view what,
+            std::string_view expectation) {
+    const int line = mark.line >= 0 ? mark.line + 1 : 1;
+    const int column = mark.line >= 0 ? mark.column + 1 : 1;
+    errors_.push_back(fmt::format("{}:{}:{}: field '{}': {}: expected {}",
+                                  source_,
+                                  line,
+                                  column,
+                                  path.empty() ? "(document)" : path,
+                                  what,
+                                  expectation));
+  }
+  void failValue(const YAML::Node& node, std::string_view path, std::string_view expectation) {
+    fail(node.Mark(), path, "value " + renderNode(node), expectation);
+  }
+  [[nodiscard]] bool ok() const { return errors_.empty(); }
+  [[nodiscard]] Error error() const {
+    std::string message;
+    for (const auto& e : errors_) {
+      if (!message.empty()) message += '\n';
+      message += e;
+    }
+    return Error{message};
+  }
+  [[nodiscard]] const std::string& source() const { return source_; }
+
+ private:
+  std::string source_;
+  std::vector<std::string> errors_;
+};
+
+std::string join(const std::vector<std::string_view>& names) {
+  std::string out;
+  for (const auto& n : names) {
+    if (!out.empty()) out += ", ";
+    out += n;
+  }
+  return out;
+}
+
+/// A map whose keys are checked against `allowed` (unknown and duplicate keys reported).
+class MapView {
+ public:
+  MapView(Reader& reader,
+          const YAML::Node& node,
+          std::string path,
+          std::initializer_list<std::string_view> allowed)
+      : reader_(&reader), node_(node), path_(std::move(path)), allowed_(allowed) {
+    if (!node.IsMap()) {
+      reader.failValue(node, path_, fmt::format("a map with keys {}", join(allowed_)));
+      return;
+    }
+    valid_ = true;
+    std::vector<std::string> seen;
+    for (const auto& kv : node) {
+      const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : std::string("?");
+      if (std::find(allowed_.begin(), allowed_.end(), key) == allowed_.end()) {
+        reader.fail(kv.first.Mark(),
+                    child(key),
+                    fmt::format("unknown key '{}'", key),
+                    fmt::format("one of {}", join(allowed_)));
+        continue;
+      }
+      if (std::find(seen.begin(), seen.end(), key) != seen.end()) {
+        reader.fail(kv.first.Mark(), child(key), "duplicate key", "each key at most once");
+        continue;
+      }
+      seen.push_back(key);
+    }
+  }
+  [[nodiscard]] bool valid() const { return valid_; }
+  [[nodiscard]] std::string child(std::string_view key) const {
+    return path_.empty() ? std::string(key) : fmt::format("{}.{}", path_, key);
+  }
+  /// The value of `key` or an undefined node (reported when `required`).
+  [[nodiscard]] YAML::Node get(std::string_view key,
+                               bool required,
+                               std::string_view expectation) const {
+    if (!valid_) return YAML::Node(YAML::NodeType::Undefined);
+    YAML::Node value = node_[std::string(key)];
+    if (!value.IsDefined()) {
+      if (required) reader_->fail(node_.Mark(), child(key), "missing", expectation);
+      return YAML::Node(YAML::NodeType::Undefined);
+    }
+    if (value.IsNull()) {
+      reader_->fail(value.Mark(), child(key), "empty value", expectation);
+      return YAML::Node(YAML::NodeType::Undefined);
+    }
+    return value;
+  }
+
+ private:
+  Reader* reader_;
+  YAML::Node node_;
+  std::string path_;
+  std::vector<std::string_view> allowed_;
+  bool valid_{false};
+};
+
+enum class Bound { kAny, kPositive, kNonNegative };
+
+std::string boundText(Bound bound) {
+  switch (bound) {
+    case Bound::kPositive:
+      return "a finite number > 0";
+    case Bound::kNonNegative:
+      return "a finite number >= 0";
+    case Bound::kAny:
+      break;
+  }
+  return "a finite number";
+}
+
+bool readDouble(
+    Reader& r, const YAML::Node& node, const std::string& path, Bound bound, double& out) {
+  double v = 0.0;
+  bool parsed = node.IsScalar();
+  if (parsed) {
+    try {
+      v = node.as<double>();
+    } catch (const YAML::Exception&) {
+      parsed = false;
+    }
+  }
+  if (!parsed || !std::isfinite(v) || (bound == Bound::kPositive && !(v > 0.0)) ||
+      (bound == Bound::kNonNegative && v < 0.0)) {
+    r.failValue(node, path, boundText(bound));
+    return false;
+  }
+  out = v;
+  return true;
+}
+
+void optDouble(Reader& r, const MapView& m, std::string_view key, Bound bound, double& out) {
+  const YAML::Node n = m.get(key, false, boundText(bound));
+  if (n.IsDefined()) (void)readDouble(r, n, m.child(key), bound, out);
+}
+
+bool readInt(Reader& r, const YAML::Node& node, const std::string& path, int lo, int hi, int& out) {
+  long long v = 0;
+  bool parsed = node.IsScalar();
+  if (parsed) {
+    try {
+      v = node.as<long long>();
+    } catch (const YAML::Exception&) {
+      parsed = false;
+    }
+  }
+  if (!parsed || v < lo || v > hi) {
+    r.failValue(node, path, fmt::format("an integer in [{}, {}]", lo, hi));
+    return false;
+  }
+  out = static_cast<int>(v);
+  return true;
+}
+
+bool readBool(Reader& r, const YAML::Node& node, const std::string& path, bool& out) {
+  bool parsed = node.IsScalar();
+  bool v = false;
+  if (parsed) {
+    try {
+      v = node.as<bool>();
+    } catch (const YAML::Exception&) {
+      parsed = false;
+    }
+  }
+  if (!parsed) {
+    r.failValue(node, path, "true or false");
+    return false;
+  }
+  out = v;
+  return true;
+}
+
+void optBool(Reader& r, const MapView& m, std::string_view key, bool& out) {
+  const YAML::Node n = m.get(key, false, "true or false");
+  if (n.IsDefined()) (void)readBool(r, n, m.child(key), out);
+}
+
+bool readString(Reader& r, const YAML::Node& node, const std::string& path, std::string& out) {
+  if (!node.IsScalar() || node.Scalar().empty()) {
+    r.failValue(node, path, "a non-empty string");
+    return false;
+  }
+  out = node.Scalar();
+  return true;
+}
+
+bool readChoice(Reader& r,
+                const YAML::Node& node,
+                const std::string& path,
+                std::initializer_list<std::string_view> choices,
+                std::string& out) {
+  const std::vector<std::string_view> list(choices);
+  if (!node.IsScalar() || std::find(list.begin(), list.end(), node.Scalar()) == list.end()) {
+    r.failValue(node, path, fmt::format("one of {}", join(list)));
+    return false;
+  }
+  out = node.Scalar();
+  return true;
+}
+
+/// A number or a list of numbers.
+bool readVector(
+    Reader& r, const YAML::Node& node, const std::string& path, Bound bound, VectorX& out) {
+  if (node.IsScalar()) {
+    double v = 0.0;
+    if (!readDouble(r, node, path, bound, v)) return false;
+    out = VectorX::Constant(1, v);
+    return true;
+  }
+  if (!node.IsSequence() || node.size() == 0) {
+    r.failValue(node, path, "a number or a non-empty list of numbers");
+    return false;
+  }
+  out.resize(static_cast<Index>(node.size()));
+  bool ok = true;
+  for (std::size_t i = 0; i < node.size(); ++i) {
+    double v = 0.0;
+    ok = readDouble(r, node[i], fmt::format("{}[{}]", path, i), bound, v) && ok;
+    out[static_cast<Index>(i)] = v;
+  }
+  return ok;
+}
+
+void parseController(Reader& r,
+                     const YAML::Node& node,
+                     const std::string& path,
+                     ControllerSpec& c) {
+  const MapView m(r,
+                  node,
+                  path,
+                  {"label",
+                   "law",
+                   "kp",
+                   "kd",
+                   "ki",
+                   "p",
+                   "deadband",
+                   "reset_integral",
+                   "gravity_compensation"});
+  if (!m.valid()) return;
+  const YAML::Node law = m.get("law", true, "a control law name");
+  if (law.IsDefined()) {
+    (void)readChoice(r,
+                     law,
+                     m.child("law"),
+                     {"pd", "pid", "pdplus", "pidplus", "psatid-tanh", "psatid-poly"},
+                     c.law);
+  }
+  const YAML::Node label = m.get("label", false, "a non-empty string");
+  if (label.IsDefined())
+    (void)readString(r, label, m.child("label"), c.label);
+  else
+    c.label = c.law;
+  const YAML::Node kp = m.get("kp", true, "a number > 0 or a list of them");
+  if (kp.IsDefined()) (void)readVector(r, kp, m.child("kp"), Bound::kPositive, c.kp);
+  const YAML::Node kd = m.get("kd", true, "a number >= 0 or a list of them");
+  if (kd.IsDefined()) (void)readVector(r, kd, m.child("kd"), Bound::kNonNegative, c.kd);
+  const bool integral = c.law == "pid" || c.law == "pidplus" || c.law.rfind("psatid", 0) == 0;
+  const YAML::Node ki = m.get("ki", integral, "a number > 0 or a list of them (integral laws)");
+  if (ki.IsDefined()) {
+    if (!integral) {
+      r.failValue(ki, m.child("ki"), fmt::format("no ki for law '{}' (it has no integral)", c.law));
+    } else {
+      (void)readVector(r, ki, m.child("ki"), Bound::kPositive, c.ki);
+    }
+  }
+  const YAML::Node p = m.get("p", false, "an integer >= 1");
+  if (p.IsDefined()) {
+    if (c.law != "psatid-poly")
+      r.failValue(p, m.child("p"), "no p except for law 'psatid-poly'");
+    else
+      (void)readInt(r, p, m.child("p"), 1, 1000, c.p);
+  }
+  optDouble(r, m, "deadband", Bound::kNonNegative, c.deadband);
+  optBool(r, m, "reset_integral", c.reset_integral);
+  optBool(r, m, "gravity_compensation", c.gravity_compensation);
+}
+
+ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
+  ExperimentSpec s;
+  s.source = r.source();
+  const MapView m(r,
+                  root,
+                  "",
+                  {"id",
+                   "title",
+                   "robot",
+                   "targets",
+                   "reference",
+                   "duration",
+                   "control_rate",
+                   "integrator",
+                   "controllers",
+                   "sweep",
+                   "noise",
+                   "mismatch",
+                   "seed",
+                   "metrics",
+                   "snapshot_times",
+                   "divergence_angle"});
+  if (!m.valid()) return s;
+  if (auto n = m.get("id", true, "an experiment id"); n.IsDefined())
+    (void)readString(r, n, "id", s.id);
+  if (auto n = m.get("title", false, "a string"); n.IsDefined())
+    (void)readString(r, n, "title", s.title);
+  if (auto n = m.get("robot", true, "a built-in robot name or robot file"); n.IsDefined())
+    (void)readString(r, n, "robot", s.robot);
+  if (auto n = m.get("targets", false, "actuated or passive"); n.IsDefined()) {
+    std::string t;
+    if (readChoice(r, n, "targets", {"actuated", "passive"}, t))
+      s.target_coordinates =
+          t == "passive" ? TargetCoordinates::kPassive : TargetCoordinates::kActuated;
+  }
+  optDouble(r, m, "duration", Bound::kPositive, s.duration);
+  optDouble(r, m, "control_rate", Bound::kPositive, s.control_rate);
+  if (s.control_rate > 0.0 && (s.control_rate < 1.0 || s.control_rate > 10000.0)) {
+    r.failValue(root["control_rate"], "control_rate", "a rate in [1, 10000] Hz");
+  }
+  if (auto n = m.get("integrator", false, "an integrator name"); n.IsDefined())
+    (void)readChoice(r, n, "integrator", {"sdirk", "cvode", "rk4", "implicit-euler"}, s.integrator);
+
+  // Reference: list of {time, target}.
+  if (auto n = m.get("reference", true, "a list of {time, target}"); n.IsDefined()) {
+    if (!n.IsSequence() || n.size() == 0) {
+      r.failValue(n, "reference", "a non-empty list of {time, target}");
+    } else {
+      for (std::size_t i = 0; i < n.size(); ++i) {
+        const std::string path = fmt::format("reference[{}]", i);
+        const MapView e(r, n[i], path, {"time", "target"});
+        SetpointSpec sp;
+        if (auto t = e.get("time", true, "a time [s] >= 0"); t.IsDefined()) {
+          if (readDouble(r, t, e.child("time"), Bound::kNonNegative, sp.time)) {
+            if (i == 0 && sp.time != 0.0)
+              r.failValue(t, e.child("time"), "0 for the first set-point");
+            if (i > 0 && !s.reference.empty() && !(sp.time > s.reference.back().time))
+              r.failValue(
+                  t,
+                  e.child("time"),
+                  fmt::format("a time > {} s (the previous set-point's)", s.reference.back().time));
+          }
+        }
+        if (auto t = e.get("target", true, "a list of numbers"); t.IsDefined())
+          (void)readVector(r, t, e.child("target"), Bound::kAny, sp.target);
+        if (i > 0 && !s.reference.empty() &&
+            sp.target.size() != s.reference.front().target.size() && sp.target.size() > 0)
+          r.failValue(n[i]["target"],
+                      e.child("target"),
+                      fmt::format("{} entries like reference[0].target",
+                                  s.reference.front().target.size()));
+        s.reference.push_back(std::move(sp));
+      }
+      if (!s.reference.empty() && s.duration <= s.reference.back().time)
+        r.failValue(
+            root["duration"].IsDefined() ? root["duration"] : root,
+            "duration",
+            fmt::format("a duration > {} s (the last set-point's time)", s.reference.back().time));
+    }
+  }
+
+  if (auto n = m.get("controllers", true, "a list of controllers"); n.IsDefined()) {
+    if (!n.IsSequence() || n.size() == 0) {
+      r.failValue(n, "controllers", "a non-empty list of controllers");
+    } else {
+      for (std::size_t i = 0; i < n.size(); ++i) {
+        ControllerSpec c;
+        parseController(r, n[i], fmt::format("controllers[{}]", i), c);
+        s.controllers.push_back(std::move(c));
+      }
+    }
+  }
+
+  if (auto n = m.get("sweep", false, "a sweep map"); n.IsDefined()) {
+    const MapView w(r, n, "sweep", {"kind", "levels", "goals", "p"});
+    std::string kind;
+    if (auto k = w.get("kind", true, "kp, ki, goal or p");
+        k.IsDefined() && readChoice(r, k, "sweep.kind", {"none", "kp", "ki", "goal", "p"}, kind)) {
+      s.sweep.kind = kind == "kp"     ? SweepKind::kProportional
+                     : kind == "ki"   ? SweepKind::kIntegral
+                     : kind == "goal" ? SweepKind::kGoal
+                     : kind == "p"    ? SweepKind::kExponent
+                                      : SweepKind::kNone;
+    }
+    if (s.sweep.kind == SweepKind::kProportional || s.sweep.kind == SweepKind::kIntegral) {
+      if (auto l = w.get("levels", true, "a list of relative changes in (-1, 10]"); l.IsDefined()) {
+        VectorX v;
+        if (readVector(r, l, "sweep.levels", Bound::kAny, v)) {
+          for (Index i = 0; i < v.size(); ++i) {
+            if (!(v[i] > -1.0 && v[i] <= 10.0))
+              r.failValue(l.IsSequence() ? l[static_cast<std::size_t>(i)] : l,
+                          fmt::format("sweep.levels[{}]", i),
+                          "a relative change in (-1, 10] (-0.2 = -20 %)");
+            s.sweep.levels.push_back(v[i]);
+          }
+        }
+      }
+    } else if (s.sweep.kind == SweepKind::kGoal) {
+      if (auto g = w.get("goals", true, "a list of targets"); g.IsDefined()) {
+        if (!g.IsSequence() || g.size() == 0) {
+          r.failValue(g, "sweep.goals", "a non-empty list of targets");
+        } else {
+          for (std::size_t i = 0; i < g.size(); ++i) {
+            VectorX v;
+            const std::string path = fmt::format("sweep.goals[{}]", i);
+            if (readVector(r, g[i], path, Bound::kAny, v)) {
+              if (!s.reference.empty() && v.size() != s.reference.front().target.size())
+                r.failValue(g[i],
+                            path,
+                            fmt::format("{} entries like reference[0].target",
+                                        s.reference.front().target.size()));
+              s.sweep.goals.push_back(v);
+            }
+          }
+          if (s.reference.size() > 1)
+            r.failValue(g, "sweep.goals", "a single-set-point reference for a goal sweep");
+        }
+      }
+    } else if (s.sweep.kind == SweepKind::kExponent) {
+      if (auto p = w.get("p", true, "a list of integers >= 1"); p.IsDefined()) {
+        if (!p.IsSequence() || p.size() == 0) {
+          r.failValue(p, "sweep.p", "a non-empty list of integers >= 1");
+        } else {
+          for (std::size_t i = 0; i < p.size(); ++i) {
+            int v = 0;
+            if (readInt(r, p[i], fmt::format("sweep.p[{}]", i), 1, 1000, v))
+              s.sweep.p_values.push_back(v);
+          }
+        }
+        for (std::size_t i = 0; i < s.controllers.size(); ++i)
+          if (s.controllers[i].law != "psatid-poly")
+            r.failValue(n["kind"],
+                        "sweep.kind",
+                        fmt::format("only psatid-poly controllers for a p sweep (controllers[{}] "
+                                    "is '{}')",
+                                    i,
+                                    s.controllers[i].law));
+      }
+    }
+    if (s.sweep.kind == SweepKind::kIntegral) {
+      for (std::size_t i = 0; i < s.controllers.size(); ++i)
+        if (s.controllers[i].ki.size() == 0 && !s.controllers[i].law.empty())
+          r.failValue(n["kind"],
+                      "sweep.kind",
+                      fmt::format("controllers with an integral for a ki sweep (controllers[{}] "
+                                  "is '{}')",
+                                  i,
+                                  s.controllers[i].law));
+    }
+  }
+
+  if (auto n = m.get("noise", false, "a noise map"); n.IsDefined()) {
+    const MapView w(
+        r, n, "noise", {"angle_std", "length_std", "angle_rate_std", "length_rate_std"});
+    optDouble(r, w, "angle_std", Bound::kNonNegative, s.noise.angle_std);
+    optDouble(r, w, "length_std", Bound::kNonNegative, s.noise.length_std);
+    optDouble(r, w, "angle_rate_std", Bound::kNonNegative, s.noise.angle_rate_std);
+    optDouble(r, w, "length_rate_std", Bound::kNonNegative, s.noise.length_rate_std);
+  }
+  if (auto n = m.get("mismatch", false, "a mismatch map"); n.IsDefined()) {
+    const MapView w(r, n, "mismatch", {"stiffness_scale", "damping_scale", "mass_scale"});
+    optDouble(r, w, "stiffness_scale", Bound::kPositive, s.mismatch.stiffness_scale);
+    optDouble(r, w, "damping_scale", Bound::kPositive, s.mismatch.damping_scale);
+    optDouble(r, w, "mass_scale", Bound::kPositive, s.mismatch.mass_scale);
+  }
+  if (auto n = m.get("seed", false, "an unsigned integer"); n.IsDefined()) {
+    try {
+      s.seed = n.as<std::uint64_t>();
+    } catch (const YAML::Exception&) {
+      r.failValue(n, "seed", "an unsigned 64-bit integer");
+    }
+  }
+  if (auto n = m.get("metrics", false, "a metrics map"); n.IsDefined()) {
+    const MapView w(r,
+                    n,
+                    "metrics",
+                    {"band_fraction",
+                     "angle_floor",
+                     "length_floor",
+                     "steady_state_fraction",
+                     "settle_at_target",
+                     "peak_is_settling",
+                     "coordinates"});
+    optDouble(r, w, "band_fraction", Bound::kPositive, s.metrics.band_fraction);
+    optDouble(r, w, "angle_floor", Bound::kNonNegative, s.metrics.angle_floor);
+    optDouble(r, w, "length_floor", Bound::kNonNegative, s.metrics.length_floor);
+    optDouble(r, w, "steady_state_fraction", Bound::kPositive, s.metrics.steady_state_fraction);
+    if (s.metrics.steady_state_fraction > 1.0)
+      r.failValue(
+          n["steady_state_fraction"], "metrics.steady_state_fraction", "a fraction in (0, 1]");
+    if (s.metrics.band_fraction >= 1.0)
+      r.failValue(n["band_fraction"], "metrics.band_fraction", "a fraction in (0, 1)");
+    optBool(r, w, "settle_at_target", s.metrics.settle_at_target);
+    optBool(r, w, "peak_is_settling", s.metrics.peak_is_settling);
+    if (auto c = w.get("coordinates", false, "bending or all"); c.IsDefined()) {
+      std::string v;
+      if (readChoice(r, c, "metrics.coordinates", {"bending", "all"}, v))
+        s.metrics.coordinates = v == "all" ? MetricCoordinates::kAll : MetricCoordinates::kBending;
+    }
+  }
+  if (auto n = m.get("snapshot_times", false, "a list of times [s]"); n.IsDefined()) {
+    VectorX v;
+    if (readVector(r, n, "snapshot_times", Bound::kNonNegative, v))
+      for (Index i = 0; i < v.size(); ++i) s.snapshot_times.push_back(v[i]);
+  }
+  optDouble(r, m, "divergence_angle", Bound::kPositive, s.divergence_angle);
+  return s;
+}
+
+}  // namespace
+
+const char* toString(SweepKind kind) noexcept {
+  switch (kind) {
+    case SweepKind::kNone:
+      return "none";
+    case SweepKind::kProportional:
+      return "kp";
+    case SweepKind::kIntegral:
+      return "ki";
+    case SweepKind::kGoal:
+      return "goal";
+    case SweepKind::kExponent:
+      return "p";
+  }
+  return "?";
+}
+
+std::size_t SweepSpec::size() const {
+  switch (kind) {
+    case SweepKind::kNone:
+      return 1;
+    case SweepKind::kProportional:
+    case SweepKind::kIntegral:
+      return levels.size();
+    case SweepKind::kGoal:
+      return goals.size();
+    case SweepKind::kExponent:
+      return p_values.size();
+  }
+  return 1;
+}
+
+Expected<ExperimentSpec> parseExperimentYaml(const std::string& text, const std::string& source) {
+  Reader reader(source);
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    reader.fail(e.mark, "", "YAML syntax error (" + e.msg + ")", "valid YAML");
+    return reader.error();
+  }
+  ExperimentSpec spec = parseDocument(reader, root);
+  if (!reader.ok()) return reader.error();
+  return spec;
+}
+
+Expected<ExperimentSpec> parseExperimentFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return Error{fmt::format("{}: cannot open the experiment file", path)};
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parseExperimentYaml(text.str(), path);
+}
+
+const std::vector<std::string>& builtinExperimentIds() {
+  static const std::vector<std::string> kIds{"SI", "M2D", "M3D", "MG", "VP", "VI", "Vp"};
+  return kIds;
+}
+
+Expected<std::string> builtinExperimentText(const std::string& id, int variant) {
+  const auto& ids = builtinExperimentIds();
+  if (std::find(ids.begin(), ids.end(), id) == ids.end())
+    return Error{fmt::format("experiment '{}': expected one of SI, M2D, M3D, MG, VP, VI, Vp", id)};
+  if (variant != 1 && variant != 2)
+    return Error{
+        fmt::format("experiment variant {}: expected 1 (M1, SV1) or 2 (M2, SV2)", variant)};
+  std::string stem = id == "Vp" ? std::string("vsmallp") : id;
+  std::transform(stem.begin(), stem.end(), stem.begin(), [](unsigned char ch) {
+    return static_cast<char>(std::tolower(ch));
+  });
+  const std::string name = fmt::format("m{}_{}", variant, stem);
+  for (const auto& entry : builtinSpecFiles()) {
+    if (entry.name == name) return std::string(entry.text);
+  }
+  return Error{
+      fmt::format("experiment '{}' has no built-in spec for M{} ({}.yaml)", id, variant, name)};
+}
+
+Expected<ExperimentSpec> builtinExperiment(const std::string& id, int variant) {
+  auto text = builtinExperimentText(id, variant);
+  if (!text) return text.error();
+  std::string stem = id == "Vp" ? std::string("vsmallp") : id;
+  std::transform(stem.begin(), stem.end(), stem.begin(), [](unsigned char ch) {
+    return static_cast<char>(std::tolower(ch));
+  });
+  return parseExperimentYaml(*text, fmt::format("experiments/m{}_{}.yaml", variant, stem));
+}
+
+}  // namespace softshape::experiment
