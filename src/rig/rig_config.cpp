@@ -110,7 +110,9 @@ Expected<RigConfig> parseRigYaml(const std::string& yaml_text,
     return Error{source + ": YAML syntax error: " + e.what()};
   }
   if (!root || !root.IsMap()) return c.err("(top level)", "expected a mapping");
-  if (Status s = checkKeys(c, root, "", {"bus", "motors", "imus", "loop", "safety"}); !s)
+  if (Status s = checkKeys(
+          c, root, "", {"bus", "motors", "imus", "imu_reply_timeout_ms", "loop", "safety"});
+      !s)
     return Error{s.message()};
 
   RigConfig cfg;
@@ -239,6 +241,11 @@ Expected<RigConfig> parseRigYaml(const std::string& yaml_text,
       if (!seen_imu[k])
         return c.err("imus", "robot IMU '" + robot_imus[k].name + "' is not listed");
   }
+
+  auto imu_timeout =
+      number(c, root, "imu_reply_timeout_ms", "imu_reply_timeout_ms", 10.0, 1.0, 1000.0);
+  if (!imu_timeout) return imu_timeout.error();
+  cfg.imu_reply_timeout_ms = *imu_timeout;
 
   // loop
   if (const YAML::Node loop = root["loop"]) {

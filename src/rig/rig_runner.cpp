@@ -118,6 +118,8 @@ Expected<std::unique_ptr<RigRunner>> RigRunner::create(
   for (std::size_t k = 0; k < imu_ports.size(); ++k) {
     hw::Bno055Config bc;
     bc.port_name = r->config_.imus[k].name + " on " + r->config_.imus[k].port;
+    bc.reply_timeout =
+        std::chrono::milliseconds(std::max<long>(1, std::lround(r->config_.imu_reply_timeout_ms)));
     r->imus_.push_back(std::make_unique<hw::Bno055>(*imu_ports[k], clock, bc));
   }
   return r;

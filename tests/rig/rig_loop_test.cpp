@@ -106,6 +106,10 @@ class Rig {
     }
     config_ = defaultRigConfig(model, paths.bus, 1'000'000, paths.imus);
     config_.safety.ramp_down_ticks = 5;
+    // Generous real-time reply allowances: the test machine is shared and loaded, and the plant
+    // runs on the FakeClock, so a long allowance costs only test time, never plant time.
+    config_.reply_timeout_ms = 100.0;
+    config_.imu_reply_timeout_ms = 100.0;
     runner_ = std::move(
         RigRunner::create(model, makeStack(model), config_, *bus_port_, imus, clock_).value());
   }
@@ -195,7 +199,10 @@ VectorX inProcessRun(double duration) {
 TEST(RigLoop, ClosedLoopThroughEmulatorsMatchesInProcessSimulation) {
   constexpr double kDuration = 2.0;
   Rig rig;
-  ASSERT_TRUE(rig.runner_->setup().isOk());
+  {
+    const Status setup = rig.runner_->setup();
+    ASSERT_TRUE(setup.isOk()) << setup.message();
+  }
   const RunReport r = rig.run(kDuration, {}, kDuration);
   EXPECT_EQ(r.fault, RigFault::kNone) << r.fault_message;
   EXPECT_TRUE(r.torque_off_confirmed);
@@ -269,7 +276,10 @@ TEST_P(RigFaults, LeadToTheDocumentedSafeReactionWithTorqueOffAndACompleteLog) {
   twin::DigitalTwinOptions o;
   o.imu.boot_time = std::chrono::nanoseconds(0);  // a reset chip answers at once, in CONFIGMODE
   Rig rig(o);
-  ASSERT_TRUE(rig.runner_->setup().isOk());
+  {
+    const Status setup = rig.runner_->setup();
+    ASSERT_TRUE(setup.isOk()) << setup.message();
+  }
   constexpr std::uint64_t kFaultTick = 40;
   const RunReport r = rig.run(2.0, [&](std::uint64_t tick) {
     if (tick == kFaultTick) c.inject(*rig.devices_);
@@ -307,7 +317,10 @@ INSTANTIATE_TEST_SUITE_P(Injected,
 
 TEST(RigLoop, ShortCrcBurstWithinTheToleranceIsRiddenThrough) {
   Rig rig;
-  ASSERT_TRUE(rig.runner_->setup().isOk());
+  {
+    const Status setup = rig.runner_->setup();
+    ASSERT_TRUE(setup.isOk()) << setup.message();
+  }
   const RunReport r = rig.run(1.0, [&](std::uint64_t tick) {
     if (tick == 30) rig.devices_->bus().corruptNextReplies(3, 2);  // 2 bad ticks, 2 tolerated
   });
@@ -320,7 +333,10 @@ TEST(RigLoop, ShortCrcBurstWithinTheToleranceIsRiddenThrough) {
 
 TEST(RigLoop, StopRequestRampsDownAndLeavesTorqueOff) {
   Rig rig;
-  ASSERT_TRUE(rig.runner_->setup().isOk());
+  {
+    const Status setup = rig.runner_->setup();
+    ASSERT_TRUE(setup.isOk()) << setup.message();
+  }
   constexpr std::uint64_t kStopTick = 50;
   const RunReport r = rig.run(10.0, [&](std::uint64_t tick) {
     if (tick == kStopTick) rig.runner_->requestStop();

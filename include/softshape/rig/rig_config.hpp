@@ -51,6 +51,7 @@ struct RigConfig {
   double reply_timeout_ms{3.0};  ///< allowance beyond the wire time [ms]
   std::vector<RigMotor> motors;
   std::uint32_t imu_baud{115'200};
+  double imu_reply_timeout_ms{10.0};  ///< wait for a whole BNO055 reply [ms]
   std::vector<RigImu> imus;
   double rate_hz{100.0};       ///< control rate, 1..1000 Hz
   int sched_fifo_priority{0};  ///< 0 = leave the scheduler alone, else 1..99
