@@ -129,7 +129,8 @@ int runExperiment(const ExperimentArgs& a) {
     std::printf("%s\n", ex::renderText(*table).c_str());
     std::size_t failed = 0;
     for (const auto& r : results) failed += r.ok() ? 0u : 1u;
-    const std::string dir = fmt::format("{}/{}/{}", a.out, spec_model->name, ex::slug(spec.id));
+    const std::string dir = fmt::format(
+        "{}/{}/{}", a.out, spec_model->name, spec.id == "Vp" ? "vp_exponent" : ex::slug(spec.id));
     ex::ReportFiles files;
     files.logs = !a.no_logs;
     if (auto s = ex::writeExperimentReport(dir, *spec_model, spec, results, *table, files); !s)

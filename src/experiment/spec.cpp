@@ -382,11 +382,12 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
                                   s.reference.front().target.size()));
         s.reference.push_back(std::move(sp));
       }
-      if (!s.reference.empty() && s.duration <= s.reference.back().time)
-        r.failValue(
-            root["duration"].IsDefined() ? root["duration"] : root,
-            "duration",
-            fmt::format("a duration > {} s (the last set-point's time)", s.reference.back().time));
+      double last_time = 0.0;
+      for (const auto& sp : s.reference) last_time = std::max(last_time, sp.time);
+      if (!s.reference.empty() && s.duration <= last_time)
+        r.failValue(root["duration"].IsDefined() ? root["duration"] : root,
+                    "duration",
+                    fmt::format("a duration > {} s (the last set-point's time)", last_time));
     }
   }
 
