@@ -1,0 +1,182 @@
+#pragma once
+// Controller tuning on the simulator (thesis §IV, Algorithm 1) and an optimiser-based tuner.
+//
+// Everything works on scalar gains (K_P, K_D, K_I), broadcast to every actuated coordinate, and on
+// an Evaluator: a function gains → Evaluation (metrics + cost + the error signal of the primary
+// coordinate). evaluateGains() is the evaluator of the closed loop on the simulated robot (SDIRK,
+// zero-order hold, τ_a applied as a generalised force, as `softshape simulate` does); the tests
+// supply their own evaluators for plants with a known critical gain.
+//
+// Cost (lower is better), the thesis's priorities (§IV "primary focus lies on optimizing
+// steady-state error ... minimizing settling time ... prevent excessive overshooting"):
+//   J = w_ss |e_ss %| + w_ts t_s [s] + w_os overshoot %
+//       + unsettled_penalty (t_s := duration)  when the response does not settle,
+//   J = failure_penalty                        when the run fails (integrator failure, non-finite
+//                                              state, unusable controller output).
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "softshape/control/controller.hpp"
+#include "softshape/control/reference.hpp"
+#include "softshape/core/expected.hpp"
+#include "softshape/experiment/metrics.hpp"
+#include "softshape/model/model.hpp"
+
+namespace softshape::ident {
+
+/// Scalar gains broadcast to every actuated coordinate [N·m/rad · (1, s, 1/s)].
+struct Gains {
+  double kp{1.0};
+  double kd{0.0};
+  double ki{0.0};
+};
+
+/// "kp=…,kd=…[,ki=…]" (ki only when `with_integral`), %.6g.
+[[nodiscard]] std::string formatGains(const Gains& gains, bool with_integral);
+
+/// Weights of the tuning cost (see the header comment).
+struct CostWeights {
+  double steady_state_error{4.0};  ///< per % of |e_ss|
+  double settling_time{1.0};       ///< per s
+  double overshoot{0.5};           ///< per %
+  double unsettled_penalty{100.0};
+  double failure_penalty{1.0e4};
+};
+
+/// Result of one closed-loop evaluation.
+struct Evaluation {
+  Gains gains;
+  bool ok{false};  ///< the run completed and the metrics exist
+  /// The run diverged (|Δ| > 3 rad or |δL| > 50 mm), the state became non-finite or the integrator
+  /// failed: beyond the stability limit.
+  bool unstable{false};
+  std::string failure;  ///< why not ok
+  /// Worst case over the coordinates with a non-zero step (experiment::combineWorst).
+  experiment::StepMetrics metrics;
+  double cost{0.0};
+  /// Sample times [s] and normalised error (r − y)/|r − y0| of the primary coordinate (the one
+  /// with the largest normalised step), for the oscillation test.
+  std::vector<double> times;
+  std::vector<double> error;
+};
+
+/// The cost of `evaluation` (uses ok, metrics); `duration` [s] replaces t_s when not settled.
+[[nodiscard]] double tuningCost(const Evaluation& evaluation,
+                                const CostWeights& weights,
+                                double duration);
+
+using Evaluator = std::function<Evaluation(const Gains&)>;
+
+/// One closed-loop tuning problem on the simulated robot.
+struct TuningProblem {
+  const Model* controller_model{nullptr};  ///< the controller's model (required)
+  const Model* plant_model{nullptr};       ///< the simulated robot; nullptr = controller_model
+  control::ControlLaw law{control::ControlLaw::kPidPlus};
+  control::ControllerConfig base;  ///< options besides the gains (deadband, anti-windup, p, …)
+  /// The reference (built on controller_model); its first target is the analysed step from q = 0.
+  const control::SetpointReference* reference{nullptr};
+  double duration{5.0};         ///< [s]
+  double control_period{0.01};  ///< zero-order hold [s]
+  CostWeights weights;
+  /// Metric options for the angle coordinates; band_floor / zero_step_threshold are replaced by
+  /// 1e-4 rad and 1e-5 m as in `softshape simulate`.
+  experiment::StepResponseOptions metric_options;
+};
+
+/// Closed loop from rest at q = 0 to reference->full(0) with `gains` (ki ignored for laws without
+/// integral; for integral laws ki ≤ 0 is replaced by 1e-12, "integral off"). Errors (bad problem or
+/// invalid gains) are returned as Evaluation{ok = false, cost = failure_penalty}.
+[[nodiscard]] Evaluation evaluateGains(const TuningProblem& problem, const Gains& gains);
+/// The problem as an Evaluator (captures `problem` by reference: it must outlive the evaluator).
+[[nodiscard]] Evaluator makeEvaluator(const TuningProblem& problem);
+
+/// Sustained-oscillation test on a normalised error signal.
+struct OscillationOptions {
+  double window_fraction{0.5};      ///< analyse the last fraction of the record
+  int min_crossings{4};             ///< sign changes of e − mean(e) in the window
+  double min_amplitude{2e-3};       ///< of e − mean(e) in the window (fraction of the step)
+  double min_amplitude_ratio{0.8};  ///< amplitude(second half) / amplitude(first half) ≥ this
+};
+
+/// True when the last part of (times, error) oscillates with non-decaying amplitude.
+[[nodiscard]] bool hasSustainedOscillation(const std::vector<double>& times,
+                                           const std::vector<double>& error,
+                                           const OscillationOptions& options = {});
+
+/// Settings of Algorithm 1.
+struct Algorithm1Options {
+  Gains initial{0.5, 0.0, 0.0};  ///< K_P start, K_D start (0 → kd_start), K_I start (0 → ki_start)
+  bool has_integral{true};       ///< tune K_I (stage 3)
+  double kp_growth{1.5};         ///< geometric step of K_P in stage 1
+  int kp_refinements{5};  ///< bisections (geometric) between last stable and first oscillating
+  int max_kp_steps{40};
+  double kd_start{0.01};
+  double kd_growth{1.5};
+  int max_kd_steps{40};
+  double ki_start{0.1};
+  double ki_growth{1.5};
+  int max_ki_steps{40};
+  double critical_fraction{0.6};        ///< K_P = 0.6 K_u
+  double backoff{0.8};                  ///< K ← 0.8 K when overdamped / overshooting
+  double overshoot_threshold{1.0};      ///< "no overshoot": ≤ this [%]
+  double steady_state_tolerance{0.05};  ///< |e_ss| ≤ this [%] counts as zero
+  OscillationOptions oscillation;
+};
+
+enum class TuningStage { kCriticalGain, kRefineCritical, kDerivative, kIntegral, kFinal };
+[[nodiscard]] const char* toString(TuningStage stage) noexcept;
+
+/// One evaluated step of a tuning procedure.
+struct TraceStep {
+  TuningStage stage{TuningStage::kCriticalGain};
+  Gains gains;
+  double cost{0.0};
+  bool ok{false};
+  bool oscillating{false};
+  double steady_state_error{0.0};  ///< [%]
+  double settling_time{0.0};       ///< [s], +inf if not settled
+  double overshoot{0.0};           ///< [%]
+  std::string note;
+};
+
+struct TuningResult {
+  Gains gains;
+  Evaluation evaluation;      ///< of `gains`
+  double critical_gain{0.0};  ///< K_u (Algorithm 1)
+  std::vector<TraceStep> trace;
+  int evaluations{0};
+};
+
+/// Thesis Algorithm 1: (1) K_P ← K_P·growth (K_D, K_I at their initial values, K_I "off") until
+/// sustained oscillation or instability, refined by geometric bisection → K_u; (2) K_P = 0.6 K_u,
+/// K_D ← K_D·growth until the overshoot ≤ threshold (critically damped), then K_D ← 0.8 K_D while
+/// that keeps the overshoot ≤ threshold and shortens the settling time (the overdamped back-off);
+/// (3) K_I ← K_I·growth while |e_ss| decreases and exceeds the tolerance; when overshoot appears
+/// K_I ← 0.8 K_I until it is gone. Fails when no oscillation is found within max_kp_steps or the
+/// evaluator never produces a usable run.
+[[nodiscard]] Expected<TuningResult> runAlgorithm1(const Evaluator& evaluate,
+                                                   const Algorithm1Options& options = {});
+
+enum class OptimizerAlgorithm { kNelderMead, kSubplex, kBobyqa };
+/// "neldermead", "subplex", "bobyqa".
+[[nodiscard]] Expected<OptimizerAlgorithm> parseOptimizerAlgorithm(const std::string& name);
+
+struct OptimizerOptions {
+  OptimizerAlgorithm algorithm{OptimizerAlgorithm::kNelderMead};
+  bool has_integral{true};  ///< optimise log K_I too
+  int max_evaluations{80};
+  double bound_factor{10.0};        ///< each gain stays in [start / f, start · f]
+  double initial_step{0.3};         ///< initial simplex / trust-region step in log-gain
+  double relative_tolerance{1e-3};  ///< on the cost
+};
+
+/// Minimises the evaluator's cost over log-gains (bounded, started from `start`) with NLopt. The
+/// start is evaluated first, so the result's cost is never above the start's. The trace holds every
+/// evaluation that improved on the best so far (stage kFinal).
+[[nodiscard]] Expected<TuningResult> optimizeGains(const Evaluator& evaluate,
+                                                   const Gains& start,
+                                                   const OptimizerOptions& options = {});
+
+}  // namespace softshape::ident

@@ -1,0 +1,207 @@
+// Identification: simulate the robot with known, perturbed E and η (±20 %), identify them from the
+// log and recover them; rank and error cases; the CSV round trip.
+#include "softshape/ident/identification.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <gtest/gtest.h>
+
+#include "softshape/control/controller.hpp"
+#include "softshape/control/reference.hpp"
+#include "softshape/model/robot_file.hpp"
+#include "softshape/sim/integrator.hpp"
+#include "softshape/sim/plant.hpp"
+#include "softshape/sim/zoh_loop.hpp"
+
+namespace softshape::ident {
+namespace {
+
+Model perturbed(const std::string& robot,
+                const std::vector<double>& e_factor,
+                const std::vector<double>& eta_factor) {
+  RobotDescription d = loadRobot(robot).value();
+  for (std::size_t i = 0; i < d.segments.size(); ++i) {
+    d.segments[i].youngs_modulus *= e_factor[i];
+    d.segments[i].damping_eta = *d.segments[i].damping_eta * eta_factor[i];
+  }
+  return buildModel(d).value();
+}
+
+/// PD+ on the nominal model drives the perturbed plant through a sequence of actuated set-points
+/// (τ_a as a generalised force, 100 Hz hold, SDIRK).
+sim::TickLog simulate(const Model& nominal,
+                      const Model& plant_model,
+                      const std::vector<control::Setpoint>& setpoints) {
+  auto reference = control::SetpointReference::create(nominal, setpoints).value();
+  auto params = control::makeController(nominal, "pdplus", "kp=15,kd=0.5").value();
+  double duration = 0.0;
+  for (const auto& s : setpoints) duration += s.hold_time;
+  sim::Plant plant(plant_model);
+  sim::IntegratorOptions io;
+  io.rtol = 1e-7;
+  io.atol = 1e-10;
+  auto integrator = sim::makeIntegrator(sim::IntegratorKind::kSdirk, plant.stateSize(), io);
+  sim::ZeroOrderHoldLoop loop(plant, *integrator, {duration, 0.01});
+  Data data(nominal);
+  control::ControllerState state(nominal);
+  VectorX tau_a(nominal.numActuated());
+  const int nq = nominal.nq;
+  const auto result =
+      loop.run(sim::State::Zero(2 * nq), [&](double t, const sim::State& x, sim::Input& u) {
+        (void)control::compute(nominal,
+                               data,
+                               params,
+                               state,
+                               x.head(nq),
+                               x.tail(nq),
+                               reference.actuatedAt(t),
+                               0.01,
+                               tau_a);
+        if (u.tau.size() != nq) u.tau = VectorX::Zero(nq);
+        control::scatterActuated(nominal, tau_a, u.tau);
+        return true;
+      });
+  EXPECT_EQ(result.status, sim::LoopStatus::kCompleted);
+  return loop.log();
+}
+
+std::vector<control::Setpoint> sv1Sequence() {
+  return {{(VectorX(3) << 0.2, 0.0, 0.0).finished(), 4.0},
+          {(VectorX(3) << 0.0, 0.15, -0.003).finished(), 4.0},
+          {(VectorX(3) << -0.1, -0.2, 0.002).finished(), 4.0},
+          {(VectorX(3) << 0.15, 0.1, -0.005).finished(), 4.0}};
+}
+
+// Tolerances: the simulation is noise-free (SDIRK rtol 1e-7), so the errors come from (a) the
+// steady samples' residual velocity (|q̇| < 1e-3 rad/s, 1e-4 m/s), whose damping force the
+// refinement passes subtract, and (b) the interval-averaged equation of motion, exact for the
+// linear terms and O(h²) for M, C, G along the trajectory. Measured: ~2e-6 relative on E and η.
+// 1e-3 leaves a wide margin for integrator tolerance while a ±20 % error fails by 200×.
+TEST(IdentificationTest, RecoversPerturbedStiffnessAndDampingOfSv1) {
+  const Model nominal = buildModel(loadRobot("sv1").value()).value();
+  const Model truth = perturbed("sv1", {1.2}, {0.8});
+  const sim::TickLog log = simulate(nominal, truth, sv1Sequence());
+  auto data = dataFromLog(nominal, log);
+  ASSERT_TRUE(data) << data.error().message;
+  auto r = identifyParameters(nominal, *data);
+  ASSERT_TRUE(r) << r.error().message;
+  ASSERT_EQ(r->stiffness.size(), 1U);
+  ASSERT_EQ(r->damping.size(), 1U);
+  EXPECT_EQ(r->stiffness_rank, 1);
+  EXPECT_EQ(r->damping_rank, 1);
+  const double e_true = truth.description.segments[0].youngs_modulus;
+  const double eta_true = *truth.description.segments[0].damping_eta;
+  std::printf("E rel. error %.2e (se %.2e), eta rel. error %.2e (se %.2e), %d steady samples\n",
+              r->stiffness[0].value / e_true - 1.0,
+              r->stiffness[0].standard_error / e_true,
+              r->damping[0].value / eta_true - 1.0,
+              r->damping[0].standard_error / eta_true,
+              r->steady_samples);
+  EXPECT_EQ(r->stiffness[0].name, "S1.E");
+  EXPECT_NEAR(r->stiffness[0].value / e_true, 1.0, 1e-3);
+  EXPECT_NEAR(r->damping[0].value / eta_true, 1.0, 1e-3);
+  EXPECT_GT(r->stiffness[0].standard_error, 0.0);
+  EXPECT_LT(r->stiffness[0].standard_error, 1e-3 * e_true);
+  EXPECT_GT(r->damping[0].standard_error, 0.0);
+  EXPECT_GT(r->steady_samples, 20);
+  for (int k = 0; k < truth.nq; ++k) {
+    EXPECT_NEAR(r->stiffness_diagonal[k] / truth.stiffness[k], 1.0, 1e-3) << k;
+    EXPECT_NEAR(r->damping_diagonal[k] / truth.damping[k], 1.0, 1e-3) << k;
+  }
+}
+
+TEST(IdentificationTest, DiagonalParametrisationRecoversEachCoordinate) {
+  const Model nominal = buildModel(loadRobot("sv1").value()).value();
+  const Model truth = perturbed("sv1", {0.8}, {1.2});
+  auto data = dataFromLog(nominal, simulate(nominal, truth, sv1Sequence()));
+  ASSERT_TRUE(data);
+  IdentificationOptions o;
+  o.parametrization = Parametrization::kDiagonal;
+  auto r = identifyParameters(nominal, *data, o);
+  ASSERT_TRUE(r) << r.error().message;
+  ASSERT_EQ(r->stiffness.size(), 3U);
+  EXPECT_EQ(r->stiffness_rank, 3);
+  EXPECT_EQ(r->damping_rank, 3);
+  EXPECT_EQ(r->stiffness[2].name, "K[S1.dL]");
+  EXPECT_EQ(r->stiffness[2].unit, "N/m");
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(r->stiffness[static_cast<std::size_t>(k)].value / truth.stiffness[k], 1.0, 1e-3);
+    EXPECT_NEAR(r->damping[static_cast<std::size_t>(k)].value / truth.damping[k], 1.0, 1e-3);
+  }
+}
+
+TEST(IdentificationTest, UnexcitedDataIsRankDeficient) {
+  const Model nominal = buildModel(loadRobot("sv1").value()).value();
+  // Only Δx moves: Δy and δL stay at 0, so their per-coordinate parameters are not identifiable,
+  // while the per-segment modulus still is (one parameter, excited through Δx).
+  const std::vector<control::Setpoint> only_dx{{(VectorX(3) << 0.2, 0.0, 0.0).finished(), 4.0},
+                                               {(VectorX(3) << -0.1, 0.0, 0.0).finished(), 4.0}};
+  auto data = dataFromLog(nominal, simulate(nominal, nominal, only_dx));
+  ASSERT_TRUE(data);
+  IdentificationOptions o;
+  o.parametrization = Parametrization::kDiagonal;
+  auto r = identifyParameters(nominal, *data, o);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("not excited"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("K[S1.dy]"), std::string::npos) << r.error().message;
+  auto seg = identifyParameters(nominal, *data);
+  ASSERT_TRUE(seg) << seg.error().message;
+  EXPECT_EQ(seg->stiffness_rank, 1);
+  EXPECT_NEAR(seg->stiffness[0].value / nominal.description.segments[0].youngs_modulus, 1.0, 1e-3);
+
+  // No steady state at all.
+  IdentificationData moving = *data;
+  moving.qdot.array() += 1.0;
+  EXPECT_FALSE(identifyParameters(nominal, moving));
+  // Wrong sizes.
+  IdentificationData bad = *data;
+  bad.q.conservativeResize(bad.q.rows(), 2);
+  EXPECT_FALSE(identifyParameters(nominal, bad));
+  o.smoothing_window = 4;
+  EXPECT_FALSE(identifyParameters(nominal, *data, o));
+}
+
+TEST(IdentificationTest, CsvRoundTripAndErrors) {
+  const Model nominal = buildModel(loadRobot("sv1").value()).value();
+  const sim::TickLog log =
+      simulate(nominal, nominal, {{(VectorX(3) << 0.1, 0.05, 0.0).finished(), 0.5}});
+  const auto dir = std::filesystem::temp_directory_path();
+  const std::string path = (dir / "softshape_ident_roundtrip.csv").string();
+  {
+    std::ofstream out(path);
+    sim::writeLogCsv(out, log, {"sv1", "sdirk", 0, "0.1.0", ""});
+  }
+  auto from_file = readLogCsv(nominal, path);
+  auto direct = dataFromLog(nominal, log);
+  ASSERT_TRUE(from_file) << from_file.error().message;
+  ASSERT_TRUE(direct);
+  EXPECT_EQ(from_file->t, direct->t);
+  EXPECT_EQ(from_file->q, direct->q);
+  EXPECT_EQ(from_file->qdot, direct->qdot);
+  EXPECT_EQ(from_file->tau, direct->tau);
+  // τ is the logged generalised force on the actuated coordinates (tendons unused here).
+  const int c = log.column("tau_S1.dx");
+  ASSERT_GE(c, 0);
+  EXPECT_EQ(direct->tau(3, 0), log.at(3, c));
+
+  {
+    std::ofstream out(path);
+    out << "t,S1.dx,d_S1.dx\n0,0,0\n0.01,abc,0\n";
+  }
+  auto broken = readLogCsv(nominal, path);
+  ASSERT_FALSE(broken);
+  EXPECT_NE(broken.error().message.find("line 3"), std::string::npos) << broken.error().message;
+  {
+    std::ofstream out(path);
+    out << "t,S1.dx,d_S1.dx\n0,0,0\n0.01,0,0\n0.02,0,0\n";
+  }
+  auto missing = readLogCsv(nominal, path);
+  ASSERT_FALSE(missing);
+  EXPECT_NE(missing.error().message.find("S1.dy"), std::string::npos) << missing.error().message;
+  std::filesystem::remove(path);
+  EXPECT_FALSE(readLogCsv(nominal, path));
+}
+
+}  // namespace
+}  // namespace softshape::ident
