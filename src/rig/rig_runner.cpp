@@ -485,11 +485,15 @@ std::string formatReport(const Model& model, const RunReport& r) {
   s += fmt::format("  {:<8} {:>12} {:>12} {:>12}\n", "coord", "target", "final", "error");
   for (int k = 0; k < model.nq && k < r.final_q.size(); ++k) {
     const double target = k < r.final_q_bar.size() ? r.final_q_bar[k] : 0.0;
-    s += fmt::format("  {:<8} {:>12.6g} {:>12.6g} {:>12.3g}\n",
+    const bool passive =
+        std::find(model.unactuated_indices.begin(), model.unactuated_indices.end(), k) !=
+        model.unactuated_indices.end();
+    s += fmt::format("  {:<8} {:>12.6g} {:>12.6g} {:>12.3g}{}\n",
                      model.coordinateName(k),
                      target,
                      r.final_q[k],
-                     r.final_q[k] - target);
+                     r.final_q[k] - target,
+                     passive ? "  (passive)" : "");
   }
   s += "  timing: " + r.timing_summary + "\n";
   const auto& b = r.bus_counters;

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <unistd.h>
 #include <vector>
 
 #include "softshape/control/control_stack.hpp"
@@ -84,7 +85,7 @@ std::string logPath() {
   std::string name = testing::UnitTest::GetInstance()->current_test_info()->name();
   for (char& ch : name)
     if (ch == '/') ch = '_';
-  return testing::TempDir() + "rig_test_log_" + name + ".csv";
+  return testing::TempDir() + "rig_test_log_" + std::to_string(getpid()) + "_" + name + ".csv";
 }
 
 /// One emulated rig plus a runner on it.
@@ -213,14 +214,15 @@ TEST(RigLoop, ClosedLoopThroughEmulatorsMatchesInProcessSimulation) {
   const VectorX reference = inProcessRun(kDuration);
   ASSERT_EQ(reference.size(), 5);
   const VectorX q_bar = target();
-  // Both runs moved most of the way to the target ...
-  EXPECT_LT((reference.head(3) - q_bar).norm(), 0.5 * q_bar.norm());
-  EXPECT_LT((rig.snapshot_.head(3) - q_bar).norm(), 0.5 * q_bar.norm());
-  // ... and agree within the sensor quantisation's effect (IMU 2^-14, encoder 4096/rev, 2.69 mA).
+  // Both runs reached the target (within 5 %) ...
+  EXPECT_LT((reference.head(3) - q_bar).norm(), 0.05 * q_bar.norm());
+  EXPECT_LT((rig.snapshot_.head(3) - q_bar).norm(), 0.05 * q_bar.norm());
+  // ... and agree within the effect of the sensor quantisation (IMU 2^-14, encoder 4096/rev;
+  // observed: ~2e-4 rad, ~2e-6 m).
   for (Index k = 0; k < 5; ++k)
     EXPECT_NEAR(rig.snapshot_[k],
                 reference[k],
-                sv2().coordinate_kind[static_cast<std::size_t>(k)] == 2 ? 5e-4 : 0.02)
+                sv2().coordinate_kind[static_cast<std::size_t>(k)] == 2 ? 1e-4 : 3e-3)
         << sv2().coordinateName(static_cast<int>(k));
   // The estimate the rig ended with is close to the robot's true configuration.
   EXPECT_NEAR(r.final_q[0], rig.devices_->robot().configuration()[0], 0.02);

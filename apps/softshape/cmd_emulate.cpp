@@ -1,0 +1,139 @@
+// `softshape emulate`: the emulated rig (virtual Dynamixel bus + virtual BNO055s on
+// pseudo-terminals, driven by the simulated robot) until SIGINT/SIGTERM.
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include "softshape/rt/periodic_loop.hpp"
+#include "softshape/twin/digital_twin_devices.hpp"
+
+#include "cli_common.hpp"
+#include "commands.hpp"
+
+namespace softshape::cli {
+namespace {
+
+struct EmulateArgs {
+  std::string robot{"sv2"};
+  std::string dir;
+  std::uint32_t baud{4'000'000};
+  std::vector<std::string> faults;
+  double usb_latency_ms{0.0};
+  int return_delay{250};
+};
+
+int failEmulate(const std::string& message) {
+  std::fprintf(stderr, "softshape emulate: %s\n", message.c_str());
+  return 2;
+}
+
+/// Faults: crc=P, drop=P, late=P, silent=ID@T, overload=ID@T, imu-overrun=P, seed=N.
+Status applyFault(const std::string& item, twin::DigitalTwinOptions& o) {
+  const auto eq = item.find('=');
+  if (eq == std::string::npos)
+    return Error{"option --faults: item '" + item + "': expected key=value"};
+  const std::string key = item.substr(0, eq);
+  const std::string value = item.substr(eq + 1);
+  try {
+    auto& f = o.bus.faults;
+    if (key == "crc")
+      f.corrupt_crc_probability = std::stod(value);
+    else if (key == "drop")
+      f.drop_reply_probability = std::stod(value);
+    else if (key == "late")
+      f.late_reply_probability = std::stod(value);
+    else if (key == "seed")
+      f.seed = std::stoull(value);
+    else if (key == "imu-overrun")
+      o.imu.faults.over_run_probability = std::stod(value);
+    else if (key == "silent" || key == "overload") {
+      const auto at = value.find('@');
+      const auto id = static_cast<std::uint8_t>(std::stoi(value.substr(0, at)));
+      const double t = at == std::string::npos ? 0.0 : std::stod(value.substr(at + 1));
+      if (key == "silent") {
+        f.silent_motor_id = id;
+        f.silent_after_s = t;
+      } else {
+        f.overload_motor_id = id;
+        f.overload_after_s = t;
+      }
+    } else {
+      return Error{"option --faults: key '" + key +
+                   "': expected crc, drop, late, seed, silent, overload or imu-overrun"};
+    }
+  } catch (const std::exception&) {
+    return Error{"option --faults: item '" + item + "': value is not a number"};
+  }
+  return Status::ok();
+}
+
+int runEmulate(const EmulateArgs& a) {
+  auto model = loadModel(a.robot);
+  if (!model) return failEmulate(model.error().message);
+  twin::DigitalTwinOptions o;
+  o.bus.wire_baud = a.baud;
+  o.bus.usb_latency = std::chrono::microseconds(static_cast<std::int64_t>(a.usb_latency_ms * 1e3));
+  if (a.return_delay < 0 || a.return_delay > 254)
+    return failEmulate("option --return-delay: expected 0..254");
+  o.bus.initial_return_delay = static_cast<std::uint8_t>(a.return_delay);
+  for (const auto& item : a.faults)
+    if (Status s = applyFault(item, o); !s) return failEmulate(s.message());
+  SteadyClock clock;
+  auto devices = twin::DigitalTwinDevices::create(*model, clock, o);
+  if (!devices) return failEmulate(devices.error().message);
+  const auto paths = (*devices)->paths();
+  std::printf("softshape emulate: robot %s, %zu XH430-W350 at %u bit/s, %zu BNO055 at 115200\n",
+              model->name.c_str(),
+              (*devices)->motorIds().size(),
+              a.baud,
+              paths.imus.size());
+  std::printf("  dynamixel bus: %s (IDs", paths.bus.c_str());
+  for (auto id : (*devices)->motorIds()) std::printf(" %u", id);
+  std::printf(")\n");
+  for (std::size_t k = 0; k < paths.imus.size(); ++k)
+    std::printf(
+        "  imu %zu (%s): %s\n", k, model->description.imus[k].name.c_str(), paths.imus[k].c_str());
+  if (!a.dir.empty()) {
+    if (Status s = (*devices)->linkInto(a.dir); !s) return failEmulate(s.message());
+    std::printf("  links in %s: dxl_bus, imu_0 .. imu_%zu\n", a.dir.c_str(), paths.imus.size() - 1);
+  }
+  std::printf("  running until Ctrl-C\n");
+  std::fflush(stdout);
+  rt::ScopedStopSignals signals;
+  // The robot advances whenever a device is read (emulator time since start).
+  const auto t0 = std::chrono::steady_clock::now();
+  while (rt::ScopedStopSignals::pendingSignal() == 0)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  const auto st = (*devices)->bus().stats();
+  std::printf("softshape emulate: stopped after %.1f s; bus %llu requests, %llu replies\n",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+              static_cast<unsigned long long>(st.requests),
+              static_cast<unsigned long long>(st.replies));
+  return 0;
+}
+
+void addEmulateCommand(CLI::App& app, int& exit_code) {
+  auto args = std::make_shared<EmulateArgs>();
+  auto* cmd =
+      app.add_subcommand("emulate", "Emulated rig (Dynamixel bus + BNO055s on pseudo-terminals)");
+  cmd->add_option("--robot", args->robot, "built-in robot or robot YAML file")
+      ->capture_default_str();
+  cmd->add_option("--dir", args->dir, "directory for symlinks dxl_bus, imu_0, ...");
+  cmd->add_option("--baud", args->baud, "bus line rate [bit/s]")->capture_default_str();
+  cmd->add_option("--return-delay", args->return_delay, "initial Return Delay Time [2 us]")
+      ->capture_default_str();
+  cmd->add_option("--usb-latency-ms", args->usb_latency_ms, "extra delay per reply [ms]")
+      ->capture_default_str();
+  cmd->add_option("--faults",
+                  args->faults,
+                  "crc=P drop=P late=P seed=N silent=ID@T overload=ID@T imu-overrun=P");
+  cmd->callback([args, &exit_code]() { exit_code = runEmulate(*args); });
+}
+
+const SubcommandRegistrar kRegistrar{70, addEmulateCommand};
+}  // namespace
+}  // namespace softshape::cli

@@ -1,0 +1,160 @@
+// `softshape run`: the closed loop on the rig (--devices rig.yaml) or on the emulated rig
+// (--virtual: the emulators in-process, the full stack through real pseudo-terminals and drivers).
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "softshape/control/control_stack.hpp"
+#include "softshape/control/controller.hpp"
+#include "softshape/control/reference.hpp"
+#include "softshape/hw/posix_serial_port.hpp"
+#include "softshape/rig/rig_config.hpp"
+#include "softshape/rig/rig_runner.hpp"
+#include "softshape/twin/digital_twin_devices.hpp"
+
+#include "cli_common.hpp"
+#include "commands.hpp"
+
+namespace softshape::cli {
+namespace {
+
+struct RunArgs {
+  std::string robot{"sv2"};
+  std::string controller{"pidplus"};
+  std::string gains{"kp=15,kd=0.5,ki=10"};
+  std::string target;
+  std::string passive_target;
+  double duration{20.0};
+  std::string devices;
+  bool virtual_rig{false};
+  double rate{0.0};
+  std::uint32_t virtual_baud{4'000'000};
+  std::string out{"run_log.csv"};
+};
+
+int failRun(const std::string& message, int code = 2) {
+  std::fprintf(stderr, "softshape run: %s\n", message.c_str());
+  return code;
+}
+
+int runRun(const RunArgs& a) {
+  auto model_or = loadModel(a.robot);
+  if (!model_or) return failRun(model_or.error().message);
+  const Model& model = *model_or;
+  if (a.virtual_rig == !a.devices.empty())
+    return failRun("give exactly one of --devices rig.yaml or --virtual");
+  if (!(a.duration > 0.0) || !std::isfinite(a.duration))
+    return failRun("option --duration: expected > 0 s");
+  auto params = control::makeController(model, a.controller, a.gains);
+  if (!params) return failRun(params.error().message);
+  std::vector<control::Setpoint> setpoints(1);
+  control::TargetSpace space = control::TargetSpace::kActuated;
+  if (!a.passive_target.empty()) {
+    auto t = parseVector("--passive-target", a.passive_target, model.numUnactuated());
+    if (!t) return failRun(t.error().message);
+    setpoints[0].target = *t;
+    space = control::TargetSpace::kPassive;
+  } else {
+    if (a.target.empty()) return failRun("give --target (actuated q̄_a) or --passive-target (q̄_u)");
+    auto t = parseVector("--target", a.target, model.numActuated());
+    if (!t) return failRun(t.error().message);
+    setpoints[0].target = *t;
+  }
+  setpoints[0].hold_time = a.duration;
+  auto reference = control::SetpointReference::create(model, setpoints, space);
+  if (!reference) return failRun(reference.error().message);
+
+  SteadyClock clock;
+  std::unique_ptr<twin::DigitalTwinDevices> twin_devices;
+  rig::RigConfig config;
+  if (a.virtual_rig) {
+    twin::DigitalTwinOptions o;
+    o.bus.wire_baud = a.virtual_baud;
+    o.start_frozen = true;  // the start pose stays exactly straight until the loop starts
+    auto d = twin::DigitalTwinDevices::create(model, clock, o);
+    if (!d) return failRun(d.error().message, 1);
+    twin_devices = std::move(*d);
+    const auto p = twin_devices->paths();
+    config = rig::defaultRigConfig(model, p.bus, a.virtual_baud, p.imus);
+    std::printf("softshape run: emulated rig: bus %s, IMUs", p.bus.c_str());
+    for (const auto& s : p.imus) std::printf(" %s", s.c_str());
+    std::printf("\n");
+  } else {
+    auto c = rig::loadRigFile(a.devices, model);
+    if (!c) return failRun(c.error().message);
+    config = *c;
+  }
+  if (a.rate > 0.0) config.rate_hz = a.rate;
+
+  control::ControlStackOptions so;
+  so.period = 1.0 / config.rate_hz;
+  auto stack = control::ControlStack::create(model, *params, *reference, so);
+  if (!stack) return failRun(stack.error().message);
+
+  auto bus_port = hw::PosixSerialPort::open(config.bus_port, config.bus_baud);
+  if (!bus_port) return failRun(bus_port.error().message, 1);
+  std::vector<std::unique_ptr<hw::PosixSerialPort>> imu_ports;
+  std::vector<hw::SerialPort*> imu_ptrs;
+  for (const auto& imu : config.imus) {
+    auto p = hw::PosixSerialPort::open(imu.port, config.imu_baud);
+    if (!p) return failRun(p.error().message, 1);
+    imu_ptrs.push_back(p->get());
+    imu_ports.push_back(std::move(*p));
+  }
+  if (auto lt = (*bus_port)->latencyTimerMs(); lt && *lt > 1)
+    std::printf("  warning: FTDI latency_timer of %s is %d ms (set it to 1, docs/rig.md)\n",
+                config.bus_port.c_str(),
+                *lt);
+
+  auto runner =
+      rig::RigRunner::create(model, std::move(*stack), config, **bus_port, imu_ptrs, clock);
+  if (!runner) return failRun(runner.error().message);
+  if (Status s = (*runner)->setup(); !s) return failRun(s.message(), 1);
+  if (twin_devices) twin_devices->robot().setFrozen(false);
+
+  std::printf("softshape run: robot %s, controller %s (%s), %.3g s at %.4g Hz, log %s\n",
+              model.name.c_str(),
+              a.controller.c_str(),
+              a.gains.c_str(),
+              a.duration,
+              config.rate_hz,
+              a.out.c_str());
+  std::fflush(stdout);
+  rig::RunOptions ro;
+  ro.duration_s = a.duration;
+  ro.log_path = a.out;
+  const rig::RunReport report = (*runner)->run(ro);
+  std::printf("%s", rig::formatReport(model, report).c_str());
+  if (report.fault != rig::RigFault::kNone) return 1;
+  return report.torque_off_confirmed ? 0 : 1;
+}
+
+void addRunCommand(CLI::App& app, int& exit_code) {
+  auto args = std::make_shared<RunArgs>();
+  auto* cmd = app.add_subcommand(
+      "run", "Closed loop on the rig (--devices rig.yaml) or the emulated rig (--virtual)");
+  cmd->add_option("--robot", args->robot, "built-in robot or robot YAML file")
+      ->capture_default_str();
+  cmd->add_option(
+         "--controller", args->controller, "pd, pid, pdplus, pidplus, psatid-tanh, psatid-poly")
+      ->capture_default_str();
+  cmd->add_option("--gains", args->gains, "kp=..,kd=..,ki=..[,p=2]")->capture_default_str();
+  cmd->add_option("--target", args->target, "actuated target q̄_a (rad, rad, m), comma separated");
+  cmd->add_option("--passive-target", args->passive_target, "passive target q̄_u (rad)");
+  cmd->add_option("--duration", args->duration, "run time [s]")->capture_default_str();
+  cmd->add_option("--devices", args->devices, "rig.yaml (ports, IDs, signs, IMU mounts, limits)");
+  cmd->add_flag("--virtual", args->virtual_rig, "start the emulated rig in-process");
+  cmd->add_option("--rate", args->rate, "control rate [Hz] (overrides rig.yaml; 1..1000)");
+  cmd->add_option("--virtual-baud", args->virtual_baud, "bus line rate of the emulated rig [bit/s]")
+      ->capture_default_str();
+  cmd->add_option("--out", args->out, "CSV log, one record per tick")->capture_default_str();
+  cmd->callback([args, &exit_code]() { exit_code = runRun(*args); });
+}
+
+const SubcommandRegistrar kRegistrar{60, addRunCommand};
+}  // namespace
+}  // namespace softshape::cli
