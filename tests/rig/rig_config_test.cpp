@@ -87,3 +87,20 @@ TEST(RigConfig, RejectsBadFieldsWithTheirNames) {
 
 }  // namespace
 }  // namespace softshape::rig
+
+namespace softshape::rig {
+namespace {
+
+TEST(RigConfig, TheExampleFileParses) {
+  const Model model = buildModel(loadRobot("sv2").value()).value();
+  auto c = loadRigFile("config/rig.example.yaml", model);
+  ASSERT_TRUE(c) << c.error().message;
+  EXPECT_EQ(c->bus_baud, 4'000'000u);
+  EXPECT_EQ(c->motors.size(), 4u);
+  EXPECT_EQ(c->imus.size(), 2u);
+  EXPECT_EQ(c->safety.ramp_down_ticks, 10u);
+  EXPECT_FALSE(loadRigFile("config/no_such_rig.yaml", model));
+}
+
+}  // namespace
+}  // namespace softshape::rig
