@@ -283,6 +283,10 @@ RunReport RigRunner::run(const RunOptions& options) {
   rt::PeriodicLoop loop(clock_, lc);
   std::optional<rt::ScopedStopSignals> signals;
   if (options.handle_signals) signals.emplace();
+  // Only this run's own guard counts (a stale flag from an earlier guard must not stop it).
+  const auto pending_signal = [&signals]() noexcept {
+    return signals ? rt::ScopedStopSignals::pendingSignal() : 0;
+  };
 
   SensorMeasurement meas = stack_.makeMeasurement();
   control::ControlOutput out = stack_.makeOutput();
@@ -385,8 +389,8 @@ RunReport RigRunner::run(const RunOptions& options) {
     } else if (fault != RigFault::kNone) {
       torque_off_now = true;
     } else {
-      if (!stopping && (stop_requested_.load(std::memory_order_acquire) ||
-                        rt::ScopedStopSignals::pendingSignal() != 0 || t >= options.duration_s)) {
+      if (!stopping && (stop_requested_.load(std::memory_order_acquire) || pending_signal() != 0 ||
+                        t >= options.duration_s)) {
         stopping = true;
         ramp_start = currents;
       }
@@ -459,10 +463,9 @@ RunReport RigRunner::run(const RunOptions& options) {
                         config_.motors[k].id,
                         hw::xh430::describeHardwareError(bus_->states()[k].hardware_error));
   }
+  report.signal = pending_signal();
   report.stopped_by_request =
-      fault == RigFault::kNone && stopping &&
-      (stop_requested_.load() || rt::ScopedStopSignals::pendingSignal() != 0);
-  report.signal = rt::ScopedStopSignals::pendingSignal();
+      fault == RigFault::kNone && stopping && (stop_requested_.load() || report.signal != 0);
   report.torque_off_confirmed = torque_status == hw::IoStatus::kOk;
   report.final_q = out.q;
   report.final_q_bar =

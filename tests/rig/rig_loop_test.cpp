@@ -2,6 +2,7 @@
 // pseudo-terminals against the emulators, driven by the simulated robot in lockstep with a
 // FakeClock (deterministic plant time; no timing assertions).
 #include <chrono>
+#include <csignal>
 #include <fstream>
 #include <gtest/gtest.h>
 #include <sstream>
@@ -370,6 +371,75 @@ TEST(RigLoop, StopRequestRampsDownAndLeavesTorqueOff) {
     EXPECT_EQ(log.rows[i][static_cast<std::size_t>(log.column("stopping"))], 1.0);
   }
   EXPECT_EQ(previous, 0.0);
+}
+
+TEST(RigLoop, SigintRampsDownAndLeavesTorqueOff) {
+  Rig rig;
+  {
+    const Status setup = rig.runner_->setup();
+    ASSERT_TRUE(setup.isOk()) << setup.message();
+  }
+  RunOptions o;
+  o.duration_s = 10.0;
+  o.log_path = rig.log_path_;
+  o.handle_signals = true;
+  o.pre_tick = [&](std::uint64_t tick, double t, std::uint64_t packets) {
+    waitForBus(*rig.devices_, packets);
+    rig.devices_->robot().stepTo(t);
+    if (tick == 30) std::raise(SIGINT);
+  };
+  const RunReport r = rig.runner_->run(o);
+  EXPECT_EQ(r.fault, RigFault::kNone) << r.fault_message;
+  EXPECT_TRUE(r.stopped_by_request);
+  EXPECT_EQ(r.signal, SIGINT);
+  EXPECT_EQ(r.ticks, 30u + rig.config_.safety.ramp_down_ticks);
+  EXPECT_TRUE(r.torque_off_confirmed);
+  rig.expectTorqueOffOnEveryMotor();
+  rig.expectCompleteLog(r);
+}
+
+TEST(RigLoop, RealTimeVirtualRigOnTheSteadyClock) {
+  // The `softshape run --virtual` configuration: emulators and robot in real time, the robot
+  // frozen (straight) until the loop starts.
+  const Model& model = sv2();
+  SteadyClock clock;
+  twin::DigitalTwinOptions o;
+  o.start_frozen = true;
+  o.bus.wire_baud = 4'000'000;
+  auto devices = std::move(twin::DigitalTwinDevices::create(model, clock, o).value());
+  const auto paths = devices->paths();
+  auto bus_port = std::move(hw::PosixSerialPort::open(paths.bus, 4'000'000).value());
+  std::vector<std::unique_ptr<hw::PosixSerialPort>> imu_ports;
+  std::vector<hw::SerialPort*> imus;
+  for (const auto& p : paths.imus) {
+    imu_ports.push_back(std::move(hw::PosixSerialPort::open(p, 115200).value()));
+    imus.push_back(imu_ports.back().get());
+  }
+  RigConfig config = defaultRigConfig(model, paths.bus, 4'000'000, paths.imus);
+  config.reply_timeout_ms = 100.0;  // a loaded test machine must not turn into bus faults
+  config.imu_reply_timeout_ms = 100.0;
+  config.safety.max_sensor_age_s = 1.0;
+  auto runner =
+      std::move(RigRunner::create(model, makeStack(model), config, *bus_port, imus, clock).value());
+  {
+    const Status setup = runner->setup();
+    ASSERT_TRUE(setup.isOk()) << setup.message();
+  }
+  EXPECT_EQ(devices->robot().configuration().norm(), 0.0);  // frozen through the setup
+  devices->robot().setFrozen(false);
+  RunOptions ro;
+  ro.duration_s = 1.0;
+  ro.log_path = logPath();
+  ro.handle_signals = false;
+  const RunReport r = runner->run(ro);
+  EXPECT_EQ(r.fault, RigFault::kNone) << r.fault_message;
+  EXPECT_TRUE(r.torque_off_confirmed);
+  for (std::uint8_t id : devices->motorIds())
+    EXPECT_EQ(devices->bus().readItem(id, hw::xh430::kAddrTorqueEnable, 1), 0);
+  EXPECT_EQ(r.log_written, r.ticks);
+  EXPECT_EQ(readCsv(ro.log_path).rows.size(), r.ticks);
+  // The robot moved toward the target (bending toward +Δx).
+  EXPECT_GT(devices->robot().configuration()[0], 0.05);
 }
 
 TEST(RigLoop, SetupRefusesAMotorWithTheWrongModel) {
