@@ -12,12 +12,14 @@
 #include <random>
 #include <thread>
 
+#include "softshape/control/control_stack.hpp"
 #include "softshape/control/controller.hpp"
 #include "softshape/control/reference.hpp"
 #include "softshape/kinematics/kinematics.hpp"
 #include "softshape/model/data.hpp"
 #include "softshape/sim/integrator.hpp"
 #include "softshape/sim/plant.hpp"
+#include "softshape/sim/sensors.hpp"
 
 namespace softshape::experiment {
 namespace {
@@ -118,6 +120,113 @@ class CaseHandler final : public sim::TickHandler {
   std::normal_distribution<double> normal_{0.0, 1.0};
   VectorX q_, v_, tau_a_;
   double dt_;
+  double t_{0.0};
+};
+
+/// The ControlStack path: simulated sensors → ControlStack::tick → motor currents.
+class StackHandler final : public sim::TickHandler {
+ public:
+  StackHandler(const Model& model,
+               const ExperimentSpec& spec,
+               control::ControlStack& stack,
+               std::uint64_t seed)
+      : model_(model),
+        spec_(spec),
+        stack_(stack),
+        data_(model),
+        measurement_(stack.makeMeasurement()),
+        out_(stack.makeOutput()) {
+    for (std::size_t i = 0; i < model.description.imus.size(); ++i) {
+      sim::ImuModelOptions o;
+      o.noise_std = spec.noise.angle_std;
+      o.bias_std = 0.0;
+      o.drift_std = 0.0;
+      o.rate = spec.control_rate;
+      imus_.emplace_back(o, seed + 0x632BE59BD9B4E019ull * (i + 1));
+    }
+  }
+
+  bool onTick(double t, const sim::State& x, sim::Input& u) override {
+    const int nq = model_.nq;
+    t_ = t;
+    const auto q = x.head(nq);
+    for (int k = 0; k < nq; ++k) {
+      const bool angle = model_.coordinate_kind[static_cast<std::size_t>(k)] < 2;
+      const double bound =
+          angle ? spec_.divergence_angle
+                : 0.5 * model_
+                            .segments[static_cast<std::size_t>(
+                                model_.coordinate_segment[static_cast<std::size_t>(k)])]
+                            .rest_length;
+      if (!std::isfinite(x[k]) || !std::isfinite(x[nq + k]) || std::abs(x[k]) > bound) {
+        diverged_ = true;
+        diverged_time_ = t;
+        diverged_coordinate_ = k;
+        diverged_value_ = x[k];
+        return false;
+      }
+    }
+    forwardKinematics(model_, data_, q);
+    for (std::size_t i = 0; i < imus_.size(); ++i) {
+      const auto& imu = model_.description.imus[i];
+      const Quaternion truth(data_.segment_tip[static_cast<std::size_t>(imu.segment)].linear() *
+                             imu.mount.toRotationMatrix());
+      const Quaternion& m = imus_[i].measure(t, truth);
+      measurement_.imu_quaternions.col(static_cast<Index>(i)) << m.w(), m.x(), m.y(), m.z();
+      measurement_.imu_time[static_cast<Index>(i)] = t;
+    }
+    stack_.estimator().encoders().motorAnglesFromConfiguration(q, measurement_.motor_angles);
+    for (Index j = 0; j < measurement_.motor_angles.size(); ++j)
+      measurement_.motor_angles[j] = encoder_.measure(measurement_.motor_angles[j]);
+    measurement_.time = t;
+    if (stack_.tick(measurement_, out_) == control::TickStatus::kUnusable) ++unusable_ticks_;
+    const auto& tendons = model_.description.tendons;
+    u.mode = sim::TensionCommand::kCurrent;
+    if (u.current_a.size() != static_cast<Index>(tendons.size()))
+      u.current_a = VectorX::Zero(static_cast<Index>(tendons.size()));
+    for (std::size_t j = 0; j < tendons.size(); ++j) {
+      const int m = tendons[j].motor;
+      if (m < 0) continue;
+      const auto& motor = model_.description.motors[static_cast<std::size_t>(m)];
+      u.current_a[static_cast<Index>(j)] =
+          static_cast<double>(out_.current_lsb[m] * motor.direction) * motor.current_unit;
+    }
+    return true;
+  }
+
+  [[nodiscard]] std::vector<std::string> extraColumnNames() const override {
+    std::vector<std::string> names;
+    for (int k = 0; k < model_.nq; ++k) names.push_back("ref." + model_.coordinateName(k));
+    for (int i = 0; i < model_.numActuated(); ++i)
+      names.push_back("tau_a." +
+                      model_.coordinateName(model_.actuated_indices[static_cast<std::size_t>(i)]));
+    for (int k = 0; k < model_.nq; ++k) names.push_back("est." + model_.coordinateName(k));
+    return names;
+  }
+  void extraColumns(std::span<double> out) const override {
+    const auto& reference = stack_.reference();
+    const VectorX& q_bar = reference.full(reference.indexAt(t_));
+    std::size_t c = 0;
+    for (int k = 0; k < model_.nq; ++k) out[c++] = q_bar[k];
+    for (int i = 0; i < model_.numActuated(); ++i) out[c++] = out_.tau_a[i];
+    for (int k = 0; k < model_.nq; ++k) out[c++] = out_.q[k];
+  }
+
+  bool diverged_{false};
+  double diverged_time_{0.0};
+  int diverged_coordinate_{0};
+  double diverged_value_{0.0};
+  long unusable_ticks_{0};
+
+ private:
+  const Model& model_;
+  const ExperimentSpec& spec_;
+  control::ControlStack& stack_;
+  Data data_;
+  SensorMeasurement measurement_;
+  control::ControlOutput out_;
+  std::vector<sim::ImuModel> imus_;
+  sim::EncoderModel encoder_{};
   double t_{0.0};
 };
 
@@ -352,28 +461,57 @@ CaseResult runCase(const Model& model, const ExperimentSpec& spec, const CaseSpe
     auto kind = integratorKind(spec.integrator);
     if (!kind) return setupError(kind.error().message);
     const Model plant_model = applyMismatch(model, spec.mismatch);
-    sim::Plant plant(plant_model);
+    sim::PlantOptions plant_options;
+    plant_options.speed_limit = spec.control_path == ControlPath::kStack && spec.motor_speed_limit;
+    sim::Plant plant(plant_model, plant_options);
     auto integrator = sim::makeIntegrator(*kind, plant.stateSize());
     sim::ZeroOrderHoldLoop loop(plant, *integrator, {spec.duration, 1.0 / spec.control_rate});
-    CaseHandler handler(model, spec, *params, *reference, c.seed);
-    const auto result = loop.run(sim::State::Zero(2 * model.nq), handler);
+    bool diverged = false;
+    double diverged_time = 0.0;
+    int diverged_coordinate = 0;
+    double diverged_value = 0.0;
+    long unusable_ticks = 0;
+    sim::LoopResult result;
+    if (spec.control_path == ControlPath::kStack) {
+      control::ControlStackOptions stack_options;
+      stack_options.period = 1.0 / spec.control_rate;
+      auto stack = control::ControlStack::create(model, *params, *reference, stack_options);
+      if (!stack) return setupError("control stack: " + stack.error().message);
+      const int num_motors = stack->estimator().encoders().numMotors();
+      if (auto s = stack->estimator().encoders().calibrate(VectorX::Zero(num_motors)); !s)
+        return setupError("encoder calibration: " + s.message());
+      StackHandler handler(model, spec, *stack, c.seed);
+      result = loop.run(sim::State::Zero(2 * model.nq), handler);
+      diverged = handler.diverged_;
+      diverged_time = handler.diverged_time_;
+      diverged_coordinate = handler.diverged_coordinate_;
+      diverged_value = handler.diverged_value_;
+      unusable_ticks = handler.unusable_ticks_;
+    } else {
+      CaseHandler handler(model, spec, *params, *reference, c.seed);
+      result = loop.run(sim::State::Zero(2 * model.nq), handler);
+      diverged = handler.diverged_;
+      diverged_time = handler.diverged_time_;
+      diverged_coordinate = handler.diverged_coordinate_;
+      diverged_value = handler.diverged_value_;
+      unusable_ticks = handler.unusable_ticks_;
+    }
     r.log = loop.log();
     if (result.status == sim::LoopStatus::kIntegratorFailure) {
       r.status = CaseStatus::kIntegratorFailure;
       r.message = fmt::format("integrator failure ({}) at t = {:.3f} s",
                               advanceName(result.advance_status),
                               result.end_time);
-    } else if (handler.diverged_) {
+    } else if (diverged) {
       r.status = CaseStatus::kDiverged;
       r.message = fmt::format("diverged at t = {:.3f} s: {} = {:.4g} out of bounds (unstable)",
-                              handler.diverged_time_,
-                              model.coordinateName(handler.diverged_coordinate_),
-                              handler.diverged_value_);
+                              diverged_time,
+                              model.coordinateName(diverged_coordinate),
+                              diverged_value);
     } else {
       computeMetrics(model, spec, r);
-      if (r.ok() && handler.unusable_ticks_ > 0)
-        r.message =
-            fmt::format("{} ticks with unusable controller output", handler.unusable_ticks_);
+      if (r.ok() && unusable_ticks > 0)
+        r.message = fmt::format("{} ticks with unusable controller output", unusable_ticks);
     }
     sampleSnapshots(model, spec, r);
   } catch (const std::exception& e) {

@@ -330,7 +330,9 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
                    "seed",
                    "metrics",
                    "snapshot_times",
-                   "divergence_angle"});
+                   "divergence_angle",
+                   "control_path",
+                   "motor_speed_limit"});
   if (!m.valid()) return s;
   if (auto n = m.get("id", true, "an experiment id"); n.IsDefined())
     (void)readString(r, n, "id", s.id);
@@ -536,6 +538,12 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
       for (Index i = 0; i < v.size(); ++i) s.snapshot_times.push_back(v[i]);
   }
   optDouble(r, m, "divergence_angle", Bound::kPositive, s.divergence_angle);
+  if (auto n = m.get("control_path", false, "torque or stack"); n.IsDefined()) {
+    std::string v;
+    if (readChoice(r, n, "control_path", {"torque", "stack"}, v))
+      s.control_path = v == "stack" ? ControlPath::kStack : ControlPath::kTorque;
+  }
+  optBool(r, m, "motor_speed_limit", s.motor_speed_limit);
   return s;
 }
 

@@ -180,6 +180,33 @@ controllers:
   EXPECT_EQ(table->formatCell(1, status_col - 1, "-"), "-");
 }
 
+TEST(ExperimentRunner, ControlStackPathReachesTheTargetThroughCurrents) {
+  const Model model = loadBuiltin("sv1");
+  ExperimentSpec spec = parse(std::string(kShortSi) + "control_path: stack\n");
+  ASSERT_EQ(spec.control_path, ControlPath::kStack);
+  const auto cases = expandCases(spec);
+  const CaseResult r = runCase(model, spec, cases[0]);
+  ASSERT_TRUE(r.ok()) << r.message;
+  // Commands went through the motor model: the logged currents are multiples of the LSB quantum.
+  const int i1 = r.log.column("i1");
+  ASSERT_GE(i1, 0);
+  const double unit = model.description.motors[0].current_unit;
+  bool any_current = false;
+  for (int row = 0; row < r.log.rows; ++row) {
+    const double lsb = r.log.at(row, i1) / unit;
+    EXPECT_NEAR(lsb, std::round(lsb), 1e-6);
+    any_current = any_current || std::abs(lsb) >= 1.0;
+  }
+  EXPECT_TRUE(any_current);
+  // The estimator's q follows the plant, and Δx reaches the target within the current quantum.
+  const int est = r.log.column("est.S1.dx");
+  ASSERT_GE(est, 0);
+  const StepMetrics& dx = r.steps[0].coordinates[0];
+  EXPECT_TRUE(dx.settled);
+  EXPECT_LT(std::abs(dx.steady_state_error), 2.0);
+  EXPECT_NEAR(r.log.at(r.log.rows - 1, est), r.log.at(r.log.rows - 1, r.log.column("S1.dx")), 2e-3);
+}
+
 TEST(ExperimentRunner, PassiveTargetsOnSv2GiveOneColumnPerSegment) {
   const Model model = loadBuiltin("sv2");
   const ExperimentSpec spec = parse(R"(id: T

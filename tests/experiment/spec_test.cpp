@@ -166,6 +166,8 @@ TEST(ExperimentSpec, MissingFieldsAndSyntaxErrors) {
   EXPECT_THAT(e, HasSubstr("field 'reference': missing"));
   EXPECT_THAT(e, HasSubstr("field 'controllers': missing"));
   EXPECT_THAT(errorOf("id: [T\n"), HasSubstr("YAML syntax error"));
+  EXPECT_THAT(errorOf(std::string(kMinimal) + "control_path: motors\n"),
+              HasSubstr("field 'control_path': value 'motors': expected one of torque, stack"));
   EXPECT_THAT(errorOf(std::string(kMinimal) + "mismatch: {stiffness_scale: 0}\n"),
               HasSubstr("field 'mismatch.stiffness_scale': value '0'"));
   auto missing = parseExperimentFile("/nonexistent/x.yaml");

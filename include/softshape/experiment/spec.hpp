@@ -96,6 +96,18 @@ struct MetricSpec {
   MetricCoordinates coordinates{MetricCoordinates::kBending};
 };
 
+/// Which control path a case runs on the digital twin.
+enum class ControlPath {
+  /// The controller sees q, q̇ (+ NoiseSpec noise) and its τ_a is applied as a generalised force on
+  /// the actuated coordinates (ideal actuation, as `softshape simulate`). Default.
+  kTorque,
+  /// The whole control::ControlStack: simulated IMU quaternions (sim::ImuModel, white noise of
+  /// NoiseSpec::angle_std, no bias/drift) and quantised motor encoders (4096 counts/rev) → shape
+  /// estimator → controller → tendon allocation → motor currents [LSB] → plant motor model
+  /// (current quantum and limit, optional speed limit).
+  kStack,
+};
+
 /// A complete experiment.
 struct ExperimentSpec {
   std::string id;            ///< e.g. "SI"
@@ -113,6 +125,9 @@ struct ExperimentSpec {
   MismatchSpec mismatch;
   std::uint64_t seed{1};
   MetricSpec metrics;
+  ControlPath control_path{ControlPath::kTorque};
+  /// Plant motor speed limit (PlantOptions::speed_limit), kStack path only.
+  bool motor_speed_limit{false};
   /// Times [s] at which the backbone is sampled for the 3-D plots.
   std::vector<double> snapshot_times;
   /// A run stops as "diverged" when some |Δ| exceeds this [rad] or |δL| exceeds 0.5·L0.
