@@ -30,6 +30,7 @@ struct ExperimentArgs {
   bool no_logs{false};
   bool print_spec{false};
   std::string python{"/usr/bin/python3"};
+  std::string path;
   std::string plot_script;
 };
 
@@ -86,6 +87,8 @@ int runExperiment(const ExperimentArgs& a) {
   } else {
     ids.push_back(a.experiment);
   }
+  if (!a.path.empty() && a.path != "torque" && a.path != "stack")
+    return fail("option --path: value '" + a.path + "': expected torque or stack");
   auto model_or = loadModel(a.robot);
   if (!model_or) return fail(model_or.error().message);
   const Model& model = *model_or;
@@ -94,6 +97,8 @@ int runExperiment(const ExperimentArgs& a) {
     auto spec = ex::builtinExperiment(id, variant);
     if (!spec) return fail(spec.error().message);
     spec->robot = a.robot;
+    if (a.path == "stack") spec->control_path = ex::ControlPath::kStack;
+    if (a.path == "torque") spec->control_path = ex::ControlPath::kTorque;
     if (a.print_spec) {
       std::printf("%s\n", ex::builtinExperimentText(id, variant)->c_str());
       continue;
@@ -181,6 +186,10 @@ void addExperimentCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--out", args->out, "output folder (<out>/<robot>/<experiment>/)")
       ->capture_default_str();
   cmd->add_option("--jobs,-j", args->jobs, "worker threads (0 = all cores)")->capture_default_str();
+  cmd->add_option("--path",
+                  args->path,
+                  "control path of built-in specs: torque (ideal τ_a, default) or stack "
+                  "(ControlStack: sensors, allocation, motor currents)");
   cmd->add_flag("--no-plots", args->no_plots, "do not run the plot script");
   cmd->add_flag("--no-logs", args->no_logs, "do not write the per-run logs");
   cmd->add_flag("--print-spec", args->print_spec, "print the built-in spec YAML and exit");
