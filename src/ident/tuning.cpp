@@ -313,14 +313,13 @@ Expected<TuningResult> runAlgorithm1(const Evaluator& evaluate, const Algorithm1
   double kd = kd0 > 0.0 ? kd0 : o.kd_start;
   Evaluation current = run({kp, kd, 0.0});
   bool damped = false;
+  Evaluation least;  // least overshoot seen (for loops that cannot be critically damped)
   for (int i = 0; i < o.max_kd_steps; ++i) {
     if (!current.ok) {
-      // Too much derivative action for the sampled loop: back off until it runs again.
-      result.trace.push_back(traceOf(TuningStage::kDerivative, current, false, "back-off 0.8"));
-      kd *= o.backoff;
-      current = run({kp, kd, 0.0});
-      if (current.ok) break;
-      continue;
+      // More derivative action destabilises the sampled loop before it is critically damped.
+      result.trace.push_back(
+          traceOf(TuningStage::kDerivative, current, false, "unstable: K_D limit reached"));
+      break;
     }
     if (current.metrics.overshoot <= o.overshoot_threshold) {
       result.trace.push_back(
@@ -329,8 +328,18 @@ Expected<TuningResult> runAlgorithm1(const Evaluator& evaluate, const Algorithm1
       break;
     }
     result.trace.push_back(traceOf(TuningStage::kDerivative, current, false, "overshoot"));
+    if (!least.ok || current.metrics.overshoot < least.metrics.overshoot) least = current;
     kd *= o.kd_growth;
     current = run({kp, kd, 0.0});
+  }
+  if (!damped) {
+    if (!least.ok)
+      return Error{
+          fmt::format("runAlgorithm1: no usable K_D at K_P = {:.6g}: {}", kp, current.failure)};
+    current = least;
+    kd = least.gains.kd;
+    result.trace.push_back(traceOf(
+        TuningStage::kDerivative, current, false, "not critically damped: least overshoot kept"));
   }
   if (damped) {
     for (int i = 0; i < o.max_kd_steps; ++i) {
@@ -356,16 +365,19 @@ Expected<TuningResult> runAlgorithm1(const Evaluator& evaluate, const Algorithm1
   if (o.has_integral) {
     double trial = o.initial.ki > 0.0 ? o.initial.ki : o.ki_start;
     double best_abs_ss = std::abs(current.metrics.steady_state_error);
+    // "Overshoot observed": beyond the threshold and beyond what K_P, K_D alone leave.
+    const double overshoot_limit =
+        std::max(o.overshoot_threshold, current.metrics.overshoot + o.overshoot_threshold);
     for (int i = 0; i < o.max_ki_steps; ++i) {
       Evaluation ev = run({kp, kd, trial});
-      if (!ev.ok || ev.metrics.overshoot > o.overshoot_threshold) {
+      if (!ev.ok || ev.metrics.overshoot > overshoot_limit) {
         result.trace.push_back(
             traceOf(TuningStage::kIntegral, ev, false, "overshoot: back-off 0.8"));
         bool fixed = false;
         for (int j = 0; j < o.max_ki_steps && trial * o.backoff > ki; ++j) {
           trial *= o.backoff;
           ev = run({kp, kd, trial});
-          const bool good = ev.ok && ev.metrics.overshoot <= o.overshoot_threshold;
+          const bool good = ev.ok && ev.metrics.overshoot <= overshoot_limit;
           result.trace.push_back(traceOf(TuningStage::kIntegral,
                                          ev,
                                          false,

@@ -153,9 +153,10 @@ struct TuningResult {
 /// sustained oscillation or instability, refined by geometric bisection → K_u; (2) K_P = 0.6 K_u,
 /// K_D ← K_D·growth until the overshoot ≤ threshold (critically damped), then K_D ← 0.8 K_D while
 /// that keeps the overshoot ≤ threshold and shortens the settling time (the overdamped back-off);
-/// (3) K_I ← K_I·growth while |e_ss| decreases and exceeds the tolerance; when overshoot appears
-/// K_I ← 0.8 K_I until it is gone. Fails when no oscillation is found within max_kp_steps or the
-/// evaluator never produces a usable run.
+/// when the sampled loop turns unstable before it is critically damped, the K_D with the least
+/// overshoot is kept; (3) K_I ← K_I·growth while |e_ss| decreases and exceeds the tolerance; when
+/// overshoot appears (beyond the threshold and beyond stage 2's overshoot) K_I ← 0.8 K_I until it
+/// is gone. Fails when no oscillation is found within max_kp_steps or no K_D gives a usable run.
 [[nodiscard]] Expected<TuningResult> runAlgorithm1(const Evaluator& evaluate,
                                                    const Algorithm1Options& options = {});
 
