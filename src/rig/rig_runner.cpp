@@ -110,6 +110,7 @@ Expected<std::unique_ptr<RigRunner>> RigRunner::create(
   bo.reply_timeout =
       std::chrono::nanoseconds(static_cast<std::int64_t>(r->config_.reply_timeout_ms * 1e6));
   bo.use_fast_sync_read = r->config_.fast_sync_read;
+  bo.retries = 3;  // setup transactions only (per-tick calls never retry)
   try {
     r->bus_ = std::make_unique<hw::DynamixelBus>(bus_port, bo);
   } catch (const SetupError& e) {
@@ -136,8 +137,12 @@ Status RigRunner::setup() {
     (void)bus_->torqueOff();
     return Error{message};
   };
+  // A BNO055 setup is retried (up to 3 attempts): a lost or garbled UART reply during the mode
+  // switch is not worth refusing the run for, a dead chip fails all three.
   for (auto& imu : imus_) {
-    if (Status s = imu->setup(); !s) return fail(s.message());
+    Status s = imu->setup();
+    for (int attempt = 1; attempt < 3 && !s; ++attempt) s = imu->setup();
+    if (!s) return fail(s.message());
   }
 
   // Encoder zero offsets at the straight start pose: mean of a few complete sync reads.

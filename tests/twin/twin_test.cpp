@@ -87,7 +87,10 @@ TEST(DigitalTwinDevices, DriversTalkToTheEmulatorsOverPtys) {
 
   auto port = hw::PosixSerialPort::open(paths.bus, 1'000'000);
   ASSERT_TRUE(port) << port.error().message;
-  hw::DynamixelBus bus(**port, {{1, 2, 3, 4}});
+  hw::DynamixelBusOptions bus_options;
+  bus_options.ids = {1, 2, 3, 4};
+  bus_options.reply_timeout = std::chrono::milliseconds(100);  // shared, loaded test machines
+  hw::DynamixelBus bus(**port, bus_options);
   ASSERT_TRUE(bus.checkAndConfigure({}).isOk());
   ASSERT_EQ(bus.syncReadState(), hw::IoStatus::kOk);
   for (const auto& s : bus.states()) EXPECT_NEAR(s.position_rad, 0.5, hw::xh430::kRadiansPerPulse);
@@ -101,7 +104,9 @@ TEST(DigitalTwinDevices, DriversTalkToTheEmulatorsOverPtys) {
 
   auto imu_port = hw::PosixSerialPort::open(paths.imus[0], 115200);
   ASSERT_TRUE(imu_port);
-  hw::Bno055 imu(**imu_port, clock, {});
+  hw::Bno055Config imu_config;
+  imu_config.reply_timeout = std::chrono::milliseconds(100);
+  hw::Bno055 imu(**imu_port, clock, imu_config);
   ASSERT_TRUE(imu.setup().isOk());
   const hw::QuaternionReading r = imu.readQuaternion();
   ASSERT_TRUE(r.status == hw::IoStatus::kOk || r.status == hw::IoStatus::kStale);

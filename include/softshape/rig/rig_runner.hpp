@@ -112,10 +112,10 @@ class RigRunner {
   RigRunner(RigRunner&&) = delete;
   RigRunner& operator=(RigRunner&&) = delete;
 
-  /// Device setup: DynamixelBus::checkAndConfigure, BNO055 setup (NDOF), then calibration at the
-  /// straight start pose: encoder zero offsets (mean of a few sync reads) and each IMU's world
-  /// alignment from its straight-pose quaternion. Leaves torque on with zero goal current; on
-  /// failure torque is switched off again.
+  /// Device setup: DynamixelBus::checkAndConfigure, BNO055 setup (NDOF, up to 3 attempts), then
+  /// calibration at the straight start pose: encoder zero offsets (mean of a few sync reads) and
+  /// each IMU's world alignment from its straight-pose quaternion. Leaves torque on with zero goal
+  /// current; on failure torque is switched off again.
   [[nodiscard]] Status setup();
 
   /// Runs the loop until the duration, a fault, a stop request or a signal; always ends with zero
