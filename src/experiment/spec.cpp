@@ -2,6 +2,7 @@
 #include "softshape/experiment/spec.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fmt/format.h>
 #include <fstream>

@@ -132,6 +132,16 @@ TEST(ExperimentRunner, DeterministicForASeedIndependentOfJobs) {
   spec.seed = 8;
   const auto c = runCampaign(model, spec, two);
   EXPECT_NE(c[0].log.values, a[0].log.values);
+  // ... and the ControlStack path (simulated IMU noise) is deterministic as well.
+  spec.control_path = ControlPath::kStack;
+  spec.duration = 0.5;
+  const auto s1 = runCampaign(model, spec, one);
+  const auto s2 = runCampaign(model, spec, two);
+  ASSERT_EQ(s1.size(), s2.size());
+  for (std::size_t i = 0; i < s1.size(); ++i) {
+    ASSERT_TRUE(s1[i].ok()) << s1[i].message;
+    EXPECT_EQ(s1[i].log.values, s2[i].log.values) << "stack case " << i;
+  }
 }
 
 TEST(ExperimentRunner, FailingCasesAreReportedWithoutLosingTheOthers) {
