@@ -8,11 +8,16 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include <yaml-cpp/yaml.h>
+
+#include "softshape/control/control_stack.hpp"
 #include "softshape/control/controller.hpp"
 #include "softshape/control/reference.hpp"
 #include "softshape/experiment/metrics.hpp"
+#include "softshape/kinematics/kinematics.hpp"
 #include "softshape/sim/integrator.hpp"
 #include "softshape/sim/plant.hpp"
+#include "softshape/sim/sensors.hpp"
 #include "softshape/sim/zoh_loop.hpp"
 
 #include "cli_common.hpp"
@@ -29,9 +34,74 @@ struct SimulateArgs {
   std::string passive_target;
   std::string integrator{"sdirk"};
   std::string out;
+  std::string config;
+  std::string path{"stack"};
   double duration{10.0};
   double rate{100.0};
+  bool sensor_noise{false};
+  bool speed_limit{false};
+  std::uint64_t seed{1};
 };
+
+// Reads controller/gains/target/passive_target/duration/rate from a YAML run file; command-line
+// flags given explicitly win (they are applied after this).
+Status applyConfigFile(const std::string& path, SimulateArgs& a) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    return Error{path + ": " + e.what()};
+  }
+  if (!root.IsMap()) return Error{path + ": expected a map of run settings"};
+  auto join = [](const YAML::Node& n) {
+    if (!n.IsSequence()) return n.as<std::string>();
+    std::string out;
+    for (std::size_t i = 0; i < n.size(); ++i) out += (i ? "," : "") + n[i].as<std::string>();
+    return out;
+  };
+  for (const auto& kv : root) {
+    const auto key = kv.first.as<std::string>();
+    const YAML::Node& v = kv.second;
+    try {
+      if (key == "robot")
+        a.robot = v.as<std::string>();
+      else if (key == "controller")
+        a.controller = v.as<std::string>();
+      else if (key == "gains") {
+        if (v.IsMap()) {
+          std::string g;
+          for (const auto& gv : v)
+            g += (g.empty() ? "" : ",") + gv.first.as<std::string>() + "=" +
+                 gv.second.as<std::string>();
+          a.gains = g;
+        } else {
+          a.gains = v.as<std::string>();
+        }
+      } else if (key == "target")
+        a.target = join(v);
+      else if (key == "passive_target")
+        a.passive_target = join(v);
+      else if (key == "duration")
+        a.duration = v.as<double>();
+      else if (key == "rate")
+        a.rate = v.as<double>();
+      else if (key == "integrator")
+        a.integrator = v.as<std::string>();
+      else if (key == "seed")
+        a.seed = v.as<std::uint64_t>();
+      else
+        return Error{path + ":" + std::to_string(kv.first.Mark().line + 1) + ": unknown key '" +
+                     key +
+                     "': expected robot, controller, gains, target, passive_target, duration [s], "
+                     "rate [Hz], "
+                     "integrator or seed"};
+    } catch (const YAML::Exception& e) {
+      return Error{path + ":" + std::to_string(v.Mark().line + 1) + ": field '" + key +
+                   "': " + e.what()};
+    }
+  }
+  return Status::ok();
+}
 
 int fail(const std::string& message) {
   std::fprintf(stderr, "softshape simulate: %s\n", message.c_str());
@@ -78,29 +148,90 @@ int runSimulate(const SimulateArgs& a) {
     return fail("option --integrator: value '" + a.integrator +
                 "': expected sdirk, cvode, rk4 or implicit-euler");
 
-  sim::Plant plant(model);
+  if (a.path != "stack" && a.path != "direct")
+    return fail("option --path: value '" + a.path + "': expected stack or direct");
+  sim::PlantOptions plant_options;
+  plant_options.speed_limit = a.speed_limit;
+  sim::Plant plant(model, plant_options);
   auto integrator = sim::makeIntegrator(kind, plant.stateSize());
   sim::ZeroOrderHoldLoop loop(plant, *integrator, {a.duration, 1.0 / a.rate});
-  Data data(model);
-  control::ControllerState state(model);
-  VectorX tau_a(model.numActuated());
   const double dt = 1.0 / a.rate;
   const int nq = model.nq;
   int unusable_ticks = 0;
-  const auto result =
-      loop.run(sim::State::Zero(2 * nq), [&](double t, const sim::State& x, sim::Input& u) {
-        const auto q = x.head(nq);
-        const auto v = x.tail(nq);
-        const auto status = control::compute(
-            model, data, *params, state, q, v, reference->actuatedAt(t), dt, tau_a);
-        if (!control::isUsable(status)) {
-          ++unusable_ticks;
-          tau_a.setZero();
-        }
-        if (u.tau.size() != nq) u.tau = VectorX::Zero(nq);
-        control::scatterActuated(model, tau_a, u.tau);
-        return true;
-      });
+  int degraded_ticks = 0;
+  sim::LoopResult result;
+
+  if (a.path == "direct") {
+    // Ideal path: true state to the controller, τ_a applied as a generalised force.
+    Data data(model);
+    control::ControllerState state(model);
+    VectorX tau_a(model.numActuated());
+    result = loop.run(sim::State::Zero(2 * nq), [&](double t, const sim::State& x, sim::Input& u) {
+      const auto status = control::compute(
+          model, data, *params, state, x.head(nq), x.tail(nq), reference->actuatedAt(t), dt, tau_a);
+      if (!control::isUsable(status)) {
+        ++unusable_ticks;
+        tau_a.setZero();
+      }
+      if (u.tau.size() != nq) u.tau = VectorX::Zero(nq);
+      control::scatterActuated(model, tau_a, u.tau);
+      return true;
+    });
+  } else {
+    // The rig's path: IMU quaternions and motor encoders → ControlStack (estimation, controller,
+    // tendon allocation, goal currents in LSB) → motor current model → tendon tensions.
+    control::ControlStackOptions stack_options;
+    stack_options.period = dt;
+    auto stack_or = control::ControlStack::create(model, *params, *reference, stack_options);
+    if (!stack_or) return fail(stack_or.error().message);
+    control::ControlStack& stack = *stack_or;
+    if (auto st = stack.estimator().encoders().calibrate(
+            VectorX::Zero(stack.estimator().encoders().numMotors()));
+        !st.isOk())
+      return fail(st.message());
+    SensorMeasurement m = stack.makeMeasurement();
+    control::ControlOutput out = stack.makeOutput();
+    Data sensor_data(model);
+    std::vector<sim::ImuModel> imus;
+    sim::ImuModelOptions imu_options;
+    if (!a.sensor_noise) imu_options = sim::ImuModelOptions{0.0, 0.0, 0.0, 100.0};
+    for (std::size_t i = 0; i < model.description.imus.size(); ++i)
+      imus.emplace_back(imu_options, a.seed + i);
+    const sim::EncoderModel encoder;
+    VectorX motor_angles(stack.estimator().encoders().numMotors());
+    const auto& tendons = model.description.tendons;
+    const auto& motors = model.description.motors;
+    result = loop.run(sim::State::Zero(2 * nq), [&](double t, const sim::State& x, sim::Input& u) {
+      const auto q = x.head(nq);
+      for (std::size_t i = 0; i < imus.size(); ++i) {
+        const auto& imu = model.description.imus[i];
+        const Quaternion truth =
+            sim::segmentTipOrientation(model, sensor_data, q, imu.segment) * imu.mount;
+        const Quaternion& reading = imus[i].measure(t, truth);
+        m.imu_quaternions.col(static_cast<Index>(i)) =
+            Eigen::Vector4d(reading.w(), reading.x(), reading.y(), reading.z());
+        m.imu_time[static_cast<Index>(i)] =
+            std::floor(t * imu_options.rate + 1e-9) / imu_options.rate;
+      }
+      stack.estimator().encoders().motorAnglesFromConfiguration(q, motor_angles);
+      for (Index k = 0; k < motor_angles.size(); ++k)
+        m.motor_angles[k] = encoder.measure(motor_angles[k]);
+      m.time = t;
+      const auto status = stack.tick(m, out);
+      if (status == control::TickStatus::kUnusable) ++unusable_ticks;
+      if (status == control::TickStatus::kDegraded) ++degraded_ticks;
+      u.mode = sim::TensionCommand::kCurrent;
+      if (u.current_a.size() != static_cast<Index>(tendons.size()))
+        u.current_a = VectorX::Zero(static_cast<Index>(tendons.size()));
+      for (std::size_t j = 0; j < tendons.size(); ++j) {
+        const auto& motor = motors[static_cast<std::size_t>(tendons[j].motor)];
+        // the plant's motor model takes the winding current; LSB carry the motor's direction sign
+        u.current_a[static_cast<Index>(j)] =
+            motor.direction * out.current_lsb[tendons[j].motor] * motor.current_unit;
+      }
+      return true;
+    });
+  }
   if (result.status == sim::LoopStatus::kIntegratorFailure) {
     std::fprintf(stderr,
                  "softshape simulate: integrator failure at t = %.4f s (log kept)\n",
@@ -114,10 +245,14 @@ int runSimulate(const SimulateArgs& a) {
     sim::LogMetadata meta;
     meta.robot = model.name;
     meta.integrator = std::string(sim::integratorName(kind));
+    meta.seed = a.seed;
     nlohmann::json extra;
     extra["controller"] = a.controller;
     extra["gains"] = a.gains;
     extra["rate_hz"] = a.rate;
+    extra["path"] = a.path;
+    extra["sensor_noise"] = a.sensor_noise;
+    extra["speed_limit"] = a.speed_limit;
     meta.extra_json = extra.dump();
     sim::writeLogCsv(file, log, meta);
   }
@@ -164,6 +299,12 @@ int runSimulate(const SimulateArgs& a) {
   }
   if (unusable_ticks > 0)
     std::printf("  warning: %d ticks with unusable controller output\n", unusable_ticks);
+  if (degraded_ticks > 0) {
+    std::printf(
+        "  note: %d ticks reported a degraded stage (δL demand saturated, current clamped, stale "
+        "IMU)\n",
+        degraded_ticks);
+  }
   if (!a.out.empty()) std::printf("  log written to %s\n", a.out.c_str());
   return result.status == sim::LoopStatus::kIntegratorFailure ? 1 : 0;
 }
@@ -189,7 +330,37 @@ void addSimulateCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--integrator", args->integrator, "sdirk (default), cvode, rk4, implicit-euler")
       ->capture_default_str();
   cmd->add_option("--out", args->out, "CSV log with a JSON metadata header");
-  cmd->callback([args, &exit_code]() { exit_code = runSimulate(*args); });
+  cmd->add_option("--path",
+                  args->path,
+                  "stack: sensors → ControlStack → currents (the rig's path); direct: true state, "
+                  "τ as force")
+      ->capture_default_str();
+  cmd->add_flag("--sensor-noise", args->sensor_noise, "IMU noise, bias and drift (seeded)");
+  cmd->add_flag("--speed-limit", args->speed_limit, "motor speed limit bounds tendon speed");
+  cmd->add_option("--seed", args->seed, "seed of the sensor models")->capture_default_str();
+  cmd->add_option("--config", args->config, "YAML run file (controller, gains, target, …)");
+  cmd->callback([args, cmd, &exit_code]() {
+    SimulateArgs a = *args;
+    if (!a.config.empty()) {
+      SimulateArgs from_file = a;
+      if (const Status st = applyConfigFile(a.config, from_file); !st.isOk()) {
+        exit_code = fail(st.message());
+        return;
+      }
+      // explicit flags override the file
+      const auto keep = [&](const char* flag) { return cmd->count(flag) > 0; };
+      if (!keep("--robot")) a.robot = from_file.robot;
+      if (!keep("--controller")) a.controller = from_file.controller;
+      if (!keep("--gains")) a.gains = from_file.gains;
+      if (!keep("--target")) a.target = from_file.target;
+      if (!keep("--passive-target")) a.passive_target = from_file.passive_target;
+      if (!keep("--duration")) a.duration = from_file.duration;
+      if (!keep("--rate")) a.rate = from_file.rate;
+      if (!keep("--integrator")) a.integrator = from_file.integrator;
+      if (!keep("--seed")) a.seed = from_file.seed;
+    }
+    exit_code = runSimulate(a);
+  });
 }
 
 const SubcommandRegistrar kRegistrar{20, addSimulateCommand};
