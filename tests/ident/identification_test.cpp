@@ -111,6 +111,39 @@ TEST(IdentificationTest, RecoversPerturbedStiffnessAndDampingOfSv1) {
   }
 }
 
+TEST(IdentificationTest, RecoversBothSegmentsOfSv2WithAPassiveSegment) {
+  // S1 actuated, S2 passive (τ_u = 0: its stiffness is seen through gravity and its damping
+  // through the motion the coupling induces). Set-points on the actuated S1.
+  const Model nominal = buildModel(loadRobot("sv2").value()).value();
+  const Model truth = perturbed("sv2", {1.2, 0.8}, {0.8, 1.2});
+  const std::vector<control::Setpoint> sequence{
+      {(VectorX(3) << 0.25, 0.0, 0.0).finished(), 4.0},
+      {(VectorX(3) << 0.0, -0.2, -0.003).finished(), 4.0},
+      {(VectorX(3) << -0.15, 0.1, 0.002).finished(), 4.0}};
+  auto data = dataFromLog(nominal, simulate(nominal, truth, sequence));
+  ASSERT_TRUE(data) << data.error().message;
+  IdentificationOptions o;
+  // The lightly damped passive S2 rings for long: looser steady thresholds, whose larger D q̇ bias
+  // the refinement passes remove (measured ≤ 2e-4 relative; 5e-3 keeps a 25× margin).
+  o.steady_velocity_tolerance = 2e-2;
+  o.steady_acceleration_tolerance = 0.5;
+  o.steady_elongation_velocity_tolerance = 1e-3;
+  auto r = identifyParameters(nominal, *data, o);
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r->stiffness_rank, 2);
+  EXPECT_EQ(r->damping_rank, 2);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const auto& seg = truth.description.segments[i];
+    std::printf("%s rel. error %.2e, %s rel. error %.2e\n",
+                r->stiffness[i].name.c_str(),
+                r->stiffness[i].value / seg.youngs_modulus - 1.0,
+                r->damping[i].name.c_str(),
+                r->damping[i].value / *seg.damping_eta - 1.0);
+    EXPECT_NEAR(r->stiffness[i].value / seg.youngs_modulus, 1.0, 5e-3) << i;
+    EXPECT_NEAR(r->damping[i].value / *seg.damping_eta, 1.0, 5e-3) << i;
+  }
+}
+
 TEST(IdentificationTest, DiagonalParametrisationRecoversEachCoordinate) {
   const Model nominal = buildModel(loadRobot("sv1").value()).value();
   const Model truth = perturbed("sv1", {0.8}, {1.2});

@@ -5,6 +5,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <cstdio>
 #include <gtest/gtest.h>
 #include <numbers>
 
@@ -131,6 +132,12 @@ TEST(TuningTest, CostWeighsTheMetrics) {
   EXPECT_DOUBLE_EQ(tuningCost(ev, w, 5.0), 2.0 + 2.0 * 5.0 + 1.5 + w.unsettled_penalty);
   ev.ok = false;
   EXPECT_DOUBLE_EQ(tuningCost(ev, w, 5.0), w.failure_penalty);
+
+  EXPECT_EQ(formatGains({1.5, 0.25, 3.0}, true), "kp=1.5,kd=0.25,ki=3");
+  EXPECT_EQ(formatGains({1.5, 0.25, 3.0}, false), "kp=1.5,kd=0.25");
+  EXPECT_EQ(*parseOptimizerAlgorithm("subplex"), OptimizerAlgorithm::kSubplex);
+  EXPECT_EQ(*parseOptimizerAlgorithm("bobyqa"), OptimizerAlgorithm::kBobyqa);
+  EXPECT_FALSE(parseOptimizerAlgorithm("cmaes"));
 }
 
 TEST(TuningTest, Algorithm1FindsTheDiscreteCriticalGainOfASpringMass) {
@@ -156,6 +163,7 @@ TEST(TuningTest, Algorithm1FindsTheDiscreteCriticalGainOfASpringMass) {
   // ln(1/0.8)/1 s ≈ 0.22 /s, i.e. |ρ| ≥ exp(−0.0022) per tick: a few % below K_u.
   EXPECT_NEAR(r->critical_gain / ku_true, 1.0, 0.05)
       << "K_u = " << r->critical_gain << ", discrete eigenvalues: " << ku_true;
+  std::printf("K_u: Algorithm 1 %.6g, discrete eigenvalues %.6g\n", r->critical_gain, ku_true);
   EXPECT_DOUBLE_EQ(r->gains.kp, 0.6 * r->critical_gain);
   ASSERT_TRUE(r->evaluation.ok);
   EXPECT_TRUE(r->evaluation.metrics.settled);
