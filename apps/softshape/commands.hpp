@@ -2,15 +2,15 @@
 // Subcommand registry: each cmd_*.cpp registers its subcommand with a static SubcommandRegistrar,
 // so adding a command is adding a file (the folder is globbed).
 
+#include <CLI/CLI.hpp>
 #include <functional>
 #include <string>
 #include <vector>
 
-#include <CLI/CLI.hpp>
-
 namespace softshape::cli {
 
-/// Adds one subcommand to `app`; its callback sets `exit_code` on failure (2: bad input, 1: run failed).
+/// Adds one subcommand to `app`; its callback sets `exit_code` on failure (2: bad input, 1: run
+/// failed).
 using SubcommandFactory = std::function<void(CLI::App& app, int& exit_code)>;
 
 struct SubcommandEntry {

@@ -1,9 +1,8 @@
 // softshape: one binary, subcommands (DESIGN.md §5). Thin: parse, call the library, print.
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdio>
 #include <exception>
-
-#include <CLI/CLI.hpp>
 
 #include "commands.hpp"
 
@@ -19,7 +18,9 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   int exit_code = 0;
   auto& registry = softshape::cli::subcommandRegistry();
-  std::sort(registry.begin(), registry.end(), [](const auto& a, const auto& b) { return a.order < b.order; });
+  std::sort(registry.begin(), registry.end(), [](const auto& a, const auto& b) {
+    return a.order < b.order;
+  });
   for (const auto& entry : registry) entry.factory(app, exit_code);
   try {
     app.parse(argc, argv);
