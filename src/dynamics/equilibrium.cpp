@@ -182,9 +182,8 @@ ReferenceResult solveUnderactuatedReference(const Model& model,
   VectorX r = residual(q);
   MatrixX Jr(nu, nf);
   const double h = options.finite_difference_step;
-  for (int it = 0; it < options.max_iterations; ++it) {
-    out.iterations = it;
-    if (r.norm() < options.tolerance) break;
+  // ∂r/∂(free coordinates) by central differences at the current q
+  auto residualJacobian = [&]() {
     for (Index k = 0; k < nf; ++k) {
       const int idx = free[static_cast<std::size_t>(k)];
       VectorX qp = q;
@@ -194,6 +193,11 @@ ReferenceResult solveUnderactuatedReference(const Model& model,
       const VectorX rm = residual(qp);
       Jr.col(k) = (rp - rm) / (2 * h);
     }
+  };
+  for (int it = 0; it < options.max_iterations; ++it) {
+    out.iterations = it;
+    if (r.norm() < options.tolerance) break;
+    residualJacobian();
     const Eigen::CompleteOrthogonalDecomposition<MatrixX> cod(Jr);
     if (cod.rank() < std::min<Index>(nu, nf)) {
       return finish(
@@ -218,15 +222,7 @@ ReferenceResult solveUnderactuatedReference(const Model& model,
   }
   out.residual = r.norm();
   {
-    for (Index k = 0; k < nf; ++k) {
-      const int idx = free[static_cast<std::size_t>(k)];
-      VectorX qp = q;
-      qp[idx] += h;
-      const VectorX rp = residual(qp);
-      qp[idx] -= 2 * h;
-      const VectorX rm = residual(qp);
-      Jr.col(k) = (rp - rm) / (2 * h);
-    }
+    residualJacobian();
     const Eigen::JacobiSVD<MatrixX> svd(Jr);
     const auto& s = svd.singularValues();
     out.condition = s.size() > 0 && s[s.size() - 1] > 0 ? s[0] / s[s.size() - 1]
