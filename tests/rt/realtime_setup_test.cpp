@@ -55,7 +55,13 @@ TEST(RealtimeSetup, LockMemoryEitherLocksOrExplainsWhyNot) {
   const RtSetupResult r = lockMemory();
   ASSERT_FALSE(r.message.empty());
   if (r.ok) {
+#if defined(__SANITIZE_ADDRESS__)
+    // AddressSanitizer intercepts mlockall() as a no-op (its shadow memory cannot be locked), so
+    // VmLck stays 0 although the call reports success.
+    EXPECT_GE(lockedKiloBytes(), 0) << r.message;
+#else
     EXPECT_GT(lockedKiloBytes(), 0) << r.message;
+#endif
     const RtSetupResult u = unlockMemory();
     EXPECT_TRUE(u.ok) << u.message;
     EXPECT_EQ(lockedKiloBytes(), 0);
