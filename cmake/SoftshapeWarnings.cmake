@@ -8,6 +8,9 @@ function(softshape_target_warnings target)
     # GCC 12 reports false -Wrestrict/-Wstringop-overflow positives inside std::string at -O3
     # (GCC bugs 105329, 105651); they are not errors in our code.
     target_compile_options(${target} PRIVATE -Wno-restrict -Wno-stringop-overflow)
+    # At -O3 (release) GCC 12 also reports false -Wnull-dereference positives inside Eigen's
+    # dynamic-size operator[] (e.g. `q[2] *= 0.01` on a VectorXd); dev and asan builds keep it.
+    target_compile_options(${target} PRIVATE $<$<CONFIG:Release>:-Wno-null-dereference>)
   endif()
   if(SOFTSHAPE_WARNINGS_AS_ERRORS)
     target_compile_options(${target} PRIVATE -Werror)
