@@ -81,6 +81,7 @@ void runBenchmark(benchmark::State& state, IntegratorKind kind, IntegratorOption
   state.counters["rejected"] = static_cast<double>(r.stats.rejected_steps);
   state.counters["rhs_per_hold"] = static_cast<double>(r.stats.rhs_evals) / (kDuration / 0.01);
   state.counters["jac_evals"] = static_cast<double>(r.stats.jacobian_evals);
+  state.counters["lu"] = static_cast<double>(r.stats.factorizations);
 }
 
 IntegratorOptions tol(double rtol, double atol) {
@@ -95,6 +96,12 @@ IntegratorOptions step(double dt) {
   return o;
 }
 
+void BM_SimSv2Pd_RosenbrockDefault(benchmark::State& s) {
+  runBenchmark(s, IntegratorKind::kRosenbrock, {});
+}
+void BM_SimSv2Pd_RosenbrockRtol1e4(benchmark::State& s) {
+  runBenchmark(s, IntegratorKind::kRosenbrock, tol(1e-4, 1e-7));
+}
 void BM_SimSv2Pd_SdirkDefault(benchmark::State& s) {
   runBenchmark(s, IntegratorKind::kSdirk, {});
 }
@@ -114,6 +121,8 @@ void BM_SimSv2Pd_ImplicitEulerDt1e3(benchmark::State& s) {
   runBenchmark(s, IntegratorKind::kImplicitEuler, step(1e-3));
 }
 
+BENCHMARK(BM_SimSv2Pd_RosenbrockDefault)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_SimSv2Pd_RosenbrockRtol1e4)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_SimSv2Pd_SdirkDefault)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_SimSv2Pd_SdirkRtol1e4)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_SimSv2Pd_CvodeRtol1e5)->Unit(benchmark::kMillisecond)->Iterations(1);

@@ -1,4 +1,4 @@
-// Fixed-step RK4, fixed-step implicit Euler and the error-controlled SDIRK (the default).
+// Fixed-step RK4, fixed-step implicit Euler, the error-controlled SDIRK, and the name table.
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
@@ -343,8 +343,25 @@ std::string_view integratorName(IntegratorKind kind) noexcept {
       return "rk4";
     case IntegratorKind::kImplicitEuler:
       return "implicit-euler";
+    case IntegratorKind::kRosenbrock:
+      return "rosenbrock";
   }
   return "unknown";
+}
+
+std::optional<IntegratorKind> integratorFromName(std::string_view name) noexcept {
+  for (const auto kind : {IntegratorKind::kRosenbrock,
+                          IntegratorKind::kSdirk,
+                          IntegratorKind::kCvode,
+                          IntegratorKind::kRk4,
+                          IntegratorKind::kImplicitEuler}) {
+    if (name == integratorName(kind)) return kind;
+  }
+  return std::nullopt;
+}
+
+std::string_view integratorNameList() noexcept {
+  return "rosenbrock (default), sdirk, cvode, rk4, implicit-euler";
 }
 
 std::unique_ptr<Integrator> makeIntegrator(IntegratorKind kind,
@@ -360,6 +377,8 @@ std::unique_ptr<Integrator> makeIntegrator(IntegratorKind kind,
       return std::make_unique<Rk4Integrator>(state_size, options);
     case IntegratorKind::kImplicitEuler:
       return std::make_unique<ImplicitEulerIntegrator>(state_size, options);
+    case IntegratorKind::kRosenbrock:
+      return makeRosenbrockIntegrator(state_size, options, {});
   }
   return nullptr;
 }

@@ -103,8 +103,10 @@ TEST(SimIntegrators, ImplicitMethodsStableAtTheControlPeriodWhereRk4Diverges) {
   Plant plant(m);
   const State x0 = bentState(m);
   const double e0 = plant.energy(x0);
-  for (const auto kind :
-       {IntegratorKind::kImplicitEuler, IntegratorKind::kSdirk, IntegratorKind::kRk4}) {
+  for (const auto kind : {IntegratorKind::kImplicitEuler,
+                          IntegratorKind::kSdirk,
+                          IntegratorKind::kRosenbrock,
+                          IntegratorKind::kRk4}) {
     IntegratorOptions o;
     o.fixed_step = 0.01;
     o.max_step = 0.01;
@@ -170,6 +172,7 @@ TEST(SimIntegrators, ClosedLoopPdAgreesWithCvode) {
   const MatrixX ref = pdRun(IntegratorKind::kCvode, cvodeReference());
   EXPECT_GT(ref.row(ref.rows() - 1).head(2).cwiseAbs().minCoeff(), 0.1);  // it moved
   EXPECT_LE((pdRun(IntegratorKind::kSdirk, {}) - ref).cwiseAbs().maxCoeff(), 1e-5);
+  EXPECT_LE((pdRun(IntegratorKind::kRosenbrock, {}) - ref).cwiseAbs().maxCoeff(), 1e-5);
   IntegratorOptions rk4;
   rk4.fixed_step = 1e-4;
   EXPECT_LE((pdRun(IntegratorKind::kRk4, rk4) - ref).cwiseAbs().maxCoeff(), 1e-7);
