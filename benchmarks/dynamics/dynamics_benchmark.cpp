@@ -1,5 +1,5 @@
-// Forward kinematics, dynamics terms (M, C, G, K, D) and forward dynamics for SV1, SV2 and
-// N-segment chains. Run: build/release/benchmarks/dynamics/dynamics_benchmark
+// Forward kinematics, dynamics terms (M, C matrix or C q̇ only, G, K, D) and forward dynamics for
+// SV1, SV2 and N-segment chains. Run: build/release/benchmarks/dynamics/dynamics_benchmark
 #include <benchmark/benchmark.h>
 
 #include "softshape/dynamics/dynamics.hpp"
@@ -55,6 +55,16 @@ void BM_DynamicsTerms(benchmark::State& state) {
   label(state);
 }
 
+// M, C q̇ (bias accelerations, no C matrix), G, Kq, Dq̇: what forwardDynamics evaluates.
+void BM_DynamicsTermsCqdot(benchmark::State& state) {
+  Setup s(state.range(0));
+  for (auto _ : state) {
+    computeDynamicsTerms(s.model, s.data, s.q, s.v, CoriolisTerms::kProduct);
+    benchmark::DoNotOptimize(s.data.Cv.data());
+  }
+  label(state);
+}
+
 void BM_ForwardDynamics(benchmark::State& state) {
   Setup s(state.range(0));
   for (auto _ : state) {
@@ -74,6 +84,7 @@ void BM_Gravity(benchmark::State& state) {
 #define SOFTSHAPE_ROBOTS Arg(-1)->Arg(-2)->Arg(1)->Arg(2)->Arg(5)->Arg(10)->Arg(20)
 BENCHMARK(BM_ForwardKinematics)->SOFTSHAPE_ROBOTS;
 BENCHMARK(BM_DynamicsTerms)->SOFTSHAPE_ROBOTS;
+BENCHMARK(BM_DynamicsTermsCqdot)->SOFTSHAPE_ROBOTS;
 BENCHMARK(BM_ForwardDynamics)->SOFTSHAPE_ROBOTS;
 BENCHMARK(BM_Gravity)->SOFTSHAPE_ROBOTS;
 

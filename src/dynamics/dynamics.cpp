@@ -106,9 +106,218 @@ void localTranslation(
   dT.col(2) = Vector3(A * x, A * y, B);
 }
 
+// Gauss-point sums of one segment in its own base frame (docs/model.md §4.3). The mass elements at
+// a Gauss point are the point t(σ) (weight dm) and the two cross-section directors r_e = R_l(σ) e_e
+// (e = x, y; weight wd). For each of these vectors p, with gradient columns a_k = ∂p/∂c_k in the
+// own coordinates c = (Δx, Δy, δL) and rates (˙), the sums below are kept in the layout of the
+// local jets (per component i: value, gradient over k, rate, gradient of the rate), so the world
+// terms follow by one rotation per segment (R orthonormal: R a · R b = a · b, R a × R b = R(a ×
+// b)).
+struct LocalSums {
+  double m{0.0};                  // Σ dm
+  Vector3 c1{Vector3::Zero()};    // Σ dm t
+  Matrix3 Ft{Matrix3::Zero()};    // Ft(k, i) = Σ dm ∂t_i/∂c_k
+  Matrix3 Mloc{Matrix3::Zero()};  // Σ w a_k·a_l
+  Matrix3 Y{Matrix3::Zero()};     // Σ w a_k·ȧ_l
+  Matrix3 O[3]{Matrix3::Zero(), Matrix3::Zero(), Matrix3::Zero()};
+  // O[m](k, l) = Σ w a_k[i] a_l[j], (m, i, j) cyclic: (Σ w a_k × a_l)_m = O[m](k, l) − O[m](l, k)
+  // only for segments with upstream coordinates:
+  Vector3 c1d{Vector3::Zero()};  // Σ dm ṫ
+  Matrix3 Fdt{Matrix3::Zero()};  // Fdt(k, i) = Σ dm ∂ṫ_i/∂c_k
+  Matrix3 S{Matrix3::Zero()};    // Σ w p pᵀ
+  Matrix3 Nd{Matrix3::Zero()};   // Σ w ṗ pᵀ
+  Matrix3 Tt{Matrix3::Zero()};   // Tt(k, m) = (Σ w p × a_k)_m
+  Matrix3 Trt{Matrix3::Zero()};  // Trt(k, m) = (Σ w p × ȧ_k)_m
+  Matrix3 Kkt{Matrix3::Zero()};  // Kkt(k, m) = (Σ w ṗ × a_k)_m
+  Vector3 Qv[3][3]{};            // Qv[i][j][k] = Σ w p_i a_k[j]
+  Vector3 qk{Vector3::Zero()};   // Σ w p·a_k
+
+  LocalSums() {
+    for (auto& row : Qv)
+      for (auto& entry : row) entry.setZero();
+  }
+
+  /// ω · Σ (a_l × a_k), the gyroscopic part of the own block of C.
+  [[nodiscard]] double gyroscopic(const Vector3& omega, int k, int l) const noexcept {
+    double r = 0.0;
+    for (int c = 0; c < 3; ++c) r += omega[c] * (O[c](l, k) - O[c](k, l));
+    return r;
+  }
+  /// Q_k = Σ w p a_kᵀ.
+  [[nodiscard]] Matrix3 q(int k) const noexcept {
+    Matrix3 r;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) r(i, j) = Qv[i][j][k];
+    return r;
+  }
+
+  // Plain scalar loops: Eigen's 3-vector expressions are not always inlined in a function this
+  // large, and the mixed scalar/packet accesses stall store forwarding.
+  template <bool kUpstream>
+  void addVector(const kinematics::Jet& p0,
+                 const kinematics::Jet& p1,
+                 const kinematics::Jet& p2,
+                 double w) noexcept {
+    const kinematics::Jet* p[3] = {&p0, &p1, &p2};
+    for (int i = 0; i < 3; ++i) {
+      const kinematics::Jet& pi = *p[i];
+      for (int k = 0; k < 3; ++k) {
+        const double wg = w * pi.g[k];
+        for (int l = 0; l < 3; ++l) {
+          Mloc(k, l) += wg * pi.g[l];
+          Y(k, l) += wg * pi.dg[l];
+        }
+      }
+    }
+    for (int c = 0; c < 3; ++c) {
+      const kinematics::Jet& pi = *p[(c + 1) % 3];
+      const kinematics::Jet& pj = *p[(c + 2) % 3];
+      for (int k = 0; k < 3; ++k) {
+        const double wg = w * pi.g[k];
+        for (int l = 0; l < 3; ++l) O[c](k, l) += wg * pj.g[l];
+      }
+    }
+    if constexpr (kUpstream) {
+      for (int i = 0; i < 3; ++i) {
+        const double wv = w * p[i]->v;
+        const double wd = w * p[i]->d;
+        for (int j = 0; j < 3; ++j) {
+          S(i, j) += wv * p[j]->v;
+          Nd(i, j) += wd * p[j]->v;
+          for (int k = 0; k < 3; ++k) Qv[i][j][k] += wv * p[j]->g[k];
+        }
+        for (int k = 0; k < 3; ++k) qk[k] += wv * p[i]->g[k];
+      }
+      for (int c = 0; c < 3; ++c) {
+        const kinematics::Jet& pi = *p[(c + 1) % 3];
+        const kinematics::Jet& pj = *p[(c + 2) % 3];
+        const double wvi = w * pi.v;
+        const double wvj = w * pj.v;
+        const double wdi = w * pi.d;
+        const double wdj = w * pj.d;
+        for (int k = 0; k < 3; ++k) {
+          Tt(k, c) += wvi * pj.g[k] - wvj * pi.g[k];
+          Trt(k, c) += wvi * pj.dg[k] - wvj * pi.dg[k];
+          Kkt(k, c) += wdi * pj.g[k] - wdj * pi.g[k];
+        }
+      }
+    }
+  }
+
+  template <bool kUpstream>
+  void add(const SegmentLocal& local, double dm, double wd) noexcept {
+    m += dm;
+    for (int i = 0; i < 3; ++i) {
+      c1[i] += dm * local.t[i].v;
+      for (int k = 0; k < 3; ++k) Ft(k, i) += dm * local.t[i].g[k];
+      if constexpr (kUpstream) {
+        c1d[i] += dm * local.t[i].d;
+        for (int k = 0; k < 3; ++k) Fdt(k, i) += dm * local.t[i].dg[k];
+      }
+    }
+    addVector<kUpstream>(local.t[0], local.t[1], local.t[2], dm);
+    for (int e = 0; e < 2; ++e) {
+      addVector<kUpstream>(local.R[0][e], local.R[1][e], local.R[2][e], wd);
+    }
+  }
+};
+
+// Gauss-point sums for M and C q̇ without the C matrix: the velocity-product acceleration of every
+// mass element (q̈ = 0; the recursive Newton–Euler view of C q̇ = Σ Jᵀ W J̇ q̇), in the segment's base
+// frame. With ω = Rᵀw, α = Rᵀ A_w (A_w, A_v: the spatial bias acceleration of the base, Σ ċol q̇
+// over the upstream coordinates) and a₀ = Rᵀ(A_v + A_w × o + w × ȯ) the base origin's, a point t
+// moves with p̈ = R(a₀ + α × t + ω × (ω × t + 2ṫ) + β), a director r with R(α × r + ω × (ω × r + 2ṙ)
+// + β), β = Σ_k ∂ṫ/∂c_k ċ_k (the jets' rate gradients along ċ).
+struct BiasSums {
+  Vector3 omega;
+  Vector3 alpha;
+  Vector3 a0;
+  Vector3 cd;
+  double m{0.0};                  // Σ dm
+  Vector3 c1{Vector3::Zero()};    // Σ dm t
+  Matrix3 Ft{Matrix3::Zero()};    // Ft(k, i) = Σ dm ∂t_i/∂c_k
+  Matrix3 Mloc{Matrix3::Zero()};  // Σ w a_k·a_l
+  Vector3 cv{Vector3::Zero()};    // Σ w a_k·acc: the own part of (C q̇)_k
+  Vector3 fl{Vector3::Zero()};    // Σ dm acc (points)
+  Vector3 nl{Vector3::Zero()};    // Σ w p × acc
+  // only for segments with upstream coordinates:
+  Matrix3 S{Matrix3::Zero()};   // Σ w p pᵀ
+  Matrix3 Tt{Matrix3::Zero()};  // Tt(k, m) = (Σ w p × a_k)_m
+
+  BiasSums(const Vector3& omega_, const Vector3& alpha_, const Vector3& a0_, const Vector3& cd_)
+      : omega(omega_), alpha(alpha_), a0(a0_), cd(cd_) {}
+
+  template <bool kUpstream, bool kPoint>
+  void addVector(const kinematics::Jet& p0,
+                 const kinematics::Jet& p1,
+                 const kinematics::Jet& p2,
+                 double w) noexcept {
+    const kinematics::Jet* p[3] = {&p0, &p1, &p2};
+    double x[3];
+    double u[3];  // ω × x + 2ẋ
+    double acc[3];
+    for (int i = 0; i < 3; ++i) x[i] = p[i]->v;
+    for (int i = 0; i < 3; ++i) {
+      const int i1 = (i + 1) % 3;
+      const int i2 = (i + 2) % 3;
+      u[i] = omega[i1] * x[i2] - omega[i2] * x[i1] + 2.0 * p[i]->d;
+    }
+    for (int i = 0; i < 3; ++i) {
+      const int i1 = (i + 1) % 3;
+      const int i2 = (i + 2) % 3;
+      const kinematics::Jet& pi = *p[i];
+      acc[i] = omega[i1] * u[i2] - omega[i2] * u[i1] + alpha[i1] * x[i2] - alpha[i2] * x[i1] +
+               pi.dg[0] * cd[0] + pi.dg[1] * cd[1] + pi.dg[2] * cd[2];
+      if constexpr (kPoint) acc[i] += a0[i];
+      acc[i] *= w;  // w p̈
+    }
+    for (int i = 0; i < 3; ++i) {
+      const kinematics::Jet& pi = *p[i];
+      for (int k = 0; k < 3; ++k) {
+        const double wg = w * pi.g[k];
+        for (int l = 0; l < 3; ++l) Mloc(k, l) += wg * pi.g[l];
+        cv[k] += acc[i] * pi.g[k];
+      }
+    }
+    for (int i = 0; i < 3; ++i) {
+      const int i1 = (i + 1) % 3;
+      const int i2 = (i + 2) % 3;
+      nl[i] += x[i1] * acc[i2] - x[i2] * acc[i1];
+    }
+    if constexpr (kPoint) {
+      m += w;
+      for (int i = 0; i < 3; ++i) {
+        c1[i] += w * x[i];
+        fl[i] += acc[i];
+        for (int k = 0; k < 3; ++k) Ft(k, i) += w * p[i]->g[k];
+      }
+    }
+    if constexpr (kUpstream) {
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) S(i, j) += w * x[i] * x[j];
+      for (int c = 0; c < 3; ++c) {
+        const kinematics::Jet& pi = *p[(c + 1) % 3];
+        const kinematics::Jet& pj = *p[(c + 2) % 3];
+        const double wvi = w * pi.v;
+        const double wvj = w * pj.v;
+        for (int k = 0; k < 3; ++k) Tt(k, c) += wvi * pj.g[k] - wvj * pi.g[k];
+      }
+    }
+  }
+
+  template <bool kUpstream>
+  void add(const SegmentLocal& local, double dm, double wd) noexcept {
+    addVector<kUpstream, true>(local.t[0], local.t[1], local.t[2], dm);
+    for (int e = 0; e < 2; ++e) {
+      addVector<kUpstream, false>(local.R[0][e], local.R[1][e], local.R[2][e], wd);
+    }
+  }
+};
+
 struct Options {
-  bool mass{true};  // M and C
-  bool rate{true};  // C (needs velocities)
+  bool mass{true};      // M (and C or C q̇)
+  bool rate{true};      // the C matrix (needs velocities)
+  bool product{false};  // C q̇ from the bias accelerations instead of the C matrix (rate off)
 };
 
 // Forward pass over the chain (kinematics, per-segment sums), then a tip→base pass with the
@@ -118,10 +327,9 @@ void chainPass(
     const Model& model, Data& data, const ConstVectorRef& q, const VectorX* v, Options opt) {
   SOFTSHAPE_ASSERT(isConsistent(model, data) && q.size() == model.nq);
   SOFTSHAPE_ASSERT(v == nullptr || v->size() == model.nq);
-  if (opt.mass) {
-    data.M.setZero();
-    data.C.setZero();
-  }
+  if (opt.mass) data.M.setZero();
+  if (opt.rate) data.C.setZero();
+  if (opt.product) data.Cv.setZero();
   data.G.setZero();
   data.gravity_energy = 0.0;
   const Vector3& g = model.gravity;
@@ -130,6 +338,8 @@ void chainPass(
   Vector3 o = model.base.translation();
   Vector3 w = Vector3::Zero();
   Vector3 od = Vector3::Zero();
+  Vector3 Av = Vector3::Zero();  // spatial bias acceleration Σ ċol_v q̇ (product mode)
+  Vector3 Aw = Vector3::Zero();  // Σ ċol_w q̇
   SegmentLocal local;
   const std::size_t num_nodes = model.quadrature_nodes.size();
 
@@ -148,6 +358,8 @@ void chainPass(
     Matrix3 M_local = Matrix3::Zero();
     Matrix3 C_local = Matrix3::Zero();
     Vector3 G_local = Vector3::Zero();
+    Vector3 Cv_local = Vector3::Zero();
+    data.segment_bias.col(static_cast<Index>(i)).setZero();
 
     const bool upstream = seg.first_index > 0;
     if (seg.mass > 0.0 && !opt.mass) {
@@ -163,76 +375,92 @@ void chainPass(
         own.h += dm * p;
         G_local.noalias() -= dm * (dT.transpose() * gl);
       }
-    } else if (seg.mass > 0.0) {
+    } else if (seg.mass > 0.0 && opt.product) {
+      const Vector3 omega = R.transpose() * w;
+      BiasSums sums(
+          omega, R.transpose() * Aw, R.transpose() * (Av + Aw.cross(o) + w.cross(od)), cd);
       for (std::size_t gp = 0; gp < num_nodes; ++gp) {
         const double weight = model.quadrature_weights[gp];
-        kinematics::evaluateSegmentLocal(seg.rest_length, model.quadrature_nodes[gp], c, cd, local);
-        const Vector3 Rt = R * local.translation();
-        const Vector3 p = o + Rt;
-        const double dm = weight * seg.mass;
-        data.gravity_energy -= dm * g.dot(p);
-        // this segment's own inertia and projections only act on upstream coordinates
-        if (upstream) own.addPoint(dm, p);
-        Vector3 dt[3];
-        for (int k = 0; k < 3; ++k) {
-          dt[k] = R * local.translationGradient(k);
-          G_local[k] -= dm * g.dot(dt[k]);
-        }
-        if (!opt.mass) continue;
-
-        const double wd = weight * seg.director_weight;
-        const Matrix3 Rl = local.rotation();
-        const Matrix3 Rl_rate = local.rotationRate();
-        const Vector3 pd = od + w.cross(Rt) + R * local.translationRate();
-        Vector3 dvec[2];  // material directors R e_x, R e_y of the cross-section
-        Vector3 dvec_rate[2];
-        for (int e = 0; e < 2; ++e) {
-          dvec[e] = R * Rl.col(e);
-          dvec_rate[e] = w.cross(dvec[e]) + R * Rl_rate.col(e);
-        }
+        kinematics::evaluateSegmentLocal(
+            seg.rest_length, model.quadrature_nodes[gp], c, cd, local, false);
         if (upstream) {
-          own.addPointRate(dm, p, pd);
-          for (int e = 0; e < 2; ++e) {
-            own.addDirector(wd, dvec[e]);
-            own.addDirectorRate(wd, dvec[e], dvec_rate[e]);
-          }
+          sums.add<true>(local, weight * seg.mass, weight * seg.director_weight);
+        } else {
+          sums.add<false>(local, weight * seg.mass, weight * seg.director_weight);
         }
-
-        Vector3 dtr[3];
-        Vector3 dd[3][2];
-        Vector3 ddr[3][2];
+      }
+      const Vector3 gl = R.transpose() * g;
+      const Vector3 Rc1 = R * sums.c1;
+      data.gravity_energy -= g.dot(sums.m * o + Rc1);
+      G_local = -(sums.Ft * gl);
+      M_local = sums.Mloc;
+      Cv_local = sums.cv;
+      const Vector3 f_own = R * sums.fl;
+      data.segment_bias.col(static_cast<Index>(i)).segment<3>(0) = f_own;
+      data.segment_bias.col(static_cast<Index>(i)).segment<3>(3) = o.cross(f_own) + R * sums.nl;
+      if (upstream) {
         for (int k = 0; k < 3; ++k) {
-          dtr[k] = w.cross(dt[k]) + R * local.translationRateGradient(k);
-          const Eigen::Matrix<double, 3, 2> RdR = R * local.rotationGradient(k).leftCols<2>();
-          const Eigen::Matrix<double, 3, 2> RdR_rate =
-              R * local.rotationRateGradient(k).leftCols<2>();
-          for (int e = 0; e < 2; ++e) {
-            dd[k][e] = RdR.col(e);
-            ddr[k][e] = w.cross(dd[k][e]) + RdR_rate.col(e);
-          }
-          if (!upstream) continue;
-          Vector3 tau = dm * p.cross(dt[k]);
-          Vector3 kappa = dm * pd.cross(dt[k]);
-          Vector3 taur = dm * p.cross(dtr[k]);
-          for (int e = 0; e < 2; ++e) {
-            tau += wd * dvec[e].cross(dd[k][e]);
-            kappa += wd * dvec_rate[e].cross(dd[k][e]);
-            taur += wd * dvec[e].cross(ddr[k][e]);
-          }
-          terms.col(k).segment<3>(kF) += dm * dt[k];
-          terms.col(k).segment<3>(kTau) += tau;
-          terms.col(k).segment<3>(kKappa) += kappa;
-          terms.col(k).segment<3>(kFr) += dm * dtr[k];
-          terms.col(k).segment<3>(kTaur) += taur;
+          const Vector3 Fw = R * sums.Ft.row(k).transpose();
+          terms.col(k).segment<3>(kF) = Fw;
+          terms.col(k).segment<3>(kTau) = o.cross(Fw) + R * sums.Tt.row(k).transpose();
         }
+        const Matrix3 S = sums.m * o * o.transpose() + o * Rc1.transpose() + Rc1 * o.transpose() +
+                          R * sums.S * R.transpose();
+        own.m = sums.m;
+        own.h = sums.m * o + Rc1;
+        own.theta = S.trace() * Matrix3::Identity() - S;
+      }
+    } else if (seg.mass > 0.0) {
+      LocalSums sums;
+      for (std::size_t gp = 0; gp < num_nodes; ++gp) {
+        const double weight = model.quadrature_weights[gp];
+        kinematics::evaluateSegmentLocal(
+            seg.rest_length, model.quadrature_nodes[gp], c, cd, local, false);
+        if (upstream) {
+          sums.add<true>(local, weight * seg.mass, weight * seg.director_weight);
+        } else {
+          sums.add<false>(local, weight * seg.mass, weight * seg.director_weight);
+        }
+      }
+      // Back to the world frame: p = o + R t, ṗ = ȯ + R(ω × t + ṫ), ω = Rᵀ w.
+      const Vector3 omega = R.transpose() * w;
+      const Vector3 gl = R.transpose() * g;
+      const Vector3 Rc1 = R * sums.c1;
+      data.gravity_energy -= g.dot(sums.m * o + Rc1);
+      G_local = -(sums.Ft * gl);
+      for (int k = 0; k < 3; ++k) {
+        for (int l = 0; l < 3; ++l) {
+          M_local(k, l) = sums.Mloc(k, l);
+          C_local(k, l) = sums.Y(k, l) + sums.gyroscopic(omega, k, l);
+        }
+      }
+      if (upstream) {
         for (int k = 0; k < 3; ++k) {
-          for (int l = 0; l < 3; ++l) {
-            M_local(k, l) +=
-                dm * dt[k].dot(dt[l]) + wd * (dd[k][0].dot(dd[l][0]) + dd[k][1].dot(dd[l][1]));
-            C_local(k, l) +=
-                dm * dt[k].dot(dtr[l]) + wd * (dd[k][0].dot(ddr[l][0]) + dd[k][1].dot(ddr[l][1]));
-          }
+          const Vector3 Fk = sums.Ft.row(k).transpose();
+          const Vector3 Fw = R * Fk;
+          const Vector3 fr = R * (omega.cross(Fk) + sums.Fdt.row(k).transpose());
+          const double qk = sums.qk[k];
+          const Matrix3 Qk = sums.q(k);
+          terms.col(k).segment<3>(kF) = Fw;
+          terms.col(k).segment<3>(kTau) = o.cross(Fw) + R * sums.Tt.row(k).transpose();
+          terms.col(k).segment<3>(kKappa) =
+              od.cross(Fw) + R * (Qk * omega - qk * omega + sums.Kkt.row(k).transpose());
+          terms.col(k).segment<3>(kFr) = fr;
+          terms.col(k).segment<3>(kTaur) =
+              o.cross(fr) + R * (qk * omega - Qk.transpose() * omega + sums.Trt.row(k).transpose());
         }
+        // Own inertia about the world origin (Inertia's convention): S = Σ dm p pᵀ + Σ wd d dᵀ,
+        // Θ = tr(S) 1 − S; N = Σ dm ṗ pᵀ + Σ wd ḋ dᵀ, K = tr(N) 1 − N.
+        const Vector3 vc = R * (omega.cross(sums.c1) + sums.c1d);  // Σ dm R(ω × t + ṫ)
+        const Matrix3 S = sums.m * o * o.transpose() + o * Rc1.transpose() + Rc1 * o.transpose() +
+                          R * sums.S * R.transpose();
+        const Matrix3 N = sums.m * od * o.transpose() + od * Rc1.transpose() + vc * o.transpose() +
+                          R * (math::hat(omega) * sums.S + sums.Nd) * R.transpose();
+        own.m = sums.m;
+        own.h = sums.m * o + Rc1;
+        own.theta = S.trace() * Matrix3::Identity() - S;
+        own.P = sums.m * od + vc;
+        own.K = N.trace() * Matrix3::Identity() - N;
       }
     }
     for (int k = 0; k < 3; ++k) {
@@ -245,8 +473,9 @@ void chainPass(
         const int b = seg.q_index[static_cast<std::size_t>(l)];
         if (b < 0) continue;
         data.M(a, b) = M_local(k, l);
-        data.C(a, b) = C_local(k, l);
+        if (opt.rate) data.C(a, b) = C_local(k, l);
       }
+      if (opt.product) data.Cv[a] = Cv_local[k];
     }
 
     // Tip frame and the spatial columns of this segment's own coordinates.
@@ -256,9 +485,19 @@ void chainPass(
     data.segment_tip[i].translation() = o;
     data.tip_angular_velocity[i] = w;
     data.tip_linear_velocity[i] = od;
+    if (opt.product) {
+      for (int k = 0; k < 3; ++k) {
+        const int a = seg.q_index[static_cast<std::size_t>(k)];
+        if (a < 0) continue;
+        Av += data.col_v_rate.col(a) * (*v)[a];
+        Aw += data.col_w_rate.col(a) * (*v)[a];
+      }
+    }
 
     // Rigid bodies fixed in this tip frame.
     Inertia bodies;
+    Vector3 f_bodies = Vector3::Zero();
+    Vector3 n_bodies = Vector3::Zero();
     for (const RigidBodyModel& body : model.bodies) {
       if (body.segment != static_cast<int>(i)) continue;
       const Vector3 r = R * body.com;
@@ -271,12 +510,23 @@ void chainPass(
       }
       bodies.addPoint(body.mass, p);
       bodies.addPointRate(body.mass, p, od + w.cross(r));
+      if (opt.product) {  // p̈ = A_v + A_w × p + w × ṗ, d̈ = A_w × d + w × ḋ
+        const Vector3 acc = Av + Aw.cross(p) + w.cross(od + w.cross(r));
+        f_bodies += body.mass * acc;
+        n_bodies += body.mass * p.cross(acc);
+      }
       for (int e = 0; e < 3; ++e) {
         const Vector3 d = R * body.directors.col(e);
         bodies.addDirector(body.director_weights[e], d);
         bodies.addDirectorRate(body.director_weights[e], d, w.cross(d));
+        if (opt.product) {
+          const Vector3 dd = w.cross(d);
+          n_bodies += body.director_weights[e] * d.cross(Aw.cross(d) + w.cross(dd));
+        }
       }
     }
+    data.segment_bias.col(static_cast<Index>(i)).segment<3>(6) = f_bodies;
+    data.segment_bias.col(static_cast<Index>(i)).segment<3>(9) = n_bodies;
     own.store(data.segment_inertia.col(static_cast<Index>(i)).data());
     bodies.store(data.segment_inertia.col(static_cast<Index>(i)).data() + Inertia::kSize);
   }
@@ -284,11 +534,16 @@ void chainPass(
   // Tip → base: `composite` is everything beyond the tip of segment i.
   Inertia composite;
   Inertia part;
+  Vector3 f_beyond = Vector3::Zero();  // product mode: Σ dm p̈ and Σ dm p × p̈ beyond the tip
+  Vector3 n_beyond = Vector3::Zero();
   for (std::size_t ii = model.segments.size(); ii-- > 0;) {
     const SegmentModel& seg = model.segments[ii];
     const double* stored = data.segment_inertia.col(static_cast<Index>(ii)).data();
     part.load(stored + Inertia::kSize);
     composite.add(part);
+    const auto bias = data.segment_bias.col(static_cast<Index>(ii));
+    f_beyond += bias.segment<3>(6);
+    n_beyond += bias.segment<3>(9);
     const Index n_up = seg.first_index;
     for (int k = 0; k < 3; ++k) {
       const int a = seg.q_index[static_cast<std::size_t>(k)];
@@ -298,6 +553,7 @@ void chainPass(
       // gravity of the composite: −g · (m v_a + w_a × h)
       data.G[a] -= g.dot(composite.m * va + wa.cross(composite.h));
       if (!opt.mass) continue;
+      if (opt.product) data.Cv[a] += va.dot(f_beyond) + wa.dot(n_beyond);
       Vector3 f;
       Vector3 tau;
       composite.apply(va, wa, f, tau);
@@ -318,7 +574,7 @@ void chainPass(
         const Vector3 vb = data.col_v.col(b);
         const Vector3 wb = data.col_w.col(b);
         data.M(b, a) += vb.dot(f) + wb.dot(tau);
-        data.C(b, a) += vb.dot(fr) + wb.dot(taur);
+        if (opt.rate) data.C(b, a) += vb.dot(fr) + wb.dot(taur);
       }
       const auto terms = data.coordinate_terms.col(a);
       f += terms.segment<3>(kF);
@@ -333,6 +589,7 @@ void chainPass(
         const double mab = vb.dot(f) + wb.dot(tau);
         data.M(a, b) = mab;
         data.M(b, a) = mab;
+        if (!opt.rate) continue;
         data.C(a, b) =
             data.col_v_rate.col(b).dot(f) + data.col_w_rate.col(b).dot(tau) + wb.dot(kappa);
         data.C(b, a) = vb.dot(fr) + wb.dot(taur);
@@ -340,6 +597,8 @@ void chainPass(
     }
     part.load(stored);
     composite.add(part);
+    f_beyond += bias.segment<3>(0);
+    n_beyond += bias.segment<3>(3);
   }
   if (opt.mass) data.M.triangularView<Eigen::StrictlyUpper>() = data.M.transpose();
 }
@@ -349,18 +608,20 @@ void chainPass(
 void computeDynamicsTerms(const Model& model,
                           Data& data,
                           const ConstVectorRef& q,
-                          const ConstVectorRef& v) {
+                          const ConstVectorRef& v,
+                          CoriolisTerms coriolis) {
   data.v_scratch = v;  // v may be a block or map; the pass reads a plain vector
-  chainPass(model, data, q, &data.v_scratch, Options{true, true});
+  const bool matrix = coriolis == CoriolisTerms::kMatrix;
+  chainPass(model, data, q, &data.v_scratch, Options{true, matrix, !matrix});
   data.Kq = model.stiffness.cwiseProduct(q);
   data.Dv = model.damping.cwiseProduct(v);
-  data.Cv.noalias() = data.C * v;
+  if (matrix) data.Cv.noalias() = data.C * v;
   data.kinetic_energy = 0.5 * v.dot(data.M * v);
   data.elastic_energy = 0.5 * q.dot(data.Kq);
 }
 
 const VectorX& computeGravity(const Model& model, Data& data, const ConstVectorRef& q) {
-  chainPass(model, data, q, nullptr, Options{false, false});
+  chainPass(model, data, q, nullptr, Options{false, false, false});
   return data.G;
 }
 
@@ -369,7 +630,7 @@ const VectorX& forwardDynamics(const Model& model,
                                const ConstVectorRef& q,
                                const ConstVectorRef& v,
                                const ConstVectorRef& tau) {
-  computeDynamicsTerms(model, data, q, v);
+  computeDynamicsTerms(model, data, q, v, CoriolisTerms::kProduct);
   data.rhs = tau - data.Cv - data.Dv - data.G - data.Kq;
   data.M_llt.compute(data.M);
   data.qdd = data.M_llt.solve(data.rhs);
@@ -381,7 +642,7 @@ const VectorX& inverseDynamics(const Model& model,
                                const ConstVectorRef& q,
                                const ConstVectorRef& v,
                                const ConstVectorRef& a) {
-  computeDynamicsTerms(model, data, q, v);
+  computeDynamicsTerms(model, data, q, v, CoriolisTerms::kProduct);
   data.tau.noalias() = data.M * a;
   data.tau += data.Cv + data.Dv + data.G + data.Kq;
   return data.tau;
@@ -391,7 +652,7 @@ double computeMechanicalEnergy(const Model& model,
                                Data& data,
                                const ConstVectorRef& q,
                                const ConstVectorRef& v) {
-  computeDynamicsTerms(model, data, q, v);
+  computeDynamicsTerms(model, data, q, v, CoriolisTerms::kProduct);
   return data.kinetic_energy + data.gravity_energy + data.elastic_energy;
 }
 
@@ -402,7 +663,8 @@ void forwardDynamicsJacobians(const Model& model,
                               const ConstVectorRef& tau,
                               Eigen::Ref<MatrixX> dqdd_dq,
                               Eigen::Ref<MatrixX> dqdd_dv) {
-  forwardDynamics(model, data, q, v, tau);
+  computeDynamicsTerms(model, data, q, v);  // the C matrix (forwardDynamics evaluates C q̇ only)
+  data.M_llt.compute(data.M);
   MatrixX B = 2.0 * data.C;
   B.diagonal() += model.damping;
   dqdd_dv = -data.M_llt.solve(B);

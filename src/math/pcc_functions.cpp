@@ -98,30 +98,53 @@ PccFunction gammaClosedForm(double u) noexcept {
   return closedForms(u).g;
 }
 
-// Terms the hot path needs for u < kU2 (= 1): the first omitted term of f'' is below 5e-21
-// (11 terms), and below 1e-26 with 8 terms for u < 0.01; both far under rounding.
+// The hot path (alphaBeta) uses the series for values and both derivatives below Δ = 1 (u < kU2):
+// there 11 terms are exact to rounding (the first omitted term of f'' is below 5e-21) and, unlike
+// the closed forms, lose no digits to cancellation; no trigonometry is needed. Fixed-size,
+// unrolled Horner with the derivative coefficients precomputed.
 constexpr std::size_t kTermsBelowOne = 11;
-constexpr std::size_t kTermsSmall = 8;
-constexpr double kUSmall = 0.01;
 static_assert(kU2 <= 1.0, "kTermsBelowOne assumes the series is used for u < 1 only");
+
+struct SeriesTables {
+  std::array<double, kTermsBelowOne> f{};
+  std::array<double, kTermsBelowOne> d1{};  // (k + 1) c_{k+1}
+  std::array<double, kTermsBelowOne> d2{};  // (k + 2)(k + 1) c_{k+2}
+};
+constexpr SeriesTables seriesTables(const std::array<double, kTerms>& c) {
+  SeriesTables t;
+  for (std::size_t k = 0; k < kTermsBelowOne; ++k) {
+    const double kk = static_cast<double>(k);
+    t.f[k] = c[k];
+    t.d1[k] = (kk + 1.0) * c[k + 1];
+    t.d2[k] = (kk + 2.0) * (kk + 1.0) * c[k + 2];
+  }
+  return t;
+}
+constexpr SeriesTables kAlphaTables = seriesTables(kAlpha);
+constexpr SeriesTables kBetaTables = seriesTables(kBeta);
+
+// Even and odd coefficients in u² as two independent Horner chains (half the latency of one).
+inline double evenOdd(const std::array<double, kTermsBelowOne>& c, double u, double u2) noexcept {
+  static_assert(kTermsBelowOne == 11, "the chains below are written for 11 terms");
+  const double even = ((((c[10] * u2 + c[8]) * u2 + c[6]) * u2 + c[4]) * u2 + c[2]) * u2 + c[0];
+  const double odd = (((c[9] * u2 + c[7]) * u2 + c[5]) * u2 + c[3]) * u2 + c[1];
+  return even + u * odd;
+}
+
+inline void evalSeriesBelowOne(const SeriesTables& t, double u, PccFunction& out) noexcept {
+  const double u2 = u * u;
+  out = {evenOdd(t.f, u, u2), evenOdd(t.d1, u, u2), evenOdd(t.d2, u, u2)};
+}
 
 void alphaBeta(double u, PccFunction& a, PccFunction& b) noexcept {
   if (u < kU2) {
-    const std::size_t terms = (u < kUSmall) ? kTermsSmall : kTermsBelowOne;
-    a = evalSeries(kAlpha, u, terms);
-    b = evalSeries(kBeta, u, terms);
-    if (u < kU1) return;
+    evalSeriesBelowOne(kAlphaTables, u, a);
+    evalSeriesBelowOne(kBetaTables, u, b);
+    return;
   }
   const Closed closed = closedForms(u);
-  if (u < kU2) {
-    a.value = closed.a.value;
-    a.d1 = closed.a.d1;
-    b.value = closed.b.value;
-    b.d1 = closed.b.d1;
-  } else {
-    a = closed.a;
-    b = closed.b;
-  }
+  a = closed.a;
+  b = closed.b;
 }
 
 PccFunction alpha(double u) noexcept {

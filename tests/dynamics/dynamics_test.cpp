@@ -112,6 +112,33 @@ TEST(Coriolis, MdotMinusTwoCIsSkewSymmetric) {
   }
 }
 
+// The bias-acceleration (recursive Newton–Euler) C q̇ of forwardDynamics equals the Christoffel
+// matrix times q̇, and M, G do not depend on which is computed; at q = 0 and on random states,
+// with mounts and rigid bodies.
+TEST(Coriolis, ProductEqualsMatrixTimesVelocity) {
+  std::mt19937_64 rng(7);
+  for (const auto& d : robots()) {
+    Fixture f(d);
+    Data full(f.model);
+    Data product(f.model);
+    for (int trial = 0; trial < 20; ++trial) {
+      const VectorX q = trial == 0 ? VectorX::Zero(f.model.nq) : randomQ(rng, f.model, 1.5);
+      const VectorX v = testing::uniformVector(rng, f.model.nq, -3.0, 3.0);
+      computeDynamicsTerms(f.model, full, q, v, CoriolisTerms::kMatrix);
+      computeDynamicsTerms(f.model, product, q, v, CoriolisTerms::kProduct);
+      const double scale = std::max(1e-12, full.Cv.cwiseAbs().maxCoeff());
+      EXPECT_TRUE(compareMatrices(product.Cv / scale, full.Cv / scale, 1e-11))
+          << d.name << " trial " << trial << "\n"
+          << product.Cv.transpose() << "\n"
+          << full.Cv.transpose();
+      EXPECT_TRUE(compareMatrices(product.M, full.M, 1e-14)) << d.name;
+      EXPECT_TRUE(compareMatrices(product.G, full.G, 1e-14)) << d.name;
+      EXPECT_NEAR(product.kinetic_energy, full.kinetic_energy, 1e-14);
+      EXPECT_NEAR(product.gravity_energy, full.gravity_energy, 1e-14);
+    }
+  }
+}
+
 TEST(Gravity, IsGradientOfGravityPotential) {
   std::mt19937_64 rng(4);
   for (const auto& d : robots()) {

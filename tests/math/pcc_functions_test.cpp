@@ -79,8 +79,28 @@ TEST(PccFunctions, SeriesAvoidsCancellationOfClosedForm) {
   EXPECT_GT(std::abs(alphaClosedForm(u).d1 - alpha(u).d1), 1e-6);  // the closed form is wrong here
 }
 
-TEST(PccFunctions, AlphaBetaMatchesSeparateCalls) {
-  for (double u : {0.0, 1e-3, 0.0099, 0.0101, 0.5, 0.99, 1.01, 3.0}) {
+// The hot path evaluates the series below Δ = 1 and the closed forms above.
+TEST(PccFunctions, AlphaBetaUsesSeriesBelowOneAndClosedFormsAbove) {
+  for (double u : {0.0, 1e-3, 0.0099, 0.0101, 0.5, 0.99}) {
+    PccFunction a;
+    PccFunction b;
+    alphaBeta(u, a, b);
+    const PccFunction as = alphaSeries(u);
+    const PccFunction bs = betaSeries(u);
+    // 11 instead of 16 series terms: equal to rounding
+    EXPECT_NEAR(a.value, as.value, 1e-16) << u;
+    EXPECT_NEAR(a.d1, as.d1, 1e-17) << u;
+    EXPECT_NEAR(a.d2, as.d2, 1e-18) << u;
+    EXPECT_NEAR(b.value, bs.value, 2e-16) << u;
+    EXPECT_NEAR(b.d1, bs.d1, 1e-16) << u;
+    EXPECT_NEAR(b.d2, bs.d2, 1e-17) << u;
+    // where alpha()/beta() use the exact series too, bit for bit up to the term count
+    if (u < kSeriesThreshold * kSeriesThreshold) {
+      EXPECT_DOUBLE_EQ(a.value, alpha(u).value);
+      EXPECT_DOUBLE_EQ(b.d1, beta(u).d1);
+    }
+  }
+  for (double u : {1.0, 1.01, 3.0, 9.0}) {
     PccFunction a;
     PccFunction b;
     alphaBeta(u, a, b);
@@ -90,6 +110,35 @@ TEST(PccFunctions, AlphaBetaMatchesSeparateCalls) {
     EXPECT_DOUBLE_EQ(b.value, beta(u).value);
     EXPECT_DOUBLE_EQ(b.d1, beta(u).d1);
     EXPECT_DOUBLE_EQ(b.d2, beta(u).d2);
+  }
+  // continuous across its own switch at Δ = 1 (the adjacent double below 1 against 1)
+  PccFunction a0;
+  PccFunction b0;
+  PccFunction a1;
+  PccFunction b1;
+  alphaBeta(std::nextafter(1.0, 0.0), a0, b0);
+  alphaBeta(1.0, a1, b1);
+  EXPECT_NEAR(a0.value, a1.value, 1e-15);
+  EXPECT_NEAR(a0.d1, a1.d1, 1e-15);
+  EXPECT_NEAR(a0.d2, a1.d2, 1e-14);
+  EXPECT_NEAR(b0.value, b1.value, 1e-15);
+  EXPECT_NEAR(b0.d1, b1.d1, 1e-15);
+  EXPECT_NEAR(b0.d2, b1.d2, 1e-14);
+}
+
+// Between Δ = 0.1 and 1 the series of the hot path is closer to the exact value than the closed
+// form: reference by the closed forms in long double.
+TEST(PccFunctions, AlphaBetaSeriesIsAccurateBelowOne) {
+  for (double u : {0.0101, 0.05, 0.2, 0.6, 0.99}) {
+    PccFunction a;
+    PccFunction b;
+    alphaBeta(u, a, b);
+    const long double ul = u;
+    const long double d = std::sqrt(ul);
+    const long double alpha_ref = (1.0L - std::cos(d)) / ul;
+    const long double beta_ref = std::sin(d) / d;
+    EXPECT_NEAR(a.value, static_cast<double>(alpha_ref), 2e-16) << u;
+    EXPECT_NEAR(b.value, static_cast<double>(beta_ref), 2e-16) << u;
   }
 }
 

@@ -11,20 +11,29 @@
 
 namespace softshape {
 
-/// Computes M, C, G, Kq, Dv, Cv and the energies at (q, v) into data. No allocation.
+/// How computeDynamicsTerms evaluates the velocity-product term.
+enum class CoriolisTerms {
+  kMatrix,   ///< the full Christoffel matrix C (data.C) and Cv = C q̇
+  kProduct,  ///< Cv = C q̇ only, from the bias accelerations (q̈ = 0) of every mass element, a
+             ///< recursive Newton–Euler pass about 2× cheaper; data.C is left untouched
+};
+
+/// Computes M, C (or only C q̇), G, Kq, Dv, Cv and the energies at (q, v) into data. No allocation.
 void computeDynamicsTerms(const Model& model,
                           Data& data,
                           const ConstVectorRef& q,
-                          const ConstVectorRef& v);
+                          const ConstVectorRef& v,
+                          CoriolisTerms coriolis = CoriolisTerms::kMatrix);
 
-/// q̈ = M⁻¹(τ − C q̇ − D q̇ − G − K q), τ over all nq coordinates; result in data.qdd.
+/// q̈ = M⁻¹(τ − C q̇ − D q̇ − G − K q), τ over all nq coordinates; result in data.qdd. Evaluates
+/// C q̇ only (CoriolisTerms::kProduct): data.C is not updated.
 const VectorX& forwardDynamics(const Model& model,
                                Data& data,
                                const ConstVectorRef& q,
                                const ConstVectorRef& v,
                                const ConstVectorRef& tau);
 
-/// τ = M q̈ + C q̇ + D q̇ + G + K q; result in data.tau.
+/// τ = M q̈ + C q̇ + D q̇ + G + K q; result in data.tau (C q̇ only, as forwardDynamics).
 const VectorX& inverseDynamics(const Model& model,
                                Data& data,
                                const ConstVectorRef& q,

@@ -36,6 +36,14 @@ inline Jet operator-(const Jet& a) noexcept {
 inline Jet operator+(double c, const Jet& a) noexcept {
   return {c + a.v, a.g, a.d, a.dg};
 }
+/// a · c_k for the coordinate jet c_k = (c, e_k, cd, 0): the product without the multiplications
+/// by the constant 0/1 entries (which IEEE arithmetic does not let the compiler drop).
+inline Jet timesCoordinate(const Jet& a, double c, double cd, int k) noexcept {
+  Jet r{a.v * c, c * a.g, a.v * cd + c * a.d, c * a.dg + cd * a.g};
+  r.g[k] += a.v;
+  r.dg[k] += a.d;
+  return r;
+}
 
 /// Local map of one segment: rotation and translation of the σ-frame relative to the base frame.
 struct SegmentLocal {
@@ -80,18 +88,21 @@ struct SegmentLocal {
 };
 
 /// Evaluates the local map at σ ∈ [0, 1] for local coordinates c = (Δx, Δy, δL) and rates cd.
+/// With full_rotation == false the third column of R (R[·][2]) is left untouched: the dynamics'
+/// quadrature needs only the cross-section directors R e_x, R e_y and t.
 inline void evaluateSegmentLocal(double rest_length,
                                  double sigma,
                                  const Vector3& c,
                                  const Vector3& cd,
-                                 SegmentLocal& out) noexcept {
-  const Jet x{c[0], Vector3::UnitX(), cd[0], Vector3::Zero()};
-  const Jet y{c[1], Vector3::UnitY(), cd[1], Vector3::Zero()};
-  const Jet len{rest_length + c[2], Vector3::UnitZ(), cd[2], Vector3::Zero()};
+                                 SegmentLocal& out,
+                                 bool full_rotation = true) noexcept {
+  const double x = c[0];
+  const double y = c[1];
+  const double len = rest_length + c[2];
   Jet u;
-  u.v = c[0] * c[0] + c[1] * c[1];
-  u.g = Vector3(2.0 * c[0], 2.0 * c[1], 0.0);
-  u.d = 2.0 * (c[0] * cd[0] + c[1] * cd[1]);
+  u.v = x * x + y * y;
+  u.g = Vector3(2.0 * x, 2.0 * y, 0.0);
+  u.d = 2.0 * (x * cd[0] + y * cd[1]);
   u.dg = Vector3(2.0 * cd[0], 2.0 * cd[1], 0.0);
 
   const double s2 = sigma * sigma;
@@ -108,23 +119,25 @@ inline void evaluateSegmentLocal(double rest_length,
   const Jet A{a0, a1 * u.g, a1 * u.d, a2 * u.d * u.g + a1 * u.dg};
   const Jet B{b0, b1 * u.g, b1 * u.d, b2 * u.d * u.g + b1 * u.dg};
 
-  const Jet Ax = A * x;
-  const Jet Ay = A * y;
-  const Jet Axy = Ax * y;
-  const Jet Bx = B * x;
-  const Jet By = B * y;
-  out.R[0][0] = 1.0 + (-(Ax * x));
+  const Jet Ax = timesCoordinate(A, x, cd[0], 0);
+  const Jet Ay = timesCoordinate(A, y, cd[1], 1);
+  const Jet Axy = timesCoordinate(Ax, y, cd[1], 1);
+  const Jet Bx = timesCoordinate(B, x, cd[0], 0);
+  const Jet By = timesCoordinate(B, y, cd[1], 1);
+  out.R[0][0] = 1.0 + (-timesCoordinate(Ax, x, cd[0], 0));
   out.R[0][1] = -Axy;
-  out.R[0][2] = Bx;
   out.R[1][0] = -Axy;
-  out.R[1][1] = 1.0 + (-(Ay * y));
-  out.R[1][2] = By;
+  out.R[1][1] = 1.0 + (-timesCoordinate(Ay, y, cd[1], 1));
   out.R[2][0] = -Bx;
   out.R[2][1] = -By;
-  out.R[2][2] = 1.0 + (-(A * u));
-  out.t[0] = len * Ax;
-  out.t[1] = len * Ay;
-  out.t[2] = len * B;
+  if (full_rotation) {
+    out.R[0][2] = Bx;
+    out.R[1][2] = By;
+    out.R[2][2] = 1.0 + (-(A * u));
+  }
+  out.t[0] = timesCoordinate(Ax, len, cd[2], 2);
+  out.t[1] = timesCoordinate(Ay, len, cd[2], 2);
+  out.t[2] = timesCoordinate(B, len, cd[2], 2);
 }
 
 }  // namespace softshape::kinematics

@@ -49,6 +49,9 @@ struct Data {
   Eigen::Matrix<double, 50, Eigen::Dynamic> segment_inertia;
   /// Per-coordinate projections of a segment's own mass onto its Jacobian columns and rates.
   Eigen::Matrix<double, 15, Eigen::Dynamic> coordinate_terms;
+  /// Per-segment force Σ dm p̈ and moment Σ dm p × p̈ (+ directors) of the velocity-product
+  /// accelerations (q̈ = 0), own mass (rows 0–5) and rigid bodies at its tip (rows 6–11), world.
+  Eigen::Matrix<double, 12, Eigen::Dynamic> segment_bias;
   VectorX rhs;
   VectorX v_scratch;
 };
