@@ -28,8 +28,8 @@ PccFunction beta(double u) noexcept;
 PccFunction gamma(double u) noexcept;
 
 /// α and β together for the kinematics hot path: the series for values and both derivatives below
-/// Δ = 1 (exact to rounding there, no trigonometry, no cancellation), the closed forms at and above.
-/// Agrees with alpha()/beta() to the rounding of their closed forms between Δ = 0.1 and 1.
+/// Δ = 1 (exact to rounding there, no trigonometry, no cancellation), the closed forms at and
+/// above. Agrees with alpha()/beta() to the rounding of their closed forms between Δ = 0.1 and 1.
 void alphaBeta(double u, PccFunction& a, PccFunction& b) noexcept;
 
 /// Closed forms only (no series switch), for tests of the switch.
