@@ -32,7 +32,7 @@ struct SimulateArgs {
   std::string gains{"kp=15,kd=0.5,ki=10"};
   std::string target;
   std::string passive_target;
-  std::string integrator{"sdirk"};
+  std::string integrator{sim::integratorName(sim::kDefaultIntegrator)};
   std::string out;
   std::string config;
   std::string path{"stack"};
@@ -137,16 +137,11 @@ int runSimulate(const SimulateArgs& a) {
   auto reference = control::SetpointReference::create(model, setpoints, space);
   if (!reference) return fail(reference.error().message);
 
-  sim::IntegratorKind kind = sim::IntegratorKind::kSdirk;
-  if (a.integrator == "cvode")
-    kind = sim::IntegratorKind::kCvode;
-  else if (a.integrator == "rk4")
-    kind = sim::IntegratorKind::kRk4;
-  else if (a.integrator == "implicit-euler")
-    kind = sim::IntegratorKind::kImplicitEuler;
-  else if (a.integrator != "sdirk")
-    return fail("option --integrator: value '" + a.integrator +
-                "': expected sdirk, cvode, rk4 or implicit-euler");
+  const auto parsed_kind = sim::integratorFromName(a.integrator);
+  if (!parsed_kind)
+    return fail("option --integrator: value '" + a.integrator + "': expected " +
+                std::string(sim::integratorNameList()));
+  const sim::IntegratorKind kind = *parsed_kind;
 
   if (a.path != "stack" && a.path != "direct")
     return fail("option --path: value '" + a.path + "': expected stack or direct");
@@ -327,7 +322,7 @@ void addSimulateCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--duration", args->duration, "simulated time [s]")->capture_default_str();
   cmd->add_option("--rate", args->rate, "control rate [Hz] (zero-order hold)")
       ->capture_default_str();
-  cmd->add_option("--integrator", args->integrator, "sdirk (default), cvode, rk4, implicit-euler")
+  cmd->add_option("--integrator", args->integrator, std::string(sim::integratorNameList()))
       ->capture_default_str();
   cmd->add_option("--out", args->out, "CSV log with a JSON metadata header");
   cmd->add_option("--path",

@@ -231,11 +231,8 @@ class StackHandler final : public sim::TickHandler {
 };
 
 Expected<sim::IntegratorKind> integratorKind(const std::string& name) {
-  if (name == "sdirk") return sim::IntegratorKind::kSdirk;
-  if (name == "cvode") return sim::IntegratorKind::kCvode;
-  if (name == "rk4") return sim::IntegratorKind::kRk4;
-  if (name == "implicit-euler") return sim::IntegratorKind::kImplicitEuler;
-  return Error{"integrator '" + name + "': expected sdirk, cvode, rk4 or implicit-euler"};
+  if (const auto kind = sim::integratorFromName(name)) return *kind;
+  return Error{"integrator '" + name + "': expected " + std::string(sim::integratorNameList())};
 }
 
 const char* advanceName(sim::AdvanceStatus s) {

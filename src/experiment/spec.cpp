@@ -353,7 +353,11 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
     r.failValue(root["control_rate"], "control_rate", "a rate in [1, 10000] Hz");
   }
   if (auto n = m.get("integrator", false, "an integrator name"); n.IsDefined())
-    (void)readChoice(r, n, "integrator", {"sdirk", "cvode", "rk4", "implicit-euler"}, s.integrator);
+    (void)readChoice(r,
+                     n,
+                     "integrator",
+                     {"rosenbrock", "sdirk", "cvode", "rk4", "implicit-euler"},
+                     s.integrator);
 
   // Reference: list of {time, target}.
   if (auto n = m.get("reference", true, "a list of {time, target}"); n.IsDefined()) {

@@ -115,10 +115,10 @@ struct ExperimentSpec {
   std::string robot{"sv1"};  ///< built-in robot name or robot YAML path
   std::string source;        ///< where the spec came from (file name or "builtin:m1_si")
   TargetCoordinates target_coordinates{TargetCoordinates::kActuated};
-  std::vector<SetpointSpec> reference;  ///< strictly increasing times, first at 0
-  double duration{5.0};                 ///< simulated time [s], > last set-point time
-  double control_rate{100.0};           ///< [Hz]
-  std::string integrator{"sdirk"};      ///< sdirk, cvode, rk4, implicit-euler
+  std::vector<SetpointSpec> reference;   ///< strictly increasing times, first at 0
+  double duration{5.0};                  ///< simulated time [s], > last set-point time
+  double control_rate{100.0};            ///< [Hz]
+  std::string integrator{"rosenbrock"};  ///< rosenbrock, sdirk, cvode, rk4, implicit-euler
   std::vector<ControllerSpec> controllers;
   SweepSpec sweep;
   NoiseSpec noise;
