@@ -6,6 +6,8 @@
 #include "softshape/math/pcc_functions.hpp"
 #include "softshape/math/so3.hpp"
 
+#include "point_pack.hpp"
+
 namespace softshape {
 namespace {
 
@@ -229,88 +231,143 @@ struct LocalSums {
 // moves with p̈ = R(a₀ + α × t + ω × (ω × t + 2ṫ) + β), a director r with R(α × r + ω × (ω × r + 2ṙ)
 // + β), β = Σ_k ∂ṫ/∂c_k ċ_k (the jets' rate gradients along ċ).
 struct BiasSums {
+  using Pack = dynamics_detail::Pack;
+  using Jet = dynamics_detail::RateJetPack;
   Vector3 omega;
   Vector3 alpha;
   Vector3 a0;
-  Vector3 cd;
-  double m{0.0};                  // Σ dm
-  Vector3 c1{Vector3::Zero()};    // Σ dm t
-  Matrix3 Ft{Matrix3::Zero()};    // Ft(k, i) = Σ dm ∂t_i/∂c_k
-  Matrix3 Mloc{Matrix3::Zero()};  // Σ w a_k·a_l
-  Vector3 cv{Vector3::Zero()};    // Σ w a_k·acc: the own part of (C q̇)_k
-  Vector3 fl{Vector3::Zero()};    // Σ dm acc (points)
-  Vector3 nl{Vector3::Zero()};    // Σ w p × acc
+  // Lane-wise sums over the Gauss points (reduced by finish()). Not zero-initialised: the point
+  // vector of the first chunk of nodes assigns every entry (kInit), the rest accumulate.
+  Pack m;           // Σ dm
+  Pack c1[3];       // Σ dm t
+  Pack Ft[3][3];    // Ft[k][i] = Σ dm ∂t_i/∂c_k
+  Pack Mloc[3][3];  // Σ w a_k·a_l (upper triangle)
+  Pack cv[3];       // Σ w a_k·acc: the own part of (C q̇)_k
+  Pack fl[3];       // Σ dm acc (points)
+  Pack nl[3];       // Σ w p × acc
   // only for segments with upstream coordinates:
-  Matrix3 S{Matrix3::Zero()};   // Σ w p pᵀ
-  Matrix3 Tt{Matrix3::Zero()};  // Tt(k, m) = (Σ w p × a_k)_m
+  Pack S[3][3];   // Σ w p pᵀ (upper triangle)
+  Pack Tt[3][3];  // Tt[k][m] = (Σ w p × a_k)_m
 
-  BiasSums(const Vector3& omega_, const Vector3& alpha_, const Vector3& a0_, const Vector3& cd_)
-      : omega(omega_), alpha(alpha_), a0(a0_), cd(cd_) {}
+  template <bool kInit>
+  static void put(Pack& sum, const Pack& term) noexcept {
+    if constexpr (kInit) {
+      sum = term;
+    } else {
+      sum += term;
+    }
+  }
 
-  template <bool kUpstream, bool kPoint>
-  void addVector(const kinematics::Jet& p0,
-                 const kinematics::Jet& p1,
-                 const kinematics::Jet& p2,
-                 double w) noexcept {
-    const kinematics::Jet* p[3] = {&p0, &p1, &p2};
-    double x[3];
-    double u[3];  // ω × x + 2ẋ
-    double acc[3];
-    for (int i = 0; i < 3; ++i) x[i] = p[i]->v;
-    for (int i = 0; i < 3; ++i) {
-      const int i1 = (i + 1) % 3;
-      const int i2 = (i + 2) % 3;
-      u[i] = omega[i1] * x[i2] - omega[i2] * x[i1] + 2.0 * p[i]->d;
+  BiasSums(const Vector3& omega_, const Vector3& alpha_, const Vector3& a0_)
+      : omega(omega_), alpha(alpha_), a0(a0_) {}
+
+  template <bool kUpstream, bool kPoint, bool kInit = false>
+  void addVector(const Jet& p0, const Jet& p1, const Jet& p2, const Pack& w) noexcept {
+    static_assert(kPoint || !kInit, "only the point vector touches every sum");
+    const Jet* p[3] = {&p0, &p1, &p2};
+    Pack acc[3];
+    {
+      Pack u[3];  // ω × x + 2ẋ
+      for (int i = 0; i < 3; ++i) {
+        const int i1 = (i + 1) % 3;
+        const int i2 = (i + 2) % 3;
+        u[i] = omega[i1] * p[i2]->v - omega[i2] * p[i1]->v + 2.0 * p[i]->d;
+      }
+      for (int i = 0; i < 3; ++i) {
+        const int i1 = (i + 1) % 3;
+        const int i2 = (i + 2) % 3;
+        acc[i] = omega[i1] * u[i2] - omega[i2] * u[i1] + alpha[i1] * p[i2]->v -
+                 alpha[i2] * p[i1]->v + p[i]->dd;
+        if constexpr (kPoint) acc[i] = a0[i] + acc[i];
+        acc[i] *= w;  // w p̈
+      }
     }
+    // directors do not depend on δL: their gradient's third entry is zero
+    constexpr int kCoordinates = kPoint ? 3 : 2;
     for (int i = 0; i < 3; ++i) {
-      const int i1 = (i + 1) % 3;
-      const int i2 = (i + 2) % 3;
-      const kinematics::Jet& pi = *p[i];
-      acc[i] = omega[i1] * u[i2] - omega[i2] * u[i1] + alpha[i1] * x[i2] - alpha[i2] * x[i1] +
-               pi.dg[0] * cd[0] + pi.dg[1] * cd[1] + pi.dg[2] * cd[2];
-      if constexpr (kPoint) acc[i] += a0[i];
-      acc[i] *= w;  // w p̈
-    }
-    for (int i = 0; i < 3; ++i) {
-      const kinematics::Jet& pi = *p[i];
-      for (int k = 0; k < 3; ++k) {
-        const double wg = w * pi.g[k];
-        for (int l = 0; l < 3; ++l) Mloc(k, l) += wg * pi.g[l];
-        cv[k] += acc[i] * pi.g[k];
+      const Jet& pi = *p[i];
+      for (int k = 0; k < kCoordinates; ++k) {
+        const Pack wg = w * pi.g[k];
+        if (kInit && i == 0) {
+          for (int l = k; l < kCoordinates; ++l) Mloc[k][l] = wg * pi.g[l];
+          cv[k] = acc[i] * pi.g[k];
+        } else {
+          for (int l = k; l < kCoordinates; ++l) Mloc[k][l] += wg * pi.g[l];
+          cv[k] += acc[i] * pi.g[k];
+        }
       }
     }
     for (int i = 0; i < 3; ++i) {
       const int i1 = (i + 1) % 3;
       const int i2 = (i + 2) % 3;
-      nl[i] += x[i1] * acc[i2] - x[i2] * acc[i1];
+      put<kInit>(nl[i], p[i1]->v * acc[i2] - p[i2]->v * acc[i1]);
     }
     if constexpr (kPoint) {
-      m += w;
+      put<kInit>(m, w);
       for (int i = 0; i < 3; ++i) {
-        c1[i] += w * x[i];
-        fl[i] += acc[i];
-        for (int k = 0; k < 3; ++k) Ft(k, i) += w * p[i]->g[k];
+        put<kInit>(c1[i], w * p[i]->v);
+        put<kInit>(fl[i], acc[i]);
+        for (int k = 0; k < 3; ++k) put<kInit>(Ft[k][i], w * p[i]->g[k]);
       }
     }
     if constexpr (kUpstream) {
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) S(i, j) += w * x[i] * x[j];
+      for (int i = 0; i < 3; ++i) {
+        const Pack wv = w * p[i]->v;
+        for (int j = i; j < 3; ++j) put<kInit>(S[i][j], wv * p[j]->v);
+      }
       for (int c = 0; c < 3; ++c) {
-        const kinematics::Jet& pi = *p[(c + 1) % 3];
-        const kinematics::Jet& pj = *p[(c + 2) % 3];
-        const double wvi = w * pi.v;
-        const double wvj = w * pj.v;
-        for (int k = 0; k < 3; ++k) Tt(k, c) += wvi * pj.g[k] - wvj * pi.g[k];
+        const Jet& pi = *p[(c + 1) % 3];
+        const Jet& pj = *p[(c + 2) % 3];
+        const Pack wvi = w * pi.v;
+        const Pack wvj = w * pj.v;
+        for (int k = 0; k < kCoordinates; ++k) put<kInit>(Tt[k][c], wvi * pj.g[k] - wvj * pi.g[k]);
       }
     }
   }
 
   template <bool kUpstream>
-  void add(const SegmentLocal& local, double dm, double wd) noexcept {
-    addVector<kUpstream, true>(local.t[0], local.t[1], local.t[2], dm);
+  void add(const dynamics_detail::LocalRatesPack& local,
+           const Pack& dm,
+           const Pack& wd,
+           bool first) noexcept {
+    if (first) {
+      addVector<kUpstream, true, true>(local.t[0], local.t[1], local.t[2], dm);
+    } else {
+      addVector<kUpstream, true>(local.t[0], local.t[1], local.t[2], dm);
+    }
     for (int e = 0; e < 2; ++e) {
       addVector<kUpstream, false>(local.R[0][e], local.R[1][e], local.R[2][e], wd);
     }
+  }
+
+  /// The sums over the Gauss points.
+  struct Totals {
+    double m{0.0};
+    Vector3 c1;
+    Matrix3 Ft;
+    Matrix3 Mloc;
+    Vector3 cv;
+    Vector3 fl;
+    Vector3 nl;
+    Matrix3 S;
+    Matrix3 Tt;
+  };
+  [[nodiscard]] Totals finish(bool upstream) const noexcept {
+    Totals t;
+    t.m = m.sum();
+    for (int i = 0; i < 3; ++i) {
+      t.c1[i] = c1[i].sum();
+      t.cv[i] = cv[i].sum();
+      t.fl[i] = fl[i].sum();
+      t.nl[i] = nl[i].sum();
+      for (int j = 0; j < 3; ++j) {
+        t.Ft(i, j) = Ft[i][j].sum();
+        t.Mloc(i, j) = (j >= i) ? Mloc[i][j].sum() : Mloc[j][i].sum();
+        t.Tt(i, j) = upstream ? Tt[i][j].sum() : 0.0;
+        t.S(i, j) = !upstream ? 0.0 : (j >= i) ? S[i][j].sum() : S[j][i].sum();
+      }
+    }
+    return t;
   }
 };
 
@@ -324,7 +381,7 @@ struct Options {
 // composite inertia of everything beyond each segment's tip: O(N²) in the number of segments.
 // v == nullptr: zero velocity.
 void chainPass(
-    const Model& model, Data& data, const ConstVectorRef& q, const VectorX* v, Options opt) {
+    const Model& model, Data& data, const ConstVectorRef& q, const ConstVectorRef* v, Options opt) {
   SOFTSHAPE_ASSERT(isConsistent(model, data) && q.size() == model.nq);
   SOFTSHAPE_ASSERT(v == nullptr || v->size() == model.nq);
   if (opt.mass) data.M.setZero();
@@ -377,18 +434,29 @@ void chainPass(
       }
     } else if (seg.mass > 0.0 && opt.product) {
       const Vector3 omega = R.transpose() * w;
-      BiasSums sums(
-          omega, R.transpose() * Aw, R.transpose() * (Av + Aw.cross(o) + w.cross(od)), cd);
-      for (std::size_t gp = 0; gp < num_nodes; ++gp) {
-        const double weight = model.quadrature_weights[gp];
-        kinematics::evaluateSegmentLocal(
-            seg.rest_length, model.quadrature_nodes[gp], c, cd, local, false);
+      BiasSums acc(omega, R.transpose() * Aw, R.transpose() * (Av + Aw.cross(o) + w.cross(od)));
+      dynamics_detail::LocalRatesPack local_pack;
+      for (std::size_t first = 0; first < num_nodes; first += dynamics_detail::kLanes) {
+        dynamics_detail::Pack sigma;
+        dynamics_detail::Pack dm;
+        dynamics_detail::Pack wd;
+        for (std::size_t lane = 0; lane < static_cast<std::size_t>(dynamics_detail::kLanes);
+             ++lane) {
+          const std::size_t gp = first + lane;
+          const bool real = gp < num_nodes;  // padding: weight 0 at σ = 0.5
+          const double weight = real ? model.quadrature_weights[gp] : 0.0;
+          sigma.x[lane] = real ? model.quadrature_nodes[gp] : 0.5;
+          dm.x[lane] = weight * seg.mass;
+          wd.x[lane] = weight * seg.director_weight;
+        }
+        dynamics_detail::evaluateLocalRatesPack(seg.rest_length, sigma, c, cd, local_pack);
         if (upstream) {
-          sums.add<true>(local, weight * seg.mass, weight * seg.director_weight);
+          acc.add<true>(local_pack, dm, wd, first == 0);
         } else {
-          sums.add<false>(local, weight * seg.mass, weight * seg.director_weight);
+          acc.add<false>(local_pack, dm, wd, first == 0);
         }
       }
+      const BiasSums::Totals sums = acc.finish(upstream);
       const Vector3 gl = R.transpose() * g;
       const Vector3 Rc1 = R * sums.c1;
       data.gravity_energy -= g.dot(sums.m * o + Rc1);
@@ -610,13 +678,13 @@ void computeDynamicsTerms(const Model& model,
                           const ConstVectorRef& q,
                           const ConstVectorRef& v,
                           CoriolisTerms coriolis) {
-  data.v_scratch = v;  // v may be a block or map; the pass reads a plain vector
   const bool matrix = coriolis == CoriolisTerms::kMatrix;
-  chainPass(model, data, q, &data.v_scratch, Options{true, matrix, !matrix});
+  chainPass(model, data, q, &v, Options{true, matrix, !matrix});
   data.Kq = model.stiffness.cwiseProduct(q);
   data.Dv = model.damping.cwiseProduct(v);
   if (matrix) data.Cv.noalias() = data.C * v;
-  data.kinetic_energy = 0.5 * v.dot(data.M * v);
+  data.rhs.noalias() = data.M * v;  // scratch: M q̇ without a temporary
+  data.kinetic_energy = 0.5 * v.dot(data.rhs);
   data.elastic_energy = 0.5 * q.dot(data.Kq);
 }
 

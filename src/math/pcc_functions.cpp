@@ -102,16 +102,11 @@ PccFunction gammaClosedForm(double u) noexcept {
 // there 11 terms are exact to rounding (the first omitted term of f'' is below 5e-21) and, unlike
 // the closed forms, lose no digits to cancellation; no trigonometry is needed. Fixed-size,
 // unrolled Horner with the derivative coefficients precomputed.
-constexpr std::size_t kTermsBelowOne = 11;
+constexpr std::size_t kTermsBelowOne = static_cast<std::size_t>(SeriesTables::kTerms);
 static_assert(kU2 <= 1.0, "kTermsBelowOne assumes the series is used for u < 1 only");
 
-struct SeriesTables {
-  std::array<double, kTermsBelowOne> f{};
-  std::array<double, kTermsBelowOne> d1{};  // (k + 1) c_{k+1}
-  std::array<double, kTermsBelowOne> d2{};  // (k + 2)(k + 1) c_{k+2}
-};
 constexpr SeriesTables seriesTables(const std::array<double, kTerms>& c) {
-  SeriesTables t;
+  SeriesTables t{};
   for (std::size_t k = 0; k < kTermsBelowOne; ++k) {
     const double kk = static_cast<double>(k);
     t.f[k] = c[k];
@@ -124,7 +119,7 @@ constexpr SeriesTables kAlphaTables = seriesTables(kAlpha);
 constexpr SeriesTables kBetaTables = seriesTables(kBeta);
 
 // Even and odd coefficients in u² as two independent Horner chains (half the latency of one).
-inline double evenOdd(const std::array<double, kTermsBelowOne>& c, double u, double u2) noexcept {
+inline double evenOdd(const double (&c)[kTermsBelowOne], double u, double u2) noexcept {
   static_assert(kTermsBelowOne == 11, "the chains below are written for 11 terms");
   const double even = ((((c[10] * u2 + c[8]) * u2 + c[6]) * u2 + c[4]) * u2 + c[2]) * u2 + c[0];
   const double odd = (((c[9] * u2 + c[7]) * u2 + c[5]) * u2 + c[3]) * u2 + c[1];
@@ -134,6 +129,13 @@ inline double evenOdd(const std::array<double, kTermsBelowOne>& c, double u, dou
 inline void evalSeriesBelowOne(const SeriesTables& t, double u, PccFunction& out) noexcept {
   const double u2 = u * u;
   out = {evenOdd(t.f, u, u2), evenOdd(t.d1, u, u2), evenOdd(t.d2, u, u2)};
+}
+
+const SeriesTables& alphaSeriesTables() noexcept {
+  return kAlphaTables;
+}
+const SeriesTables& betaSeriesTables() noexcept {
+  return kBetaTables;
 }
 
 void alphaBeta(double u, PccFunction& a, PccFunction& b) noexcept {

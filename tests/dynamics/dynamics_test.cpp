@@ -117,7 +117,14 @@ TEST(Coriolis, MdotMinusTwoCIsSkewSymmetric) {
 // with mounts and rigid bodies.
 TEST(Coriolis, ProductEqualsMatrixTimesVelocity) {
   std::mt19937_64 rng(7);
-  for (const auto& d : robots()) {
+  std::vector<RobotDescription> cases = robots();
+  for (const int points : {3, 12, 17}) {  // padded lanes, two and three chunks of Gauss points
+    RobotDescription d = testing::sampleSv2();
+    d.quadrature_points = points;
+    d.name += "-" + std::to_string(points) + "-points";
+    cases.push_back(d);
+  }
+  for (const auto& d : cases) {
     Fixture f(d);
     Data full(f.model);
     Data product(f.model);

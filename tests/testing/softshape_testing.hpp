@@ -58,10 +58,26 @@ inline Eigen::VectorXd uniformVector(std::mt19937_64& rng, Eigen::Index n, doubl
 std::uint64_t allocationCount() noexcept;
 
 /// Counts allocations made while alive.
+/// Counts operator new calls while alive. Eigen allocates with malloc, not operator new: where the
+/// build defines EIGEN_RUNTIME_NO_MALLOC (dev and asan presets), the counter also forbids Eigen's
+/// heap allocation, so an allocating Eigen expression in the measured code aborts the test.
 class AllocationCounter {
  public:
-  AllocationCounter() : start_(allocationCount()) {}
-  [[nodiscard]] std::uint64_t count() const noexcept { return allocationCount() - start_; }
+  AllocationCounter() : start_(allocationCount()) {
+#ifdef EIGEN_RUNTIME_NO_MALLOC
+    Eigen::internal::set_is_malloc_allowed(false);
+#endif
+  }
+  ~AllocationCounter() {
+#ifdef EIGEN_RUNTIME_NO_MALLOC
+    Eigen::internal::set_is_malloc_allowed(true);
+#endif
+  }
+  AllocationCounter(const AllocationCounter&) = delete;
+  AllocationCounter& operator=(const AllocationCounter&) = delete;
+  [[nodiscard]] std::uint64_t count() const noexcept {
+    return allocationCount() - start_;
+  }
 
  private:
   std::uint64_t start_;

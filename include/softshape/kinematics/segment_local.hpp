@@ -7,6 +7,8 @@
 // the time derivative — exactly what Jacobians J and their rates J̇ need. Used by kinematics and
 // dynamics.
 
+#include <type_traits>
+
 #include "softshape/core/types.hpp"
 #include "softshape/math/pcc_functions.hpp"
 
@@ -44,6 +46,62 @@ inline Jet timesCoordinate(const Jet& a, double c, double cd, int k) noexcept {
   r.dg[k] += a.d;
   return r;
 }
+
+/// Value, ∂/∂(Δx, Δy, δL), d/dt and d²/dt² at zero coordinate acceleration of a scalar function
+/// of the local coordinates: dd = Σ_k ∂(d/dt)/∂c_k ċ_k, the Jet's rate gradient along ċ. What the
+/// velocity-product term C q̇ needs (the bias accelerations), at about half a Jet's cost.
+struct RateJet {
+  double v{};
+  Vector3 g{Vector3::Zero()};
+  double d{};
+  double dd{};
+};
+
+inline RateJet operator*(const RateJet& a, const RateJet& b) noexcept {
+  return {a.v * b.v,
+          a.v * b.g + b.v * a.g,
+          a.v * b.d + b.v * a.d,
+          a.dd * b.v + 2.0 * a.d * b.d + a.v * b.dd};
+}
+inline RateJet operator-(const RateJet& a) noexcept {
+  return {-a.v, -a.g, -a.d, -a.dd};
+}
+inline RateJet operator+(double c, const RateJet& a) noexcept {
+  return {c + a.v, a.g, a.d, a.dd};
+}
+inline RateJet timesCoordinate(const RateJet& a, double c, double cd, int k) noexcept {
+  RateJet r{a.v * c, c * a.g, a.v * cd + c * a.d, a.dd * c + 2.0 * a.d * cd};
+  r.g[k] += a.v;
+  return r;
+}
+
+namespace detail {
+// u = Δx² + Δy² and f(u) for f with value f0 and u-derivatives f1, f2, as jets.
+inline Jet squaredBend(double x, double y, const Vector3& cd) noexcept {
+  return {x * x + y * y,
+          Vector3(2.0 * x, 2.0 * y, 0.0),
+          2.0 * (x * cd[0] + y * cd[1]),
+          Vector3(2.0 * cd[0], 2.0 * cd[1], 0.0)};
+}
+inline RateJet squaredBend(double x, double y, const Vector3& cd, RateJet /*tag*/) noexcept {
+  return {x * x + y * y,
+          Vector3(2.0 * x, 2.0 * y, 0.0),
+          2.0 * (x * cd[0] + y * cd[1]),
+          2.0 * (cd[0] * cd[0] + cd[1] * cd[1])};
+}
+inline Jet functionOf(const Jet& u, double f0, double f1, double f2) noexcept {
+  return {f0, f1 * u.g, f1 * u.d, f2 * u.d * u.g + f1 * u.dg};
+}
+inline RateJet functionOf(const RateJet& u, double f0, double f1, double f2) noexcept {
+  return {f0, f1 * u.g, f1 * u.d, f2 * u.d * u.d + f1 * u.dd};
+}
+}  // namespace detail
+
+/// Cross-section directors R e_x, R e_y and translation t at one σ, as RateJets (dynamics, C q̇).
+struct SegmentLocalRates {
+  RateJet R[3][3];  ///< R[·][2] is not evaluated
+  RateJet t[3];
+};
 
 /// Local map of one segment: rotation and translation of the σ-frame relative to the base frame.
 struct SegmentLocal {
@@ -87,43 +145,37 @@ struct SegmentLocal {
   }
 };
 
-/// Evaluates the local map at σ ∈ [0, 1] for local coordinates c = (Δx, Δy, δL) and rates cd.
-/// With full_rotation == false the third column of R (R[·][2]) is left untouched: the dynamics'
-/// quadrature needs only the cross-section directors R e_x, R e_y and t.
-inline void evaluateSegmentLocal(double rest_length,
-                                 double sigma,
-                                 const Vector3& c,
-                                 const Vector3& cd,
-                                 SegmentLocal& out,
-                                 bool full_rotation = true) noexcept {
+namespace detail {
+template <class J, class Out>
+inline void evaluateLocalMap(double rest_length,
+                             double sigma,
+                             const Vector3& c,
+                             const Vector3& cd,
+                             Out& out,
+                             bool full_rotation) noexcept {
   const double x = c[0];
   const double y = c[1];
   const double len = rest_length + c[2];
-  Jet u;
-  u.v = x * x + y * y;
-  u.g = Vector3(2.0 * x, 2.0 * y, 0.0);
-  u.d = 2.0 * (x * cd[0] + y * cd[1]);
-  u.dg = Vector3(2.0 * cd[0], 2.0 * cd[1], 0.0);
+  J u;
+  if constexpr (std::is_same_v<J, Jet>) {
+    u = squaredBend(x, y, cd);
+  } else {
+    u = squaredBend(x, y, cd, J{});
+  }
 
   const double s2 = sigma * sigma;
   math::PccFunction fa;
   math::PccFunction fb;
   math::alphaBeta(s2 * u.v, fa, fb);
   // A(u) = σ²α(σ²u), B(u) = σβ(σ²u) and their u-derivatives.
-  const double a0 = s2 * fa.value;
-  const double a1 = s2 * s2 * fa.d1;
-  const double a2 = s2 * s2 * s2 * fa.d2;
-  const double b0 = sigma * fb.value;
-  const double b1 = sigma * s2 * fb.d1;
-  const double b2 = sigma * s2 * s2 * fb.d2;
-  const Jet A{a0, a1 * u.g, a1 * u.d, a2 * u.d * u.g + a1 * u.dg};
-  const Jet B{b0, b1 * u.g, b1 * u.d, b2 * u.d * u.g + b1 * u.dg};
+  const J A = functionOf(u, s2 * fa.value, s2 * s2 * fa.d1, s2 * s2 * s2 * fa.d2);
+  const J B = functionOf(u, sigma * fb.value, sigma * s2 * fb.d1, sigma * s2 * s2 * fb.d2);
 
-  const Jet Ax = timesCoordinate(A, x, cd[0], 0);
-  const Jet Ay = timesCoordinate(A, y, cd[1], 1);
-  const Jet Axy = timesCoordinate(Ax, y, cd[1], 1);
-  const Jet Bx = timesCoordinate(B, x, cd[0], 0);
-  const Jet By = timesCoordinate(B, y, cd[1], 1);
+  const J Ax = timesCoordinate(A, x, cd[0], 0);
+  const J Ay = timesCoordinate(A, y, cd[1], 1);
+  const J Axy = timesCoordinate(Ax, y, cd[1], 1);
+  const J Bx = timesCoordinate(B, x, cd[0], 0);
+  const J By = timesCoordinate(B, y, cd[1], 1);
   out.R[0][0] = 1.0 + (-timesCoordinate(Ax, x, cd[0], 0));
   out.R[0][1] = -Axy;
   out.R[1][0] = -Axy;
@@ -138,6 +190,28 @@ inline void evaluateSegmentLocal(double rest_length,
   out.t[0] = timesCoordinate(Ax, len, cd[2], 2);
   out.t[1] = timesCoordinate(Ay, len, cd[2], 2);
   out.t[2] = timesCoordinate(B, len, cd[2], 2);
+}
+}  // namespace detail
+
+/// Evaluates the local map at σ ∈ [0, 1] for local coordinates c = (Δx, Δy, δL) and rates cd.
+/// With full_rotation == false the third column of R (R[·][2]) is left untouched: the dynamics'
+/// quadrature needs only the cross-section directors R e_x, R e_y and t.
+inline void evaluateSegmentLocal(double rest_length,
+                                 double sigma,
+                                 const Vector3& c,
+                                 const Vector3& cd,
+                                 SegmentLocal& out,
+                                 bool full_rotation = true) noexcept {
+  detail::evaluateLocalMap<Jet>(rest_length, sigma, c, cd, out, full_rotation);
+}
+
+/// The directors and translation with RateJets (the bias accelerations for C q̇).
+inline void evaluateSegmentLocalRates(double rest_length,
+                                      double sigma,
+                                      const Vector3& c,
+                                      const Vector3& cd,
+                                      SegmentLocalRates& out) noexcept {
+  detail::evaluateLocalMap<RateJet>(rest_length, sigma, c, cd, out, false);
 }
 
 }  // namespace softshape::kinematics

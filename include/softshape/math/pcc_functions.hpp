@@ -32,6 +32,17 @@ PccFunction gamma(double u) noexcept;
 /// above. Agrees with alpha()/beta() to the rounding of their closed forms between Δ = 0.1 and 1.
 void alphaBeta(double u, PccFunction& a, PccFunction& b) noexcept;
 
+/// The series alphaBeta evaluates below Δ = 1: coefficients of f, f' and f'' in powers of u (11
+/// terms each), for vectorised evaluations of the same series (dynamics quadrature).
+struct SeriesTables {
+  static constexpr int kTerms = 11;
+  double f[kTerms];
+  double d1[kTerms];
+  double d2[kTerms];
+};
+const SeriesTables& alphaSeriesTables() noexcept;
+const SeriesTables& betaSeriesTables() noexcept;
+
 /// Closed forms only (no series switch), for tests of the switch.
 PccFunction alphaClosedForm(double u) noexcept;
 PccFunction betaClosedForm(double u) noexcept;

@@ -53,7 +53,6 @@ struct Data {
   /// accelerations (q̈ = 0), own mass (rows 0–5) and rigid bodies at its tip (rows 6–11), world.
   Eigen::Matrix<double, 12, Eigen::Dynamic> segment_bias;
   VectorX rhs;
-  VectorX v_scratch;
 };
 
 /// True when `data` was built for a model with the same dimensions.

@@ -1,0 +1,208 @@
+#pragma once
+// Eight Gauss points at once (private to the dynamics module). The quadrature of a segment
+// evaluates the same local map at every node σ_p; laying the nodes out as lanes of a Pack turns
+// each jet operation into one loop over eight doubles that the compiler vectorises, instead of
+// eight scalar evaluations. Nodes beyond the rule's count are padded with weight 0.
+
+#include <cstddef>
+
+#include "softshape/core/types.hpp"
+#include "softshape/math/pcc_functions.hpp"
+
+namespace softshape::dynamics_detail {
+
+inline constexpr int kLanes = 8;
+
+/// Eight doubles, one per Gauss point.
+struct Pack {
+  alignas(16) double x[kLanes];
+
+  static Pack constant(double c) noexcept {
+    Pack r;
+    for (int i = 0; i < kLanes; ++i) r.x[i] = c;
+    return r;
+  }
+  [[nodiscard]] double sum() const noexcept {
+    double s = 0.0;
+    for (int i = 0; i < kLanes; ++i) s += x[i];
+    return s;
+  }
+  Pack& operator+=(const Pack& b) noexcept {
+    for (int i = 0; i < kLanes; ++i) x[i] += b.x[i];
+    return *this;
+  }
+  Pack& operator*=(const Pack& b) noexcept {
+    for (int i = 0; i < kLanes; ++i) x[i] *= b.x[i];
+    return *this;
+  }
+};
+
+inline Pack operator+(const Pack& a, const Pack& b) noexcept {
+  Pack r;
+  for (int i = 0; i < kLanes; ++i) r.x[i] = a.x[i] + b.x[i];
+  return r;
+}
+inline Pack operator-(const Pack& a, const Pack& b) noexcept {
+  Pack r;
+  for (int i = 0; i < kLanes; ++i) r.x[i] = a.x[i] - b.x[i];
+  return r;
+}
+inline Pack operator*(const Pack& a, const Pack& b) noexcept {
+  Pack r;
+  for (int i = 0; i < kLanes; ++i) r.x[i] = a.x[i] * b.x[i];
+  return r;
+}
+inline Pack operator*(double s, const Pack& a) noexcept {
+  Pack r;
+  for (int i = 0; i < kLanes; ++i) r.x[i] = s * a.x[i];
+  return r;
+}
+inline Pack operator+(double c, const Pack& a) noexcept {
+  Pack r;
+  for (int i = 0; i < kLanes; ++i) r.x[i] = c + a.x[i];
+  return r;
+}
+inline Pack operator-(const Pack& a) noexcept {
+  Pack r;
+  for (int i = 0; i < kLanes; ++i) r.x[i] = -a.x[i];
+  return r;
+}
+
+/// kinematics::RateJet with one lane per Gauss point: value, gradient in (Δx, Δy, δL), rate and
+/// second rate at zero coordinate acceleration.
+struct RateJetPack {
+  Pack v;
+  Pack g[3];
+  Pack d;
+  Pack dd;
+};
+
+/// a · c_k for the coordinate c_k (value c, rate cd, gradient e_k, no acceleration).
+inline RateJetPack timesCoordinate(const RateJetPack& a, double c, double cd, int k) noexcept {
+  RateJetPack r;
+  r.v = c * a.v;
+  for (int j = 0; j < 3; ++j) r.g[j] = c * a.g[j];
+  r.g[k] += a.v;
+  r.d = c * a.d + cd * a.v;
+  r.dd = c * a.dd + (2.0 * cd) * a.d;
+  return r;
+}
+inline RateJetPack negate(const RateJetPack& a) noexcept {
+  return {-a.v, {-a.g[0], -a.g[1], -a.g[2]}, -a.d, -a.dd};
+}
+inline RateJetPack oneMinus(const RateJetPack& a) noexcept {
+  return {1.0 + (-a.v), {-a.g[0], -a.g[1], -a.g[2]}, -a.d, -a.dd};
+}
+
+/// The directors R e_x, R e_y (R[i][e]) and translation t of the local map at eight nodes.
+struct LocalRatesPack {
+  RateJetPack R[3][2];
+  RateJetPack t[3];
+};
+
+namespace detail {
+// Σ c_k w^k as an even and an odd Horner chain in w², lane by lane (math::alphaBeta's series).
+inline Pack seriesPack(const double (&c)[math::SeriesTables::kTerms], const Pack& w) noexcept {
+  static_assert(math::SeriesTables::kTerms == 11, "the chains below are written for 11 terms");
+  Pack r;
+  for (int i = 0; i < kLanes; ++i) {
+    const double u = w.x[i];
+    const double u2 = u * u;
+    const double even = ((((c[10] * u2 + c[8]) * u2 + c[6]) * u2 + c[4]) * u2 + c[2]) * u2 + c[0];
+    const double odd = (((c[9] * u2 + c[7]) * u2 + c[5]) * u2 + c[3]) * u2 + c[1];
+    r.x[i] = even + u * odd;
+  }
+  return r;
+}
+
+// α, β and their u-derivatives at w = σ²u: the series when every lane is below Δ = 1 (where
+// math::alphaBeta uses it too, so both agree bit for bit up to the evaluation order), otherwise
+// math::alphaBeta lane by lane.
+inline void alphaBetaPack(const Pack& w, Pack fa[3], Pack fb[3]) noexcept {
+  bool below_one = true;
+  for (int i = 0; i < kLanes; ++i) below_one = below_one && (w.x[i] < 1.0);
+  if (below_one) {
+    const math::SeriesTables& ta = math::alphaSeriesTables();
+    const math::SeriesTables& tb = math::betaSeriesTables();
+    fa[0] = seriesPack(ta.f, w);
+    fa[1] = seriesPack(ta.d1, w);
+    fa[2] = seriesPack(ta.d2, w);
+    fb[0] = seriesPack(tb.f, w);
+    fb[1] = seriesPack(tb.d1, w);
+    fb[2] = seriesPack(tb.d2, w);
+    return;
+  }
+  for (int i = 0; i < kLanes; ++i) {
+    math::PccFunction a;
+    math::PccFunction b;
+    math::alphaBeta(w.x[i], a, b);
+    fa[0].x[i] = a.value;
+    fa[1].x[i] = a.d1;
+    fa[2].x[i] = a.d2;
+    fb[0].x[i] = b.value;
+    fb[1].x[i] = b.d1;
+    fb[2].x[i] = b.d2;
+  }
+}
+
+// f(u) for the uniform u = Δx² + Δy² (gradient (2Δx, 2Δy, 0), rate ud, second rate udd) with
+// lane values f0 and u-derivatives f1, f2.
+inline RateJetPack functionOfBend(const Vector3& ug,
+                                  double ud,
+                                  double udd,
+                                  const Pack& f0,
+                                  const Pack& f1,
+                                  const Pack& f2) noexcept {
+  RateJetPack r;
+  r.v = f0;
+  r.g[0] = ug[0] * f1;
+  r.g[1] = ug[1] * f1;
+  r.g[2] = Pack::constant(0.0);
+  r.d = ud * f1;
+  r.dd = (ud * ud) * f2 + udd * f1;
+  return r;
+}
+}  // namespace detail
+
+/// The local PCC map (kinematics::evaluateSegmentLocalRates) at eight nodes σ.
+inline void evaluateLocalRatesPack(double rest_length,
+                                   const Pack& sigma,
+                                   const Vector3& c,
+                                   const Vector3& cd,
+                                   LocalRatesPack& out) noexcept {
+  const double x = c[0];
+  const double y = c[1];
+  const double len = rest_length + c[2];
+  const double u = x * x + y * y;
+  const Vector3 ug(2.0 * x, 2.0 * y, 0.0);
+  const double ud = 2.0 * (x * cd[0] + y * cd[1]);
+  const double udd = 2.0 * (cd[0] * cd[0] + cd[1] * cd[1]);
+
+  const Pack s2 = sigma * sigma;
+  Pack fa[3];
+  Pack fb[3];
+  detail::alphaBetaPack(u * s2, fa, fb);
+  // A(u) = σ²α(σ²u), B(u) = σβ(σ²u) and their u-derivatives, lane by lane.
+  const Pack s4 = s2 * s2;
+  const RateJetPack A =
+      detail::functionOfBend(ug, ud, udd, s2 * fa[0], s4 * fa[1], (s4 * s2) * fa[2]);
+  const RateJetPack B = detail::functionOfBend(
+      ug, ud, udd, sigma * fb[0], (sigma * s2) * fb[1], (sigma * s4) * fb[2]);
+
+  const RateJetPack Ax = timesCoordinate(A, x, cd[0], 0);
+  const RateJetPack Ay = timesCoordinate(A, y, cd[1], 1);
+  const RateJetPack Axy = timesCoordinate(Ax, y, cd[1], 1);
+  const RateJetPack Bx = timesCoordinate(B, x, cd[0], 0);
+  const RateJetPack By = timesCoordinate(B, y, cd[1], 1);
+  out.R[0][0] = oneMinus(timesCoordinate(Ax, x, cd[0], 0));
+  out.R[1][0] = negate(Axy);
+  out.R[2][0] = negate(Bx);
+  out.R[0][1] = out.R[1][0];
+  out.R[1][1] = oneMinus(timesCoordinate(Ay, y, cd[1], 1));
+  out.R[2][1] = negate(By);
+  out.t[0] = timesCoordinate(Ax, len, cd[2], 2);
+  out.t[1] = timesCoordinate(Ay, len, cd[2], 2);
+  out.t[2] = timesCoordinate(B, len, cd[2], 2);
+}
+
+}  // namespace softshape::dynamics_detail
