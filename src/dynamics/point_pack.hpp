@@ -101,37 +101,41 @@ struct LocalRatesPack {
 };
 
 namespace detail {
-// Σ c_k w^k as an even and an odd Horner chain in w², lane by lane (math::alphaBeta's series).
+// Σ_{k<N} c_k w^k by Horner, lane by lane (the lanes are the independent chains).
+template <int N>
 inline Pack seriesPack(const double (&c)[math::SeriesTables::kTerms], const Pack& w) noexcept {
-  static_assert(math::SeriesTables::kTerms == 11, "the chains below are written for 11 terms");
+  static_assert(N >= 1 && N <= math::SeriesTables::kTerms);
   Pack r;
   for (int i = 0; i < kLanes; ++i) {
-    const double u = w.x[i];
-    const double u2 = u * u;
-    const double even = ((((c[10] * u2 + c[8]) * u2 + c[6]) * u2 + c[4]) * u2 + c[2]) * u2 + c[0];
-    const double odd = (((c[9] * u2 + c[7]) * u2 + c[5]) * u2 + c[3]) * u2 + c[1];
-    r.x[i] = even + u * odd;
+    double f = c[N - 1];
+    for (int k = N - 2; k >= 0; --k) f = f * w.x[i] + c[k];
+    r.x[i] = f;
   }
   return r;
 }
 
-// α, β and their u-derivatives at w = σ²u: the series when every lane is below Δ = 1 (where
-// math::alphaBeta uses it too, so both agree bit for bit up to the evaluation order), otherwise
-// math::alphaBeta lane by lane.
+template <int N>
+inline void alphaBetaSeriesPack(const Pack& w, Pack fa[3], Pack fb[3]) noexcept {
+  const math::SeriesTables& ta = math::alphaSeriesTables();
+  const math::SeriesTables& tb = math::betaSeriesTables();
+  fa[0] = seriesPack<N>(ta.f, w);
+  fa[1] = seriesPack<N>(ta.d1, w);
+  fa[2] = seriesPack<N>(ta.d2, w);
+  fb[0] = seriesPack<N>(tb.f, w);
+  fb[1] = seriesPack<N>(tb.d1, w);
+  fb[2] = seriesPack<N>(tb.d2, w);
+}
+
+// α, β and their u-derivatives at w = σ²u: math::alphaBeta's series when every lane is below
+// Δ = 1, truncated to what the largest lane needs (the first omitted term of f, f' or f'' is below
+// 1e-19 relative: 5 terms for w < 0.01, 8 for w < 0.25, 11 below 1); math::alphaBeta lane by lane
+// otherwise.
 inline void alphaBetaPack(const Pack& w, Pack fa[3], Pack fb[3]) noexcept {
-  bool below_one = true;
-  for (int i = 0; i < kLanes; ++i) below_one = below_one && (w.x[i] < 1.0);
-  if (below_one) {
-    const math::SeriesTables& ta = math::alphaSeriesTables();
-    const math::SeriesTables& tb = math::betaSeriesTables();
-    fa[0] = seriesPack(ta.f, w);
-    fa[1] = seriesPack(ta.d1, w);
-    fa[2] = seriesPack(ta.d2, w);
-    fb[0] = seriesPack(tb.f, w);
-    fb[1] = seriesPack(tb.d1, w);
-    fb[2] = seriesPack(tb.d2, w);
-    return;
-  }
+  double w_max = 0.0;
+  for (int i = 0; i < kLanes; ++i) w_max = (w.x[i] > w_max) ? w.x[i] : w_max;
+  if (w_max < 0.01) return alphaBetaSeriesPack<5>(w, fa, fb);
+  if (w_max < 0.25) return alphaBetaSeriesPack<8>(w, fa, fb);
+  if (w_max < 1.0) return alphaBetaSeriesPack<11>(w, fa, fb);
   for (int i = 0; i < kLanes; ++i) {
     math::PccFunction a;
     math::PccFunction b;

@@ -129,7 +129,11 @@ TEST(Coriolis, ProductEqualsMatrixTimesVelocity) {
     Data full(f.model);
     Data product(f.model);
     for (int trial = 0; trial < 20; ++trial) {
-      const VectorX q = trial == 0 ? VectorX::Zero(f.model.nq) : randomQ(rng, f.model, 1.5);
+      // q = 0, then every bend range of the series truncation (Δ < 0.1, < 0.5, < 1), then random
+      const double bends[] = {0.0, 0.05, 0.3, 0.9};
+      const VectorX q = trial < 4
+                            ? VectorX(randomQ(rng, f.model, 1.0).normalized() * bends[trial] * 0.99)
+                            : randomQ(rng, f.model, 1.5);
       const VectorX v = testing::uniformVector(rng, f.model.nq, -3.0, 3.0);
       computeDynamicsTerms(f.model, full, q, v, CoriolisTerms::kMatrix);
       computeDynamicsTerms(f.model, product, q, v, CoriolisTerms::kProduct);
