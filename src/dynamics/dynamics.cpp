@@ -724,6 +724,19 @@ double computeMechanicalEnergy(const Model& model,
   return data.kinetic_energy + data.gravity_energy + data.elastic_energy;
 }
 
+void velocityJacobian(const Model& model,
+                      Data& data,
+                      const ConstVectorRef& q,
+                      const ConstVectorRef& v,
+                      Eigen::Ref<MatrixX> out) {
+  SOFTSHAPE_ASSERT(out.rows() == model.nq && out.cols() == model.nq);
+  computeDynamicsTerms(model, data, q, v, CoriolisTerms::kMatrix);
+  data.M_llt.compute(data.M);
+  out = -2.0 * data.C;
+  out.diagonal() -= model.damping;
+  data.M_llt.solveInPlace(out);
+}
+
 void forwardDynamicsJacobians(const Model& model,
                               Data& data,
                               const ConstVectorRef& q,
@@ -731,11 +744,7 @@ void forwardDynamicsJacobians(const Model& model,
                               const ConstVectorRef& tau,
                               Eigen::Ref<MatrixX> dqdd_dq,
                               Eigen::Ref<MatrixX> dqdd_dv) {
-  computeDynamicsTerms(model, data, q, v);  // the C matrix (forwardDynamics evaluates C q̇ only)
-  data.M_llt.compute(data.M);
-  MatrixX B = 2.0 * data.C;
-  B.diagonal() += model.damping;
-  dqdd_dv = -data.M_llt.solve(B);
+  velocityJacobian(model, data, q, v, dqdd_dv);
   Data work(model);
   VectorX qp = q;
   for (Index k = 0; k < model.nq; ++k) {

@@ -100,7 +100,7 @@ Evaluation evaluateGains(const TuningProblem& problem, const Gains& gains) {
   const int nq = cm.nq;
   const VectorX& q_bar = problem.reference->full(0);
   sim::Plant plant(pm);
-  auto integrator = sim::makeIntegrator(sim::IntegratorKind::kSdirk, plant.stateSize());
+  auto integrator = sim::makeIntegrator(sim::kDefaultIntegrator, plant.stateSize());
   sim::ZeroOrderHoldLoop loop(plant, *integrator, {problem.duration, problem.control_period});
   Data data(cm);
   control::ControllerState state(cm);

@@ -226,8 +226,8 @@ class SdirkIntegrator final : public Integrator {
         continue;
       }
       // z_ holds the stage-3 value = the new solution (stiffly accurate).
-      err_ = (h_try * kE1) * k1_ + (h_try * kE2) * k2_ + (h_try * kE3) * k3_;
-      err_ = lu_.solve(err_).eval();
+      r_ = (h_try * kE1) * k1_ + (h_try * kE2) * k2_ + (h_try * kE3) * k3_;
+      err_.noalias() = lu_.solve(r_);  // filtered estimate, into its own buffer (no temporary)
       double sum = 0.0;
       const Index nq = x.size() / 2;
       for (Index i = 0; i < x.size(); ++i) {

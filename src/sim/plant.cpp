@@ -118,6 +118,11 @@ void Plant::jacobian(const ConstVectorRef& x, Eigen::Ref<MatrixX> jac) {
   jac.bottomRightCorner(nq_, nq_) = dqdd_dv_;
 }
 
+void Plant::velocityJacobian(const ConstVectorRef& x, Eigen::Ref<MatrixX> block) noexcept {
+  ++jacobian_count_;
+  softshape::velocityJacobian(*model_, data_, x.head(nq_), x.tail(nq_), block);
+}
+
 double Plant::energy(const ConstVectorRef& x) noexcept {
   return computeMechanicalEnergy(*model_, data_, x.head(nq_), x.tail(nq_));
 }

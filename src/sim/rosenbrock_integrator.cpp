@@ -224,20 +224,12 @@ class RosenbrockIntegrator final : public Integrator {
     h_lu_ = -1.0;
   }
 
-  /// Re-evaluates ∂q̈/∂q̇ by one-sided differences from f0_ = f(x) (nq rhs evaluations, counted in
-  /// rhs_evals; the update counts as a Jacobian evaluation).
+  /// Re-evaluates ∂q̈/∂q̇ = −M⁻¹(2C + D) exactly (Plant::velocityJacobian: one evaluation of the
+  /// C matrix, about 1.5 rhs evaluations; counts as a Jacobian evaluation).
   void refreshVelocityBlock(Plant& plant, const ConstVectorRef& x) {
     const Index nq = x.size() / 2;
-    stage_ = x;
-    for (Index k = 0; k < nq; ++k) {
-      const double eps = 1e-7 * std::max(1.0, std::abs(x[nq + k]));
-      stage_[nq + k] = x[nq + k] + eps;
-      plant.rhs(stage_, f_);
-      stage_[nq + k] = x[nq + k];
-      jac_raw_.col(nq + k).tail(nq) = (f_.tail(nq) - f0_.tail(nq)) / eps;
-    }
+    plant.velocityJacobian(x, jac_raw_.bottomRightCorner(nq, nq));
     useJacobian();
-    stats_.rhs_evals += nq;
     ++stats_.jacobian_evals;
     x_jac_ = x;
     h_lu_ = -1.0;

@@ -150,6 +150,37 @@ TEST(Coriolis, ProductEqualsMatrixTimesVelocity) {
   }
 }
 
+// ∂q̈/∂q̇ = −M⁻¹(2C + D) against central differences of forwardDynamics in q̇.
+TEST(Dynamics, VelocityJacobianMatchesFiniteDifferences) {
+  std::mt19937_64 rng(11);
+  for (const auto& d : robots()) {
+    Fixture f(d);
+    const int n = f.model.nq;
+    Data data(f.model);
+    Data work(f.model);
+    MatrixX J(n, n);
+    for (int trial = 0; trial < 5; ++trial) {
+      const VectorX q = randomQ(rng, f.model, 1.2);
+      const VectorX v = testing::uniformVector(rng, n, -2.0, 2.0);
+      const VectorX tau = testing::uniformVector(rng, n, -0.05, 0.05);
+      velocityJacobian(f.model, data, q, v, J);
+      MatrixX fd(n, n);
+      for (int k = 0; k < n; ++k) {
+        const double h = 1e-6;
+        VectorX vp = v;
+        VectorX vm = v;
+        vp[k] += h;
+        vm[k] -= h;
+        const VectorX ap = forwardDynamics(f.model, work, q, vp, tau);
+        const VectorX am = forwardDynamics(f.model, work, q, vm, tau);
+        fd.col(k) = (ap - am) / (2.0 * h);
+      }
+      const double scale = fd.cwiseAbs().maxCoeff();
+      EXPECT_TRUE(compareMatrices(J / scale, fd / scale, 1e-7)) << d.name;
+    }
+  }
+}
+
 TEST(Gravity, IsGradientOfGravityPotential) {
   std::mt19937_64 rng(4);
   for (const auto& d : robots()) {

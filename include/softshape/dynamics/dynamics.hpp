@@ -49,6 +49,15 @@ double computeMechanicalEnergy(const Model& model,
                                const ConstVectorRef& q,
                                const ConstVectorRef& v);
 
+/// ∂q̈/∂q̇ = −M⁻¹(2C + D) at (q, v) (exact: the Christoffel symbols are symmetric in their last two
+/// indices), nq × nq into `out`. Evaluates the C matrix; no allocation. Leaves data's M, C and
+/// M_llt at (q, v).
+void velocityJacobian(const Model& model,
+                      Data& data,
+                      const ConstVectorRef& q,
+                      const ConstVectorRef& v,
+                      Eigen::Ref<MatrixX> out);
+
 /// Jacobians of q̈ = f(q, q̇, τ): ∂q̈/∂q (central differences of the exact dynamics, step 1e-6 scaled)
 /// and ∂q̈/∂q̇ = −M⁻¹(2C + D) (exact: the Christoffel symbols are symmetric in their last two
 /// indices). Both nq × nq; uses its own Data copy for the perturbations, so it allocates (setup /

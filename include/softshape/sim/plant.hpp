@@ -93,6 +93,10 @@ class Plant {
   /// ∂f/∂x (2nq × 2nq) = [[0, I], [∂q̈/∂q, ∂q̈/∂q̇]] at x with τ frozen at its value at x
   /// (uses forwardDynamicsJacobians; allocates).
   void jacobian(const ConstVectorRef& x, Eigen::Ref<MatrixX> jac);
+  /// The block ∂q̈/∂q̇ = −M⁻¹(2C + D) of ∂f/∂x alone (nq × nq), exact and cheap (one evaluation of
+  /// the C matrix); τ's dependence on q̇ through the motor speed limit is not included, as in
+  /// jacobian(). No allocation.
+  void velocityJacobian(const ConstVectorRef& x, Eigen::Ref<MatrixX> block) noexcept;
   /// Total mechanical energy T + U_g + U_e [J] at x.
   [[nodiscard]] double energy(const ConstVectorRef& x) noexcept;
 

@@ -21,7 +21,7 @@ namespace softshape::twin {
 
 /// Options of a SimulatedRobot.
 struct SimulatedRobotOptions {
-  sim::IntegratorKind integrator{sim::IntegratorKind::kSdirk};
+  sim::IntegratorKind integrator{sim::kDefaultIntegrator};
   sim::PlantOptions plant{};
   /// Lockstep mode: advanceTo() from the emulators is ignored and only stepTo() moves the plant
   /// (tests with a FakeClock: the loop decides when time passes). Otherwise advanceTo() integrates
