@@ -99,6 +99,9 @@ IntegratorOptions step(double dt) {
 void BM_SimSv2Pd_RosenbrockDefault(benchmark::State& s) {
   runBenchmark(s, IntegratorKind::kRosenbrock, {});
 }
+void BM_SimSv2Pd_RosenbrockRtol3e5(benchmark::State& s) {
+  runBenchmark(s, IntegratorKind::kRosenbrock, tol(3e-5, 3e-8));
+}
 void BM_SimSv2Pd_RosenbrockRtol1e4(benchmark::State& s) {
   runBenchmark(s, IntegratorKind::kRosenbrock, tol(1e-4, 1e-7));
 }
@@ -122,6 +125,7 @@ void BM_SimSv2Pd_ImplicitEulerDt1e3(benchmark::State& s) {
 }
 
 BENCHMARK(BM_SimSv2Pd_RosenbrockDefault)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_SimSv2Pd_RosenbrockRtol3e5)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_SimSv2Pd_RosenbrockRtol1e4)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_SimSv2Pd_SdirkDefault)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_SimSv2Pd_SdirkRtol1e4)->Unit(benchmark::kMillisecond)->Iterations(3);
