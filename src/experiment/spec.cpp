@@ -1,4 +1,5 @@
-// Experiment spec parser (YAML), in the error style of src/model/robot_file.cpp.
+// Experiment spec parser (YAML): the reader and key checks shared with the robot file reader
+// (softshape/model/yaml_reader.hpp), with scalars converted by yaml-cpp.
 #include "softshape/experiment/spec.hpp"
 
 #include <algorithm>
@@ -7,127 +8,36 @@
 #include <fmt/format.h>
 #include <fstream>
 #include <initializer_list>
+#include <optional>
 #include <sstream>
 #include <string_view>
 
 #include <yaml-cpp/yaml.h>
+
+#include "softshape/model/yaml_reader.hpp"
 
 #include "builtin_specs.hpp"
 
 namespace softshape::experiment {
 namespace {
 
-std::string renderNode(const YAML::Node& node) {
-  if (!node.IsDefined() || node.IsNull()) return "(empty)";
-  if (node.IsScalar()) return "'" + node.Scalar() + "'";
-  if (node.IsSequence()) return "(a list)";
-  if (node.IsMap()) return "(a map)";
-  return "(?)";
+using yaml_reader::join;
+using yaml_reader::MapView;
+using yaml_reader::Reader;
+
+/// Experiment specs: scalars shown in quotes, every problem listed, keys checked without hints.
+constexpr yaml_reader::ReaderStyle kSpecStyle{.render = yaml_reader::renderBrief};
+
+/// The scalar converted by yaml-cpp (its YAML 1.2 spellings: 0x10, .inf, yes/no, ...), or empty.
+template <class T>
+std::optional<T> scalarAs(const YAML::Node& node) {
+  if (!node.IsScalar()) return std::nullopt;
+  try {
+    return node.as<T>();
+  } catch (const YAML::Exception&) {
+    return std::nullopt;
+  }
 }
-
-class Reader {
- public:
-  explicit Reader(std::string source) : source_(std::move(source)) {}
-  void fail(const YAML::Mark& mark,
-            std::string_view path,
-            std::string_view what,
-            std::string_view expectation) {
-    const int line = mark.line >= 0 ? mark.line + 1 : 1;
-    const int column = mark.line >= 0 ? mark.column + 1 : 1;
-    errors_.push_back(fmt::format("{}:{}:{}: field '{}': {}: expected {}",
-                                  source_,
-                                  line,
-                                  column,
-                                  path.empty() ? "(document)" : path,
-                                  what,
-                                  expectation));
-  }
-  void failValue(const YAML::Node& node, std::string_view path, std::string_view expectation) {
-    fail(node.Mark(), path, "value " + renderNode(node), expectation);
-  }
-  [[nodiscard]] bool ok() const { return errors_.empty(); }
-  [[nodiscard]] Error error() const {
-    std::string message;
-    for (const auto& e : errors_) {
-      if (!message.empty()) message += '\n';
-      message += e;
-    }
-    return Error{message};
-  }
-  [[nodiscard]] const std::string& source() const { return source_; }
-
- private:
-  std::string source_;
-  std::vector<std::string> errors_;
-};
-
-std::string join(const std::vector<std::string_view>& names) {
-  std::string out;
-  for (const auto& n : names) {
-    if (!out.empty()) out += ", ";
-    out += n;
-  }
-  return out;
-}
-
-/// A map whose keys are checked against `allowed` (unknown and duplicate keys reported).
-class MapView {
- public:
-  MapView(Reader& reader,
-          const YAML::Node& node,
-          std::string path,
-          std::initializer_list<std::string_view> allowed)
-      : reader_(&reader), node_(node), path_(std::move(path)), allowed_(allowed) {
-    if (!node.IsMap()) {
-      reader.failValue(node, path_, fmt::format("a map with keys {}", join(allowed_)));
-      return;
-    }
-    valid_ = true;
-    std::vector<std::string> seen;
-    for (const auto& kv : node) {
-      const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : std::string("?");
-      if (std::find(allowed_.begin(), allowed_.end(), key) == allowed_.end()) {
-        reader.fail(kv.first.Mark(),
-                    child(key),
-                    fmt::format("unknown key '{}'", key),
-                    fmt::format("one of {}", join(allowed_)));
-        continue;
-      }
-      if (std::find(seen.begin(), seen.end(), key) != seen.end()) {
-        reader.fail(kv.first.Mark(), child(key), "duplicate key", "each key at most once");
-        continue;
-      }
-      seen.push_back(key);
-    }
-  }
-  [[nodiscard]] bool valid() const { return valid_; }
-  [[nodiscard]] std::string child(std::string_view key) const {
-    return path_.empty() ? std::string(key) : fmt::format("{}.{}", path_, key);
-  }
-  /// The value of `key` or an undefined node (reported when `required`).
-  [[nodiscard]] YAML::Node get(std::string_view key,
-                               bool required,
-                               std::string_view expectation) const {
-    if (!valid_) return YAML::Node(YAML::NodeType::Undefined);
-    YAML::Node value = node_[std::string(key)];
-    if (!value.IsDefined()) {
-      if (required) reader_->fail(node_.Mark(), child(key), "missing", expectation);
-      return YAML::Node(YAML::NodeType::Undefined);
-    }
-    if (value.IsNull()) {
-      reader_->fail(value.Mark(), child(key), "empty value", expectation);
-      return YAML::Node(YAML::NodeType::Undefined);
-    }
-    return value;
-  }
-
- private:
-  Reader* reader_;
-  YAML::Node node_;
-  std::string path_;
-  std::vector<std::string_view> allowed_;
-  bool valid_{false};
-};
 
 enum class Bound { kAny, kPositive, kNonNegative };
 
@@ -145,68 +55,44 @@ std::string boundText(Bound bound) {
 
 bool readDouble(
     Reader& r, const YAML::Node& node, const std::string& path, Bound bound, double& out) {
-  double v = 0.0;
-  bool parsed = node.IsScalar();
-  if (parsed) {
-    try {
-      v = node.as<double>();
-    } catch (const YAML::Exception&) {
-      parsed = false;
-    }
-  }
-  if (!parsed || !std::isfinite(v) || (bound == Bound::kPositive && !(v > 0.0)) ||
-      (bound == Bound::kNonNegative && v < 0.0)) {
+  const auto v = scalarAs<double>(node);
+  if (!v || !std::isfinite(*v) || (bound == Bound::kPositive && !(*v > 0.0)) ||
+      (bound == Bound::kNonNegative && *v < 0.0)) {
     r.failValue(node, path, boundText(bound));
     return false;
   }
-  out = v;
+  out = *v;
   return true;
 }
 
 void optDouble(Reader& r, const MapView& m, std::string_view key, Bound bound, double& out) {
   const YAML::Node n = m.get(key, false, boundText(bound));
-  if (n.IsDefined()) (void)readDouble(r, n, m.child(key), bound, out);
+  if (n.IsDefined()) (void)readDouble(r, n, m.childPath(key), bound, out);
 }
 
 bool readInt(Reader& r, const YAML::Node& node, const std::string& path, int lo, int hi, int& out) {
-  long long v = 0;
-  bool parsed = node.IsScalar();
-  if (parsed) {
-    try {
-      v = node.as<long long>();
-    } catch (const YAML::Exception&) {
-      parsed = false;
-    }
-  }
-  if (!parsed || v < lo || v > hi) {
+  const auto v = scalarAs<long long>(node);
+  if (!v || *v < lo || *v > hi) {
     r.failValue(node, path, fmt::format("an integer in [{}, {}]", lo, hi));
     return false;
   }
-  out = static_cast<int>(v);
+  out = static_cast<int>(*v);
   return true;
 }
 
 bool readBool(Reader& r, const YAML::Node& node, const std::string& path, bool& out) {
-  bool parsed = node.IsScalar();
-  bool v = false;
-  if (parsed) {
-    try {
-      v = node.as<bool>();
-    } catch (const YAML::Exception&) {
-      parsed = false;
-    }
-  }
-  if (!parsed) {
+  const auto v = scalarAs<bool>(node);
+  if (!v) {
     r.failValue(node, path, "true or false");
     return false;
   }
-  out = v;
+  out = *v;
   return true;
 }
 
 void optBool(Reader& r, const MapView& m, std::string_view key, bool& out) {
   const YAML::Node n = m.get(key, false, "true or false");
-  if (n.IsDefined()) (void)readBool(r, n, m.child(key), out);
+  if (n.IsDefined()) (void)readBool(r, n, m.childPath(key), out);
 }
 
 bool readString(Reader& r, const YAML::Node& node, const std::string& path, std::string& out) {
@@ -230,6 +116,16 @@ bool readChoice(Reader& r,
   }
   out = node.Scalar();
   return true;
+}
+
+/// True when `node` is a non-empty list; reported ("a non-empty list of <what>") when not.
+bool isNonEmptyList(Reader& r,
+                    const YAML::Node& node,
+                    const std::string& path,
+                    std::string_view what) {
+  if (node.IsSequence() && node.size() > 0) return true;
+  r.failValue(node, path, fmt::format("a non-empty list of {}", what));
+  return false;
 }
 
 /// A number or a list of numbers.
@@ -276,34 +172,35 @@ void parseController(Reader& r,
   if (law.IsDefined()) {
     (void)readChoice(r,
                      law,
-                     m.child("law"),
+                     m.childPath("law"),
                      {"pd", "pid", "pdplus", "pidplus", "psatid-tanh", "psatid-poly"},
                      c.law);
   }
   const YAML::Node label = m.get("label", false, "a non-empty string");
   if (label.IsDefined())
-    (void)readString(r, label, m.child("label"), c.label);
+    (void)readString(r, label, m.childPath("label"), c.label);
   else
     c.label = c.law;
   const YAML::Node kp = m.get("kp", true, "a number > 0 or a list of them");
-  if (kp.IsDefined()) (void)readVector(r, kp, m.child("kp"), Bound::kPositive, c.kp);
+  if (kp.IsDefined()) (void)readVector(r, kp, m.childPath("kp"), Bound::kPositive, c.kp);
   const YAML::Node kd = m.get("kd", true, "a number >= 0 or a list of them");
-  if (kd.IsDefined()) (void)readVector(r, kd, m.child("kd"), Bound::kNonNegative, c.kd);
+  if (kd.IsDefined()) (void)readVector(r, kd, m.childPath("kd"), Bound::kNonNegative, c.kd);
   const bool integral = c.law == "pid" || c.law == "pidplus" || c.law.rfind("psatid", 0) == 0;
   const YAML::Node ki = m.get("ki", integral, "a number > 0 or a list of them (integral laws)");
   if (ki.IsDefined()) {
     if (!integral) {
-      r.failValue(ki, m.child("ki"), fmt::format("no ki for law '{}' (it has no integral)", c.law));
+      r.failValue(
+          ki, m.childPath("ki"), fmt::format("no ki for law '{}' (it has no integral)", c.law));
     } else {
-      (void)readVector(r, ki, m.child("ki"), Bound::kPositive, c.ki);
+      (void)readVector(r, ki, m.childPath("ki"), Bound::kPositive, c.ki);
     }
   }
   const YAML::Node p = m.get("p", false, "an integer >= 1");
   if (p.IsDefined()) {
     if (c.law != "psatid-poly")
-      r.failValue(p, m.child("p"), "no p except for law 'psatid-poly'");
+      r.failValue(p, m.childPath("p"), "no p except for law 'psatid-poly'");
     else
-      (void)readInt(r, p, m.child("p"), 1, 1000, c.p);
+      (void)readInt(r, p, m.childPath("p"), 1, 1000, c.p);
   }
   optDouble(r, m, "deadband", Bound::kNonNegative, c.deadband);
   optBool(r, m, "reset_integral", c.reset_integral);
@@ -361,30 +258,28 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
 
   // Reference: list of {time, target}.
   if (auto n = m.get("reference", true, "a list of {time, target}"); n.IsDefined()) {
-    if (!n.IsSequence() || n.size() == 0) {
-      r.failValue(n, "reference", "a non-empty list of {time, target}");
-    } else {
+    if (isNonEmptyList(r, n, "reference", "{time, target}")) {
       for (std::size_t i = 0; i < n.size(); ++i) {
         const std::string path = fmt::format("reference[{}]", i);
         const MapView e(r, n[i], path, {"time", "target"});
         SetpointSpec sp;
         if (auto t = e.get("time", true, "a time [s] >= 0"); t.IsDefined()) {
-          if (readDouble(r, t, e.child("time"), Bound::kNonNegative, sp.time)) {
+          if (readDouble(r, t, e.childPath("time"), Bound::kNonNegative, sp.time)) {
             if (i == 0 && sp.time != 0.0)
-              r.failValue(t, e.child("time"), "0 for the first set-point");
+              r.failValue(t, e.childPath("time"), "0 for the first set-point");
             if (i > 0 && !s.reference.empty() && !(sp.time > s.reference.back().time))
               r.failValue(
                   t,
-                  e.child("time"),
+                  e.childPath("time"),
                   fmt::format("a time > {} s (the previous set-point's)", s.reference.back().time));
           }
         }
         if (auto t = e.get("target", true, "a list of numbers"); t.IsDefined())
-          (void)readVector(r, t, e.child("target"), Bound::kAny, sp.target);
+          (void)readVector(r, t, e.childPath("target"), Bound::kAny, sp.target);
         if (i > 0 && !s.reference.empty() &&
             sp.target.size() != s.reference.front().target.size() && sp.target.size() > 0)
           r.failValue(n[i]["target"],
-                      e.child("target"),
+                      e.childPath("target"),
                       fmt::format("{} entries like reference[0].target",
                                   s.reference.front().target.size()));
         s.reference.push_back(std::move(sp));
@@ -399,9 +294,7 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
   }
 
   if (auto n = m.get("controllers", true, "a list of controllers"); n.IsDefined()) {
-    if (!n.IsSequence() || n.size() == 0) {
-      r.failValue(n, "controllers", "a non-empty list of controllers");
-    } else {
+    if (isNonEmptyList(r, n, "controllers", "controllers")) {
       for (std::size_t i = 0; i < n.size(); ++i) {
         ControllerSpec c;
         parseController(r, n[i], fmt::format("controllers[{}]", i), c);
@@ -436,9 +329,7 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
       }
     } else if (s.sweep.kind == SweepKind::kGoal) {
       if (auto g = w.get("goals", true, "a list of targets"); g.IsDefined()) {
-        if (!g.IsSequence() || g.size() == 0) {
-          r.failValue(g, "sweep.goals", "a non-empty list of targets");
-        } else {
+        if (isNonEmptyList(r, g, "sweep.goals", "targets")) {
           for (std::size_t i = 0; i < g.size(); ++i) {
             VectorX v;
             const std::string path = fmt::format("sweep.goals[{}]", i);
@@ -457,9 +348,7 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
       }
     } else if (s.sweep.kind == SweepKind::kExponent) {
       if (auto p = w.get("p", true, "a list of integers >= 1"); p.IsDefined()) {
-        if (!p.IsSequence() || p.size() == 0) {
-          r.failValue(p, "sweep.p", "a non-empty list of integers >= 1");
-        } else {
+        if (isNonEmptyList(r, p, "sweep.p", "integers >= 1")) {
           for (std::size_t i = 0; i < p.size(); ++i) {
             int v = 0;
             if (readInt(r, p[i], fmt::format("sweep.p[{}]", i), 1, 1000, v))
@@ -503,11 +392,10 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
     optDouble(r, w, "mass_scale", Bound::kPositive, s.mismatch.mass_scale);
   }
   if (auto n = m.get("seed", false, "an unsigned integer"); n.IsDefined()) {
-    try {
-      s.seed = n.as<std::uint64_t>();
-    } catch (const YAML::Exception&) {
+    if (const auto seed = scalarAs<std::uint64_t>(n))
+      s.seed = *seed;
+    else
       r.failValue(n, "seed", "an unsigned 64-bit integer");
-    }
   }
   if (auto n = m.get("metrics", false, "a metrics map"); n.IsDefined()) {
     const MapView w(r,
@@ -586,7 +474,7 @@ std::size_t SweepSpec::size() const {
 }
 
 Expected<ExperimentSpec> parseExperimentYaml(const std::string& text, const std::string& source) {
-  Reader reader(source);
+  Reader reader(source, kSpecStyle);
   YAML::Node root;
   try {
     root = YAML::Load(text);

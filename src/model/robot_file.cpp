@@ -25,231 +25,29 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "softshape/model/yaml_reader.hpp"
+
 #include "robot_file_embedded.hpp"
 
 namespace softshape {
 namespace {
 
-constexpr std::size_t kMaxReportedErrors = 50;
 constexpr int kMinQuadraturePoints = 2;
 constexpr int kMaxQuadraturePoints = 32;
 constexpr int kMaxMotorId = 252;
 constexpr double kQuaternionNormTolerance = 1e-3;
 
-// ---------------------------------------------------------------------------------------------
-// Messages
+using yaml_reader::Entry;
+using yaml_reader::MapView;
+using yaml_reader::Reader;
 
-std::string renderNode(const YAML::Node& node, int depth = 0) {
-  std::string out;
-  switch (node.Type()) {
-    case YAML::NodeType::Scalar:
-      out = node.Scalar();
-      break;
-    case YAML::NodeType::Null:
-      out = "(empty)";
-      break;
-    case YAML::NodeType::Sequence: {
-      if (depth > 2) return "[...]";
-      out = "[";
-      bool first = true;
-      for (const auto& item : node) {
-        if (!first) out += ", ";
-        first = false;
-        out += renderNode(item, depth + 1);
-        if (out.size() > 80) break;
-      }
-      out += "]";
-      break;
-    }
-    case YAML::NodeType::Map: {
-      if (depth > 2) return "{...}";
-      out = "{";
-      bool first = true;
-      for (const auto& kv : node) {
-        if (!first) out += ", ";
-        first = false;
-        out += renderNode(kv.first, depth + 1) + ": " + renderNode(kv.second, depth + 1);
-        if (out.size() > 80) break;
-      }
-      out += "}";
-      break;
-    }
-    case YAML::NodeType::Undefined:
-      out = "(undefined)";
-      break;
-  }
-  if (out.size() > 80) out = out.substr(0, 77) + "...";
-  std::replace(out.begin(), out.end(), '\n', ' ');
-  return out;
-}
-
-std::size_t editDistance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0U : 1U)});
-      diagonal = up;
-    }
-  }
-  return row[b.size()];
-}
-
-class Reader {
- public:
-  explicit Reader(std::string source) : source_(std::move(source)) {}
-
-  /// "<source>:<line>:<col>: field '<path>': <what>: expected <expectation>"
-  void fail(const YAML::Mark& mark,
-            std::string_view path,
-            std::string_view what,
-            std::string_view expectation) {
-    ++count_;
-    if (errors_.size() >= kMaxReportedErrors) return;
-    // A node without a position (an empty document) is reported at 1:1.
-    const int line = mark.line >= 0 ? mark.line + 1 : 1;
-    const int column = mark.line >= 0 ? mark.column + 1 : 1;
-    const std::string where = fmt::format("{}:{}:{}", source_, line, column);
-    errors_.push_back(fmt::format("{}: field '{}': {}: expected {}",
-                                  where,
-                                  path.empty() ? "(document)" : path,
-                                  what,
-                                  expectation));
-  }
-  void failValue(const YAML::Node& node, std::string_view path, std::string_view expectation) {
-    fail(node.Mark(), path, "value " + renderNode(node), expectation);
-  }
-
-  [[nodiscard]] bool ok() const { return count_ == 0; }
-  [[nodiscard]] std::size_t count() const { return count_; }
-  [[nodiscard]] Error error() const {
-    std::string message;
-    for (const auto& e : errors_) {
-      if (!message.empty()) message += '\n';
-      message += e;
-    }
-    if (count_ > errors_.size()) {
-      message += fmt::format("\n{}: ... and {} more problems", source_, count_ - errors_.size());
-    }
-    return Error{message};
-  }
-
- private:
-  std::string source_;
-  std::vector<std::string> errors_;
-  std::size_t count_{0};
-};
-
-std::string join(std::span<const std::string_view> names) {
-  std::string out;
-  for (const auto& n : names) {
-    if (!out.empty()) out += ", ";
-    out += n;
-  }
-  return out;
-}
-
-// ---------------------------------------------------------------------------------------------
-// A YAML map with its keys checked (unknown, duplicate or non-scalar keys are reported).
-
-struct Entry {
-  std::string key;
-  YAML::Node key_node;
-  YAML::Node value;
-};
-
-class MapView {
- public:
-  MapView(Reader& reader,
-          const YAML::Node& node,
-          std::string path,
-          std::initializer_list<std::string_view> allowed)
-      : node_(node), path_(std::move(path)), allowed_(allowed) {
-    if (!node.IsMap()) {
-      reader.failValue(node, path_, fmt::format("a map with keys {}", join(allowed_)));
-      return;
-    }
-    valid_ = true;
-    for (const auto& kv : node) {
-      if (!kv.first.IsScalar()) {
-        reader.fail(kv.first.Mark(),
-                    path_,
-                    "key " + renderNode(kv.first),
-                    fmt::format("a plain key, one of {}", join(allowed_)));
-        continue;
-      }
-      Entry entry{kv.first.Scalar(), kv.first, kv.second};
-      const std::string child = childPath(entry.key);
-      if (std::find(allowed_.begin(), allowed_.end(), entry.key) == allowed_.end()) {
-        std::string expectation = fmt::format("one of {}", join(allowed_));
-        std::string_view best;
-        std::size_t best_distance = 3;
-        for (const auto& a : allowed_) {
-          const std::size_t d = editDistance(entry.key, a);
-          if (d < best_distance) {
-            best_distance = d;
-            best = a;
-          }
-        }
-        if (!best.empty()) expectation += fmt::format(" (did you mean '{}'?)", best);
-        reader.fail(
-            kv.first.Mark(), child, fmt::format("unknown key '{}'", entry.key), expectation);
-        continue;
-      }
-      if (find(entry.key) != nullptr) {
-        reader.fail(kv.first.Mark(),
-                    child,
-                    fmt::format("duplicate key '{}'", entry.key),
-                    "each key at most once");
-        continue;
-      }
-      entries_.push_back(std::move(entry));
-    }
-  }
-
-  [[nodiscard]] bool valid() const { return valid_; }
-  [[nodiscard]] const YAML::Node& node() const { return node_; }
-  [[nodiscard]] const std::string& path() const { return path_; }
-  [[nodiscard]] std::string childPath(std::string_view key) const {
-    return path_.empty() ? std::string(key) : fmt::format("{}.{}", path_, key);
-  }
-  [[nodiscard]] const Entry* find(std::string_view key) const {
-    for (const auto& e : entries_) {
-      if (e.key == key) return &e;
-    }
-    return nullptr;
-  }
-
- private:
-  YAML::Node node_;
-  std::string path_;
-  std::vector<std::string_view> allowed_;
-  std::vector<Entry> entries_;
-  bool valid_{false};
-};
-
-/// The entry for `key`, or nullptr (reported as missing when `required`). An empty value
-/// (`key:` with nothing after it) is reported and returns nullptr.
-const Entry* lookup(Reader& reader,
-                    const MapView& map,
-                    std::string_view key,
-                    bool required,
-                    std::string_view expectation) {
-  if (!map.valid()) return nullptr;
-  const Entry* e = map.find(key);
-  if (e == nullptr) {
-    if (required) reader.fail(map.node().Mark(), map.childPath(key), "missing", expectation);
-    return nullptr;
-  }
-  if (e->value.IsNull()) {
-    reader.fail(e->key_node.Mark(), map.childPath(key), "empty value", expectation);
-    return nullptr;
-  }
-  return e;
-}
+/// Robot files: values shown as written, the first 50 problems listed, key typos get a suggestion.
+constexpr yaml_reader::ReaderStyle kRobotFileStyle{.render = yaml_reader::renderInline,
+                                                   .max_reported = 50,
+                                                   .suggest_keys = true,
+                                                   .name_duplicate_keys = true,
+                                                   .report_plain_keys = true,
+                                                   .empty_value_at_key = true};
 
 // ---------------------------------------------------------------------------------------------
 // Scalars
@@ -315,7 +113,7 @@ std::optional<double> quantity(Reader& reader,
                                Dimension dimension,
                                Bound bound,
                                bool required = true) {
-  const Entry* e = lookup(reader, map, key, required, quantityExpectation(dimension, bound));
+  const Entry* e = map.lookup(key, required, quantityExpectation(dimension, bound));
   if (e == nullptr) return std::nullopt;
   return quantityNode(reader, e->value, map.childPath(key), dimension, bound);
 }
@@ -348,7 +146,7 @@ std::optional<long long> integer(Reader& reader,
                                  long long lo,
                                  long long hi,
                                  bool required = true) {
-  const Entry* e = lookup(reader, map, key, required, fmt::format("an integer in {}..{}", lo, hi));
+  const Entry* e = map.lookup(key, required, fmt::format("an integer in {}..{}", lo, hi));
   if (e == nullptr) return std::nullopt;
   return integerNode(reader, e->value, map.childPath(key), lo, hi);
 }
@@ -358,7 +156,7 @@ std::optional<std::string> text(Reader& reader,
                                 std::string_view key,
                                 bool required) {
   constexpr std::string_view kExpectation = "a non-empty text";
-  const Entry* e = lookup(reader, map, key, required, kExpectation);
+  const Entry* e = map.lookup(key, required, kExpectation);
   if (e == nullptr) return std::nullopt;
   if (!e->value.IsScalar() || e->value.Scalar().empty()) {
     reader.failValue(e->value, map.childPath(key), kExpectation);
@@ -369,7 +167,7 @@ std::optional<std::string> text(Reader& reader,
 
 std::optional<bool> boolean(Reader& reader, const MapView& map, std::string_view key) {
   constexpr std::string_view kExpectation = "true or false";
-  const Entry* e = lookup(reader, map, key, true, kExpectation);
+  const Entry* e = map.lookup(key, true, kExpectation);
   if (e == nullptr) return std::nullopt;
   if (e->value.IsScalar()) {
     const std::string& s = e->value.Scalar();
@@ -427,7 +225,7 @@ std::optional<Quaternion> rotation(Reader& reader,
     MapView map(reader, node, path, {"axis", "angle"});
     const std::array<Dimension, 3> entry_dims{};
     std::optional<std::vector<double>> axis;
-    if (const Entry* e = lookup(reader, map, "axis", true, "a list of 3 numbers")) {
+    if (const Entry* e = map.lookup("axis", true, "a list of 3 numbers")) {
       axis =
           quantityList(reader, e->value, map.childPath("axis"), entry_dims, Bound::kAny, "numbers");
     }
@@ -472,12 +270,12 @@ std::optional<RigidTransform> transform(Reader& reader,
   if (!map.valid()) return std::nullopt;
   RigidTransform t;
   bool ok = true;
-  if (const Entry* e = lookup(reader, map, "translation", false, "a list of 3 lengths")) {
+  if (const Entry* e = map.lookup("translation", false, "a list of 3 lengths")) {
     auto v = vector3(reader, e->value, map.childPath("translation"), dims::kLength, Bound::kAny);
     ok = ok && v.has_value();
     if (v) t.translation = *v;
   }
-  if (const Entry* e = lookup(reader, map, "rotation", false, "a rotation")) {
+  if (const Entry* e = map.lookup("rotation", false, "a rotation")) {
     auto q = rotation(reader, e->value, map.childPath("rotation"));
     ok = ok && q.has_value();
     if (q) t.rotation = *q;
@@ -493,7 +291,7 @@ std::optional<YAML::Node> list(Reader& reader,
                                bool required,
                                std::string_view what) {
   const std::string expectation = fmt::format("a list of {}", what);
-  const Entry* e = lookup(reader, map, key, required, expectation);
+  const Entry* e = map.lookup(key, required, expectation);
   if (e == nullptr) return std::nullopt;
   if (!e->value.IsSequence() || (required && e->value.size() == 0)) {
     reader.failValue(e->value,
@@ -513,7 +311,7 @@ std::optional<int> reference(Reader& reader,
   const std::string expectation =
       names.empty() ? fmt::format("a {} index (the file defines no {}s)", kind, kind)
                     : fmt::format("a {} index in 0..{} or a {} name", kind, names.size() - 1, kind);
-  const Entry* e = lookup(reader, map, key, true, expectation);
+  const Entry* e = map.lookup(key, true, expectation);
   if (e == nullptr) return std::nullopt;
   if (e->value.IsScalar()) {
     const std::string& s = e->value.Scalar();
@@ -541,11 +339,27 @@ struct ItemMarks {
   YAML::Node frozen;    // segments only
 };
 
+/// What every list item starts with: its marks, then its optional name (`default_name` when it has
+/// none). False when the item is not a map.
+bool itemName(Reader& reader,
+              const MapView& map,
+              std::string default_name,
+              std::string& name,
+              ItemMarks& marks) {
+  marks.item = map.node().Mark();
+  marks.name = map.node().Mark();
+  if (!map.valid()) return false;
+  name = std::move(default_name);
+  if (const Entry* e = map.find("name")) marks.name = e->value.Mark();
+  if (auto n = text(reader, map, "name", false)) name = *n;
+  return true;
+}
+
 void parseDamping(Reader& reader, const MapView& segment, SegmentDescription& s) {
   constexpr std::string_view kExpectation =
       "a map with exactly one of eta (a time >= 0 s, D = eta K) or diagonal (a list [N*m*s/rad, "
       "N*m*s/rad, N*s/m])";
-  const Entry* e = lookup(reader, segment, "damping", true, kExpectation);
+  const Entry* e = segment.lookup("damping", true, kExpectation);
   if (e == nullptr) return;
   const std::string path = segment.childPath("damping");
   if (!e->value.IsMap()) {
@@ -570,7 +384,7 @@ void parseDamping(Reader& reader, const MapView& segment, SegmentDescription& s)
   }
   const std::array<Dimension, 3> entry_dims{
       dims::kRotationalDamping, dims::kRotationalDamping, dims::kLinearDamping};
-  if (const Entry* d = lookup(reader, map, "diagonal", true, "a list of 3 dampings")) {
+  if (const Entry* d = map.lookup("diagonal", true, "a list of 3 dampings")) {
     auto v = quantityList(reader,
                           d->value,
                           map.childPath("diagonal"),
@@ -636,19 +450,14 @@ void parseSegment(Reader& reader,
                "frozen",
                "actuated",
                "mount"});
-  marks.item = node.Mark();
-  marks.name = node.Mark();
-  if (!map.valid()) return;
-  s.name = fmt::format("S{}", index + 1);
-  if (const Entry* e = map.find("name")) marks.name = e->value.Mark();
-  if (auto name = text(reader, map, "name", false)) s.name = *name;
+  if (!itemName(reader, map, fmt::format("S{}", index + 1), s.name, marks)) return;
   s.rest_length = quantity(reader, map, "rest_length", dims::kLength, Bound::kPositive).value_or(0);
   s.radius = quantity(reader, map, "radius", dims::kLength, Bound::kPositive).value_or(0);
   s.mass = quantity(reader, map, "mass", dims::kMass, Bound::kPositive).value_or(0);
   s.youngs_modulus =
       quantity(reader, map, "youngs_modulus", dims::kPressure, Bound::kPositive).value_or(0);
   constexpr std::string_view kPoisson = "a dimensionless number in (-1, 0.5]";
-  if (const Entry* e = lookup(reader, map, "poisson_ratio", true, kPoisson)) {
+  if (const Entry* e = map.lookup("poisson_ratio", true, kPoisson)) {
     auto nu = quantityNode(
         reader, e->value, map.childPath("poisson_ratio"), dims::kDimensionless, Bound::kAny);
     if (nu && !(*nu > -1.0 && *nu <= 0.5)) {
@@ -658,7 +467,7 @@ void parseSegment(Reader& reader,
     }
   }
   parseDamping(reader, map, s);
-  if (const Entry* e = lookup(reader, map, "stiffness", false, "a list of 3 stiffnesses")) {
+  if (const Entry* e = map.lookup("stiffness", false, "a list of 3 stiffnesses")) {
     const std::array<Dimension, 3> entry_dims{
         dims::kRotationalStiffness, dims::kRotationalStiffness, dims::kLinearStiffness};
     auto v = quantityList(reader,
@@ -669,13 +478,13 @@ void parseSegment(Reader& reader,
                           "stiffnesses [N*m/rad, N*m/rad, N/m], each > 0");
     if (v) s.stiffness_diagonal = Vector3((*v)[0], (*v)[1], (*v)[2]);
   }
-  if (const Entry* e = lookup(reader, map, "frozen", false, "a list of coordinates")) {
+  if (const Entry* e = map.lookup("frozen", false, "a list of coordinates")) {
     marks.frozen = e->value;
     parseFrozen(reader, *e, map.childPath("frozen"), s);
   }
   if (const Entry* e = map.find("actuated")) marks.actuated = e->value;
   s.actuated = boolean(reader, map, "actuated").value_or(false);
-  if (const Entry* e = lookup(reader, map, "mount", false, "a transform")) {
+  if (const Entry* e = map.lookup("mount", false, "a transform")) {
     if (auto t = transform(reader, e->value, map.childPath("mount"))) s.mount = *t;
   }
 }
@@ -697,12 +506,7 @@ void parseMotor(Reader& reader,
                "current_limit",
                "speed_limit",
                "direction"});
-  marks.item = node.Mark();
-  marks.name = node.Mark();
-  if (!map.valid()) return;
-  m.name = fmt::format("motor{}", index);
-  if (const Entry* e = map.find("name")) marks.name = e->value.Mark();
-  if (auto name = text(reader, map, "name", false)) m.name = *name;
+  if (!itemName(reader, map, fmt::format("motor{}", index), m.name, marks)) return;
   m.id = static_cast<int>(integer(reader, map, "id", 0, kMaxMotorId).value_or(-1));
   m.spool_radius =
       quantity(reader, map, "spool_radius", dims::kLength, Bound::kPositive).value_or(0);
@@ -714,7 +518,7 @@ void parseMotor(Reader& reader,
   m.speed_limit =
       quantity(reader, map, "speed_limit", dims::kAngularVelocity, Bound::kPositive).value_or(0);
   constexpr std::string_view kDirection = "+1 or -1";
-  if (const Entry* e = lookup(reader, map, "direction", true, kDirection)) {
+  if (const Entry* e = map.lookup("direction", true, kDirection)) {
     const auto d = e->value.IsScalar() ? parseInteger(e->value.Scalar()) : std::nullopt;
     if (d && (*d == 1 || *d == -1)) {
       m.direction = static_cast<int>(*d);
@@ -766,20 +570,15 @@ void parseRigidBody(Reader& reader,
                     RigidBodyDescription& b,
                     ItemMarks& marks) {
   MapView map(reader, node, path, {"name", "segment", "mass", "com", "inertia"});
-  marks.item = node.Mark();
-  marks.name = node.Mark();
-  if (!map.valid()) return;
-  b.name = fmt::format("body{}", index);
-  if (const Entry* e = map.find("name")) marks.name = e->value.Mark();
-  if (auto name = text(reader, map, "name", false)) b.name = *name;
+  if (!itemName(reader, map, fmt::format("body{}", index), b.name, marks)) return;
   b.segment = reference(reader, map, "segment", "segment", segment_names).value_or(-1);
   b.mass = quantity(reader, map, "mass", dims::kMass, Bound::kPositive).value_or(0);
-  if (const Entry* e = lookup(reader, map, "com", true, "a list of 3 lengths")) {
+  if (const Entry* e = map.lookup("com", true, "a list of 3 lengths")) {
     if (auto c = vector3(reader, e->value, map.childPath("com"), dims::kLength, Bound::kAny)) {
       b.com = *c;
     }
   }
-  if (const Entry* e = lookup(reader, map, "inertia", true, "a list of moments of inertia")) {
+  if (const Entry* e = map.lookup("inertia", true, "a list of moments of inertia")) {
     if (auto i = inertia(reader, e->value, map.childPath("inertia"))) b.inertia = *i;
   }
 }
@@ -794,12 +593,7 @@ void parseTendon(Reader& reader,
                  TendonDescription& t,
                  ItemMarks& marks) {
   MapView map(reader, node, path, {"name", "segment", "offset", "min_tension", "motor"});
-  marks.item = node.Mark();
-  marks.name = node.Mark();
-  if (!map.valid()) return;
-  t.name = fmt::format("tendon{}", index);
-  if (const Entry* e = map.find("name")) marks.name = e->value.Mark();
-  if (auto name = text(reader, map, "name", false)) t.name = *name;
+  if (!itemName(reader, map, fmt::format("tendon{}", index), t.name, marks)) return;
   t.segment = reference(reader, map, "segment", "segment", segment_names).value_or(-1);
   if (t.segment >= 0) {
     const auto& s = robot.segments[static_cast<std::size_t>(t.segment)];
@@ -811,7 +605,7 @@ void parseTendon(Reader& reader,
               "an actuated segment (segments[{}] '{}' has actuated: false)", t.segment, s.name));
     }
   }
-  if (const Entry* e = lookup(reader, map, "offset", true, "a list [d_x, d_y] of 2 lengths")) {
+  if (const Entry* e = map.lookup("offset", true, "a list [d_x, d_y] of 2 lengths")) {
     const std::array<Dimension, 2> entry_dims{dims::kLength, dims::kLength};
     auto v = quantityList(
         reader, e->value, map.childPath("offset"), entry_dims, Bound::kAny, "lengths [d_x, d_y]");
@@ -830,24 +624,16 @@ void parseImu(Reader& reader,
               ImuDescription& imu,
               ItemMarks& marks) {
   MapView map(reader, node, path, {"name", "segment", "mount"});
-  marks.item = node.Mark();
-  marks.name = node.Mark();
-  if (!map.valid()) return;
-  imu.name = fmt::format("imu{}", index);
-  if (const Entry* e = map.find("name")) marks.name = e->value.Mark();
-  if (auto name = text(reader, map, "name", false)) imu.name = *name;
+  if (!itemName(reader, map, fmt::format("imu{}", index), imu.name, marks)) return;
   imu.segment = reference(reader, map, "segment", "segment", segment_names).value_or(-1);
-  if (const Entry* e = lookup(reader, map, "mount", false, "a rotation")) {
+  if (const Entry* e = map.lookup("mount", false, "a rotation")) {
     if (auto q = rotation(reader, e->value, map.childPath("mount"))) imu.mount = *q;
   }
 }
 
 void parseWorkspace(Reader& reader, const MapView& top, RobotDescription& robot) {
-  const Entry* e = lookup(reader,
-                          top,
-                          "workspace",
-                          true,
-                          "a map with keys max_bending, min_elongation, max_elongation");
+  const Entry* e =
+      top.lookup("workspace", true, "a map with keys max_bending, min_elongation, max_elongation");
   if (e == nullptr) return;
   MapView map(reader, e->value, "workspace", {"max_bending", "min_elongation", "max_elongation"});
   if (!map.valid()) return;
@@ -940,12 +726,12 @@ void parseRobot(Reader& reader, const YAML::Node& root, RobotDescription& robot)
 
   if (auto name = text(reader, top, "name", true)) robot.name = *name;
   (void)text(reader, top, "description", false);
-  if (const Entry* e = lookup(reader, top, "gravity", true, "a list of 3 accelerations")) {
+  if (const Entry* e = top.lookup("gravity", true, "a list of 3 accelerations")) {
     if (auto g = vector3(reader, e->value, "gravity", dims::kAcceleration, Bound::kAny)) {
       robot.gravity = *g;
     }
   }
-  if (const Entry* e = lookup(reader, top, "base", false, "a transform")) {
+  if (const Entry* e = top.lookup("base", false, "a transform")) {
     if (auto t = transform(reader, e->value, "base")) robot.base = *t;
   }
 
@@ -1082,7 +868,7 @@ void parseRobot(Reader& reader, const YAML::Node& root, RobotDescription& robot)
 Expected<RobotDescription> parseRobotYaml(const std::string& text, const std::string& source_name) {
   RobotDescription robot;
   robot.source = source_name;
-  Reader reader(source_name);
+  Reader reader(source_name, kRobotFileStyle);
   try {
     const YAML::Node root = YAML::Load(text);
     parseRobot(reader, root, robot);

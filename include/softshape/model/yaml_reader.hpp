@@ -1,0 +1,123 @@
+#pragma once
+// Internal, not part of the public API: the YAML reading and validation helpers shared by the robot
+// file reader (src/model/robot_file.cpp) and the experiment spec reader (src/experiment/spec.cpp).
+// Every problem becomes one line "<source>:<line>:<col>: field '<path>': <what>: expected <what>";
+// the typed readers (quantities with units, integers, ...) stay with each format. Including this
+// header needs yaml-cpp (the model and experiment modules link it privately).
+
+#include <cstddef>
+#include <initializer_list>
+#include <limits>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+#include "softshape/core/expected.hpp"
+
+namespace softshape::yaml_reader {
+
+/// How a node is shown after "value " in a message.
+using NodeRenderer = std::string (*)(const YAML::Node& node);
+
+/// The node as written: a scalar verbatim, lists and maps inline (three levels deep), cut to 80
+/// characters, newlines as spaces; "(empty)" for null. Robot files.
+[[nodiscard]] std::string renderInline(const YAML::Node& node);
+
+/// A scalar in single quotes, otherwise "(empty)", "(a list)" or "(a map)". Experiment specs.
+[[nodiscard]] std::string renderBrief(const YAML::Node& node);
+
+/// Where the readers of the two formats word their messages differently.
+struct ReaderStyle {
+  NodeRenderer render{renderInline};
+  /// Problems listed by error(); the others are counted in a last line "... and N more problems".
+  std::size_t max_reported{std::numeric_limits<std::size_t>::max()};
+  /// An unknown key gets " (did you mean '<key>'?)" when an allowed key is within edit distance 2.
+  bool suggest_keys{false};
+  /// "duplicate key '<key>'" rather than "duplicate key".
+  bool name_duplicate_keys{false};
+  /// A non-scalar key is reported as "key <node>" (expected a plain key) rather than as the
+  /// unknown key '?'.
+  bool report_plain_keys{false};
+  /// An empty value ("key:" and nothing after it) is reported at the key rather than at the value.
+  bool empty_value_at_key{false};
+};
+
+/// Collects the problems of one file.
+class Reader {
+ public:
+  explicit Reader(std::string source, ReaderStyle style = {});
+
+  /// "<source>:<line>:<col>: field '<path>': <what>: expected <expectation>"; a node without a
+  /// position (an empty document) is reported at 1:1, an empty path as "(document)".
+  void fail(const YAML::Mark& mark,
+            std::string_view path,
+            std::string_view what,
+            std::string_view expectation);
+  /// fail() at `node` with what = "value <node rendered by the style>".
+  void failValue(const YAML::Node& node, std::string_view path, std::string_view expectation);
+
+  [[nodiscard]] bool ok() const { return count_ == 0; }
+  [[nodiscard]] std::size_t count() const { return count_; }
+  /// All reported problems, one a line.
+  [[nodiscard]] Error error() const;
+  [[nodiscard]] const std::string& source() const { return source_; }
+  [[nodiscard]] const ReaderStyle& style() const { return style_; }
+
+ private:
+  std::string source_;
+  ReaderStyle style_;
+  std::vector<std::string> errors_;
+  std::size_t count_{0};
+};
+
+/// "a, b, c".
+[[nodiscard]] std::string join(std::span<const std::string_view> names);
+
+/// One accepted key of a MapView.
+struct Entry {
+  std::string key;
+  YAML::Node key_node;
+  YAML::Node value;
+};
+
+/// A YAML map with its keys checked against `allowed`: a node that is not a map, unknown and
+/// duplicate keys (and, by the style, non-scalar keys) are reported at construction. `reader` must
+/// outlive the view.
+class MapView {
+ public:
+  MapView(Reader& reader,
+          const YAML::Node& node,
+          std::string path,
+          std::initializer_list<std::string_view> allowed);
+
+  /// False when the node is not a map (then every lookup finds nothing).
+  [[nodiscard]] bool valid() const { return valid_; }
+  [[nodiscard]] const YAML::Node& node() const { return node_; }
+  [[nodiscard]] const std::string& path() const { return path_; }
+  /// "<path>.<key>", or "<key>" at the document level.
+  [[nodiscard]] std::string childPath(std::string_view key) const;
+  /// The first entry for `key`, or nullptr.
+  [[nodiscard]] const Entry* find(std::string_view key) const;
+  /// The entry for `key`, or nullptr (reported as missing when `required`). An empty value is
+  /// reported and gives nullptr.
+  [[nodiscard]] const Entry* lookup(std::string_view key,
+                                    bool required,
+                                    std::string_view expectation) const;
+  /// lookup()'s value, or an undefined node.
+  [[nodiscard]] YAML::Node get(std::string_view key,
+                               bool required,
+                               std::string_view expectation) const;
+
+ private:
+  Reader* reader_;
+  YAML::Node node_;
+  std::string path_;
+  std::vector<std::string_view> allowed_;
+  std::vector<Entry> entries_;
+  bool valid_{false};
+};
+
+}  // namespace softshape::yaml_reader
