@@ -138,6 +138,24 @@ IoStatus readSome(int fd,
   }
 }
 
+FdSerialPort::~FdSerialPort() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+IoStatus FdSerialPort::write(std::span<const std::uint8_t> bytes) noexcept {
+  return writeAll(fd_, bytes);
+}
+
+IoStatus FdSerialPort::read(std::span<std::uint8_t> buffer,
+                            std::chrono::nanoseconds timeout,
+                            std::size_t& bytes_read) noexcept {
+  return readSome(fd_, buffer, timeout, bytes_read);
+}
+
+void FdSerialPort::flushInput() noexcept {
+  if (fd_ >= 0) ::tcflush(fd_, TCIFLUSH);
+}
+
 }  // namespace posix
 
 std::optional<int> readFtdiLatencyTimerMs(const std::string& device_path) {
@@ -200,24 +218,6 @@ Expected<std::unique_ptr<PosixSerialPort>> PosixSerialPort::open(const std::stri
 }
 
 PosixSerialPort::PosixSerialPort(int fd, std::string path, std::uint32_t baud)
-    : fd_(fd), path_(std::move(path)), baud_(baud) {}
-
-PosixSerialPort::~PosixSerialPort() {
-  if (fd_ >= 0) ::close(fd_);
-}
-
-IoStatus PosixSerialPort::write(std::span<const std::uint8_t> bytes) noexcept {
-  return posix::writeAll(fd_, bytes);
-}
-
-IoStatus PosixSerialPort::read(std::span<std::uint8_t> buffer,
-                               std::chrono::nanoseconds timeout,
-                               std::size_t& bytes_read) noexcept {
-  return posix::readSome(fd_, buffer, timeout, bytes_read);
-}
-
-void PosixSerialPort::flushInput() noexcept {
-  if (fd_ >= 0) ::tcflush(fd_, TCIFLUSH);
-}
+    : FdSerialPort(fd, baud), path_(std::move(path)) {}
 
 }  // namespace softshape::hw

@@ -67,25 +67,10 @@ PseudoTerminal::PseudoTerminal(int master_fd,
                                int slave_fd,
                                std::string slave_path,
                                std::uint32_t baud)
-    : master_fd_(master_fd), slave_fd_(slave_fd), slave_path_(std::move(slave_path)), baud_(baud) {}
+    : FdSerialPort(master_fd, baud), slave_fd_(slave_fd), slave_path_(std::move(slave_path)) {}
 
 PseudoTerminal::~PseudoTerminal() {
   if (slave_fd_ >= 0) ::close(slave_fd_);
-  if (master_fd_ >= 0) ::close(master_fd_);
-}
-
-IoStatus PseudoTerminal::write(std::span<const std::uint8_t> bytes) noexcept {
-  return posix::writeAll(master_fd_, bytes);
-}
-
-IoStatus PseudoTerminal::read(std::span<std::uint8_t> buffer,
-                              std::chrono::nanoseconds timeout,
-                              std::size_t& bytes_read) noexcept {
-  return posix::readSome(master_fd_, buffer, timeout, bytes_read);
-}
-
-void PseudoTerminal::flushInput() noexcept {
-  if (master_fd_ >= 0) ::tcflush(master_fd_, TCIFLUSH);
 }
 
 }  // namespace softshape::hw

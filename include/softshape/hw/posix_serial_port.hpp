@@ -15,52 +15,6 @@
 
 namespace softshape::hw {
 
-/// A serial line opened with O_RDWR|O_NOCTTY|O_NONBLOCK in raw mode (cfmakeraw, CS8, CLOCAL|CREAD,
-/// no CRTSCTS, VMIN = VTIME = 0). Standard rates use the Bxxx constants (up to B4000000); any other
-/// rate (e.g. 4.5 Mbps) goes through termios2/BOTHER.
-class PosixSerialPort final : public SerialPort {
- public:
-  /// Opens `path` at `baud` [bit/s]. The error names the path, the step and the errno text.
-  static Expected<std::unique_ptr<PosixSerialPort>> open(const std::string& path,
-                                                         std::uint32_t baud);
-
-  ~PosixSerialPort() override;
-
-  [[nodiscard]] IoStatus write(std::span<const std::uint8_t> bytes) noexcept override;
-  [[nodiscard]] IoStatus read(std::span<std::uint8_t> buffer,
-                              std::chrono::nanoseconds timeout,
-                              std::size_t& bytes_read) noexcept override;
-  void flushInput() noexcept override;
-  [[nodiscard]] std::uint32_t baudRate() const noexcept override { return baud_; }
-
-  /// The device path given to open().
-  [[nodiscard]] const std::string& path() const noexcept { return path_; }
-  /// The file descriptor (for poll() by callers that multiplex).
-  [[nodiscard]] int fd() const noexcept { return fd_; }
-  /// FTDI latency timer [ms] read from /sys/bus/usb-serial/devices/ttyUSBn/latency_timer at open;
-  /// empty for devices without one (pseudo-terminals, non-FTDI adapters).
-  [[nodiscard]] std::optional<int> latencyTimerMs() const noexcept { return latency_timer_ms_; }
-  /// ASYNC_LOW_LATENCY flag from TIOCGSERIAL at open; empty where the ioctl is not supported
-  /// (ENOTTY on a pseudo-terminal).
-  [[nodiscard]] std::optional<bool> lowLatencyFlag() const noexcept { return low_latency_; }
-  /// True when the rate was set through termios2/BOTHER rather than a Bxxx constant.
-  [[nodiscard]] bool usesCustomBaud() const noexcept { return custom_baud_; }
-
- private:
-  PosixSerialPort(int fd, std::string path, std::uint32_t baud);
-
-  int fd_{-1};
-  std::string path_;
-  std::uint32_t baud_{0};
-  std::optional<int> latency_timer_ms_;
-  std::optional<bool> low_latency_;
-  bool custom_baud_{false};
-};
-
-/// Reads the FTDI latency timer [ms] of a tty path (e.g. /dev/ttyUSB0 → .../ttyUSB0/latency_timer).
-/// Empty when the device is not a ttyUSB or the sysfs file is absent or unreadable.
-std::optional<int> readFtdiLatencyTimerMs(const std::string& device_path);
-
 namespace posix {
 
 /// Writes every byte to a non-blocking fd, polling for POLLOUT when the kernel queue is full.
@@ -80,6 +34,65 @@ namespace posix {
 /// clashes with <termios.h>). Returns 0 or the errno value.
 [[nodiscard]] int setCustomBaud(int fd, std::uint32_t baud) noexcept;
 
+/// A SerialPort over one non-blocking file descriptor it owns (closed by the destructor): write()
+/// is writeAll(), read() is readSome(), flushInput() is tcflush(TCIFLUSH). The base of
+/// PosixSerialPort and PseudoTerminal (its master side).
+class FdSerialPort : public SerialPort {
+ public:
+  ~FdSerialPort() override;
+
+  [[nodiscard]] IoStatus write(std::span<const std::uint8_t> bytes) noexcept override;
+  [[nodiscard]] IoStatus read(std::span<std::uint8_t> buffer,
+                              std::chrono::nanoseconds timeout,
+                              std::size_t& bytes_read) noexcept override;
+  void flushInput() noexcept override;
+  [[nodiscard]] std::uint32_t baudRate() const noexcept override { return baud_; }
+
+ protected:
+  /// Takes ownership of `fd` (-1: every call reports kClosed).
+  FdSerialPort(int fd, std::uint32_t baud) noexcept : fd_(fd), baud_(baud) {}
+  [[nodiscard]] int ownedFd() const noexcept { return fd_; }
+
+ private:
+  int fd_{-1};
+  std::uint32_t baud_{0};
+};
+
 }  // namespace posix
+
+/// A serial line opened with O_RDWR|O_NOCTTY|O_NONBLOCK in raw mode (cfmakeraw, CS8, CLOCAL|CREAD,
+/// no CRTSCTS, VMIN = VTIME = 0). Standard rates use the Bxxx constants (up to B4000000); any other
+/// rate (e.g. 4.5 Mbps) goes through termios2/BOTHER.
+class PosixSerialPort final : public posix::FdSerialPort {
+ public:
+  /// Opens `path` at `baud` [bit/s]. The error names the path, the step and the errno text.
+  static Expected<std::unique_ptr<PosixSerialPort>> open(const std::string& path,
+                                                         std::uint32_t baud);
+
+  /// The device path given to open().
+  [[nodiscard]] const std::string& path() const noexcept { return path_; }
+  /// The file descriptor (for poll() by callers that multiplex).
+  [[nodiscard]] int fd() const noexcept { return ownedFd(); }
+  /// FTDI latency timer [ms] read from /sys/bus/usb-serial/devices/ttyUSBn/latency_timer at open;
+  /// empty for devices without one (pseudo-terminals, non-FTDI adapters).
+  [[nodiscard]] std::optional<int> latencyTimerMs() const noexcept { return latency_timer_ms_; }
+  /// ASYNC_LOW_LATENCY flag from TIOCGSERIAL at open; empty where the ioctl is not supported
+  /// (ENOTTY on a pseudo-terminal).
+  [[nodiscard]] std::optional<bool> lowLatencyFlag() const noexcept { return low_latency_; }
+  /// True when the rate was set through termios2/BOTHER rather than a Bxxx constant.
+  [[nodiscard]] bool usesCustomBaud() const noexcept { return custom_baud_; }
+
+ private:
+  PosixSerialPort(int fd, std::string path, std::uint32_t baud);
+
+  std::string path_;
+  std::optional<int> latency_timer_ms_;
+  std::optional<bool> low_latency_;
+  bool custom_baud_{false};
+};
+
+/// Reads the FTDI latency timer [ms] of a tty path (e.g. /dev/ttyUSB0 → .../ttyUSB0/latency_timer).
+/// Empty when the device is not a ttyUSB or the sysfs file is absent or unreadable.
+std::optional<int> readFtdiLatencyTimerMs(const std::string& device_path);
 
 }  // namespace softshape::hw
