@@ -103,12 +103,17 @@ class RosenbrockIntegrator final : public Integrator {
     plant.setInput(input);
     if (!options_.adaptive) return advanceFixed(plant, x, t0, t1);
 
+    // Two step-size memories: the first step of a hold starts from the input's jump, whose error
+    // behaves differently from the rest of the hold (measured on the SV2 PD run: the step carried
+    // over from the previous hold's end was rejected twice at almost every hold of the transient).
+    // h_first_ is the controller's proposal from the last hold's first step, h_ from its last one.
     double t = t0;
-    double h = h_ > 0.0 ? h_ : options_.initial_step;
+    double h = h_first_ > 0.0 ? h_first_ : (h_ > 0.0 ? h_ : options_.initial_step);
     const double t_eps = 1e-12 * (std::abs(t1) + 1.0);
     long steps = 0;
     int rejections_in_row = 0;
-    bool f0_valid = false;  // f0_ = f(x) with this hold's input (kept across rejections)
+    bool first_step = true;  // no step of this hold accepted yet
+    bool f0_valid = false;   // f0_ = f(x) with this hold's input (kept across rejections)
     while (t1 - t > t_eps) {
       if (++steps > options_.max_steps) return AdvanceStatus::kTooManySteps;
       if (options_.max_step > 0.0) h = std::min(h, options_.max_step);
@@ -148,6 +153,12 @@ class RosenbrockIntegrator final : public Integrator {
         ++stats_.steps;
         rejections_in_row = 0;
         jac_fresh_ = false;
+        if (first_step) {
+          h_first_ = h;
+          // inside the hold the input is smooth: resume from the previous hold's inner step
+          if (h_ > h) h = h_;
+          first_step = false;
+        }
       } else {
         ++stats_.rejected_steps;
         ++rejections_in_row;
@@ -163,6 +174,7 @@ class RosenbrockIntegrator final : public Integrator {
     jac_fresh_ = false;
     h_lu_ = -1.0;
     h_ = 0.0;
+    h_first_ = 0.0;
   }
   [[nodiscard]] IntegratorKind kind() const noexcept override {
     return IntegratorKind::kRosenbrock;
@@ -303,6 +315,7 @@ class RosenbrockIntegrator final : public Integrator {
   Eigen::PartialPivLU<MatrixX> lu_;
   std::array<VectorX, kStages> u_;
   VectorX f0_, stage_, f_, x1_, err_, x_jac_;
+  double h_first_{0.0};  ///< step-size proposal for the first step of the next hold [s]
   bool jac_valid_{false};
   bool jac_fresh_{false};  ///< evaluated at the current step's start, no step accepted since
   double h_lu_{-1.0};

@@ -133,6 +133,25 @@ TEST(SimRosenbrock, OneStepPerHoldOnceTheTransientIsOver) {
   EXPECT_LT(total, 3 * 300);
 }
 
+// The first step of a hold starts at the input's jump; it has its own step-size memory, so it is
+// not tried at the end-of-hold size and rejected (twice per hold of the transient without it).
+TEST(SimRosenbrock, FirstStepsOfHoldsAreRarelyRejected) {
+  const Model m = sv2();
+  Plant plant(m);
+  auto integ = makeIntegrator(IntegratorKind::kRosenbrock, plant.stateSize());
+  ZeroOrderHoldLoop loop(plant, *integ, LoopOptions{3.0, 0.01});
+  const double q_bar[3] = {0.4, -0.3, 0.003};
+  const auto res = loop.run(State::Zero(2 * m.nq), [&](double, const State& x, Input& u) {
+    for (int k = 0; k < 3; ++k) {
+      u.tau[k] = 2.0 * m.stiffness[k] * (q_bar[k] - x[k]) - 0.05 * m.stiffness[k] * x[m.nq + k];
+    }
+    return true;
+  });
+  ASSERT_EQ(res.status, LoopStatus::kCompleted);
+  // 300 holds: 74 rejections, all in the first 0.5 s (one memory for every step: 174)
+  EXPECT_LT(integ->stats().rejected_steps, 100) << integ->stats().rejected_steps;
+}
+
 TEST(SimRosenbrock, Deterministic) {
   const Model m = sv2();
   IntegratorStats a_stats, b_stats;
