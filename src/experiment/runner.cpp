@@ -33,16 +33,90 @@ std::string formatGoal(const VectorX& goal) {
   return s + ")";
 }
 
+/// What both control paths share: the divergence watch over the true state, the count of ticks
+/// with an unusable controller output, and the reference and τ_a log columns.
+class WatchedHandler : public sim::TickHandler {
+ public:
+  /// How the run went, as far as the handler saw it.
+  struct Outcome {
+    bool diverged{false};
+    double diverged_time{0.0};
+    int diverged_coordinate{0};
+    double diverged_value{0.0};
+    long unusable_ticks{0};
+  };
+  [[nodiscard]] const Outcome& outcome() const { return outcome_; }
+
+ protected:
+  WatchedHandler(const Model& model, const ExperimentSpec& spec) : model_(model), spec_(spec) {}
+
+  [[nodiscard]] bool isAngle(int k) const {
+    return model_.coordinate_kind[static_cast<std::size_t>(k)] < 2;
+  }
+
+  /// Takes the tick time; false (and the divergence recorded) when a coordinate or rate of `x` is
+  /// not finite or a coordinate leaves its bound: divergence_angle for angles, half the segment's
+  /// rest length for elongations.
+  bool startTick(double t, const sim::State& x) {
+    const int nq = model_.nq;
+    t_ = t;
+    for (int k = 0; k < nq; ++k) {
+      const double bound =
+          isAngle(k) ? spec_.divergence_angle
+                     : 0.5 * model_
+                                 .segments[static_cast<std::size_t>(
+                                     model_.coordinate_segment[static_cast<std::size_t>(k)])]
+                                 .rest_length;
+      if (!std::isfinite(x[k]) || !std::isfinite(x[nq + k]) || std::abs(x[k]) > bound) {
+        outcome_.diverged = true;
+        outcome_.diverged_time = t;
+        outcome_.diverged_coordinate = k;
+        outcome_.diverged_value = x[k];
+        return false;
+      }
+    }
+    return true;
+  }
+
+  void countUnusableTick() { ++outcome_.unusable_ticks; }
+
+  /// "ref.<q_k>" for every coordinate, then "tau_a.<q_a>" for every actuated one.
+  [[nodiscard]] std::vector<std::string> referenceColumnNames() const {
+    std::vector<std::string> names;
+    for (int k = 0; k < model_.nq; ++k) names.push_back("ref." + model_.coordinateName(k));
+    for (int i = 0; i < model_.numActuated(); ++i)
+      names.push_back("tau_a." +
+                      model_.coordinateName(model_.actuated_indices[static_cast<std::size_t>(i)]));
+    return names;
+  }
+  /// The values of referenceColumnNames() at the last tick; returns how many were written.
+  std::size_t referenceColumns(std::span<double> out,
+                               const control::SetpointReference& reference,
+                               const VectorX& tau_a) const {
+    const VectorX& q_bar = reference.full(reference.indexAt(t_));
+    std::size_t c = 0;
+    for (int k = 0; k < model_.nq; ++k) out[c++] = q_bar[k];
+    for (int i = 0; i < model_.numActuated(); ++i) out[c++] = tau_a[i];
+    return c;
+  }
+
+  const Model& model_;
+  const ExperimentSpec& spec_;
+
+ private:
+  Outcome outcome_;
+  double t_{0.0};
+};
+
 /// The controller side of a case: noisy measurement → control law → generalised force on q_a.
-class CaseHandler final : public sim::TickHandler {
+class CaseHandler final : public WatchedHandler {
  public:
   CaseHandler(const Model& model,
               const ExperimentSpec& spec,
               const control::ControllerParams& params,
               const control::SetpointReference& reference,
               std::uint64_t seed)
-      : model_(model),
-        spec_(spec),
+      : WatchedHandler(model, spec),
         params_(params),
         reference_(reference),
         data_(model),
@@ -54,33 +128,19 @@ class CaseHandler final : public sim::TickHandler {
         dt_(1.0 / spec.control_rate) {}
 
   bool onTick(double t, const sim::State& x, sim::Input& u) override {
+    if (!startTick(t, x)) return false;
     const int nq = model_.nq;
-    t_ = t;
     for (int k = 0; k < nq; ++k) {
-      const double qk = x[k];
-      const bool angle = model_.coordinate_kind[static_cast<std::size_t>(k)] < 2;
-      const double bound =
-          angle ? spec_.divergence_angle
-                : 0.5 * model_
-                            .segments[static_cast<std::size_t>(
-                                model_.coordinate_segment[static_cast<std::size_t>(k)])]
-                            .rest_length;
-      if (!std::isfinite(qk) || !std::isfinite(x[nq + k]) || std::abs(qk) > bound) {
-        diverged_ = true;
-        diverged_time_ = t;
-        diverged_coordinate_ = k;
-        diverged_value_ = qk;
-        return false;
-      }
+      const bool angle = isAngle(k);
       const double s_q = angle ? spec_.noise.angle_std : spec_.noise.length_std;
       const double s_v = angle ? spec_.noise.angle_rate_std : spec_.noise.length_rate_std;
-      q_[k] = qk + (s_q > 0.0 ? s_q * normal_(rng_) : 0.0);
+      q_[k] = x[k] + (s_q > 0.0 ? s_q * normal_(rng_) : 0.0);
       v_[k] = x[nq + k] + (s_v > 0.0 ? s_v * normal_(rng_) : 0.0);
     }
     const auto status = control::compute(
         model_, data_, params_, state_, q_, v_, reference_.actuatedAt(t), dt_, tau_a_);
     if (!control::isUsable(status)) {
-      ++unusable_ticks_;
+      countUnusableTick();
       tau_a_.setZero();
     }
     if (u.tau.size() != nq) u.tau = VectorX::Zero(nq);
@@ -89,29 +149,13 @@ class CaseHandler final : public sim::TickHandler {
   }
 
   [[nodiscard]] std::vector<std::string> extraColumnNames() const override {
-    std::vector<std::string> names;
-    for (int k = 0; k < model_.nq; ++k) names.push_back("ref." + model_.coordinateName(k));
-    for (int i = 0; i < model_.numActuated(); ++i)
-      names.push_back("tau_a." +
-                      model_.coordinateName(model_.actuated_indices[static_cast<std::size_t>(i)]));
-    return names;
+    return referenceColumnNames();
   }
   void extraColumns(std::span<double> out) const override {
-    const VectorX& q_bar = reference_.full(reference_.indexAt(t_));
-    std::size_t c = 0;
-    for (int k = 0; k < model_.nq; ++k) out[c++] = q_bar[k];
-    for (int i = 0; i < model_.numActuated(); ++i) out[c++] = tau_a_[i];
+    (void)referenceColumns(out, reference_, tau_a_);
   }
 
-  bool diverged_{false};
-  double diverged_time_{0.0};
-  int diverged_coordinate_{0};
-  double diverged_value_{0.0};
-  long unusable_ticks_{0};
-
  private:
-  const Model& model_;
-  const ExperimentSpec& spec_;
   const control::ControllerParams& params_;
   const control::SetpointReference& reference_;
   Data data_;
@@ -120,18 +164,16 @@ class CaseHandler final : public sim::TickHandler {
   std::normal_distribution<double> normal_{0.0, 1.0};
   VectorX q_, v_, tau_a_;
   double dt_;
-  double t_{0.0};
 };
 
 /// The ControlStack path: simulated sensors → ControlStack::tick → motor currents.
-class StackHandler final : public sim::TickHandler {
+class StackHandler final : public WatchedHandler {
  public:
   StackHandler(const Model& model,
                const ExperimentSpec& spec,
                control::ControlStack& stack,
                std::uint64_t seed)
-      : model_(model),
-        spec_(spec),
+      : WatchedHandler(model, spec),
         stack_(stack),
         data_(model),
         measurement_(stack.makeMeasurement()),
@@ -147,25 +189,8 @@ class StackHandler final : public sim::TickHandler {
   }
 
   bool onTick(double t, const sim::State& x, sim::Input& u) override {
-    const int nq = model_.nq;
-    t_ = t;
-    const auto q = x.head(nq);
-    for (int k = 0; k < nq; ++k) {
-      const bool angle = model_.coordinate_kind[static_cast<std::size_t>(k)] < 2;
-      const double bound =
-          angle ? spec_.divergence_angle
-                : 0.5 * model_
-                            .segments[static_cast<std::size_t>(
-                                model_.coordinate_segment[static_cast<std::size_t>(k)])]
-                            .rest_length;
-      if (!std::isfinite(x[k]) || !std::isfinite(x[nq + k]) || std::abs(x[k]) > bound) {
-        diverged_ = true;
-        diverged_time_ = t;
-        diverged_coordinate_ = k;
-        diverged_value_ = x[k];
-        return false;
-      }
-    }
+    if (!startTick(t, x)) return false;
+    const auto q = x.head(model_.nq);
     forwardKinematics(model_, data_, q);
     for (std::size_t i = 0; i < imus_.size(); ++i) {
       const auto& imu = model_.description.imus[i];
@@ -179,7 +204,7 @@ class StackHandler final : public sim::TickHandler {
     for (Index j = 0; j < measurement_.motor_angles.size(); ++j)
       measurement_.motor_angles[j] = encoder_.measure(measurement_.motor_angles[j]);
     measurement_.time = t;
-    if (stack_.tick(measurement_, out_) == control::TickStatus::kUnusable) ++unusable_ticks_;
+    if (stack_.tick(measurement_, out_) == control::TickStatus::kUnusable) countUnusableTick();
     const auto& tendons = model_.description.tendons;
     u.mode = sim::TensionCommand::kCurrent;
     if (u.current_a.size() != static_cast<Index>(tendons.size()))
@@ -194,40 +219,24 @@ class StackHandler final : public sim::TickHandler {
     return true;
   }
 
+  /// referenceColumnNames(), then "est.<q_k>" (the estimator's configuration).
   [[nodiscard]] std::vector<std::string> extraColumnNames() const override {
-    std::vector<std::string> names;
-    for (int k = 0; k < model_.nq; ++k) names.push_back("ref." + model_.coordinateName(k));
-    for (int i = 0; i < model_.numActuated(); ++i)
-      names.push_back("tau_a." +
-                      model_.coordinateName(model_.actuated_indices[static_cast<std::size_t>(i)]));
+    std::vector<std::string> names = referenceColumnNames();
     for (int k = 0; k < model_.nq; ++k) names.push_back("est." + model_.coordinateName(k));
     return names;
   }
   void extraColumns(std::span<double> out) const override {
-    const auto& reference = stack_.reference();
-    const VectorX& q_bar = reference.full(reference.indexAt(t_));
-    std::size_t c = 0;
-    for (int k = 0; k < model_.nq; ++k) out[c++] = q_bar[k];
-    for (int i = 0; i < model_.numActuated(); ++i) out[c++] = out_.tau_a[i];
+    std::size_t c = referenceColumns(out, stack_.reference(), out_.tau_a);
     for (int k = 0; k < model_.nq; ++k) out[c++] = out_.q[k];
   }
 
-  bool diverged_{false};
-  double diverged_time_{0.0};
-  int diverged_coordinate_{0};
-  double diverged_value_{0.0};
-  long unusable_ticks_{0};
-
  private:
-  const Model& model_;
-  const ExperimentSpec& spec_;
   control::ControlStack& stack_;
   Data data_;
   SensorMeasurement measurement_;
   control::ControlOutput out_;
   std::vector<sim::ImuModel> imus_;
   sim::EncoderModel encoder_{};
-  double t_{0.0};
 };
 
 Expected<sim::IntegratorKind> integratorKind(const std::string& name) {
@@ -463,12 +472,8 @@ CaseResult runCase(const Model& model, const ExperimentSpec& spec, const CaseSpe
     sim::Plant plant(plant_model, plant_options);
     auto integrator = sim::makeIntegrator(*kind, plant.stateSize());
     sim::ZeroOrderHoldLoop loop(plant, *integrator, {spec.duration, 1.0 / spec.control_rate});
-    bool diverged = false;
-    double diverged_time = 0.0;
-    int diverged_coordinate = 0;
-    double diverged_value = 0.0;
-    long unusable_ticks = 0;
     sim::LoopResult result;
+    WatchedHandler::Outcome outcome;
     if (spec.control_path == ControlPath::kStack) {
       control::ControlStackOptions stack_options;
       stack_options.period = 1.0 / spec.control_rate;
@@ -479,19 +484,11 @@ CaseResult runCase(const Model& model, const ExperimentSpec& spec, const CaseSpe
         return setupError("encoder calibration: " + s.message());
       StackHandler handler(model, spec, *stack, c.seed);
       result = loop.run(sim::State::Zero(2 * model.nq), handler);
-      diverged = handler.diverged_;
-      diverged_time = handler.diverged_time_;
-      diverged_coordinate = handler.diverged_coordinate_;
-      diverged_value = handler.diverged_value_;
-      unusable_ticks = handler.unusable_ticks_;
+      outcome = handler.outcome();
     } else {
       CaseHandler handler(model, spec, *params, *reference, c.seed);
       result = loop.run(sim::State::Zero(2 * model.nq), handler);
-      diverged = handler.diverged_;
-      diverged_time = handler.diverged_time_;
-      diverged_coordinate = handler.diverged_coordinate_;
-      diverged_value = handler.diverged_value_;
-      unusable_ticks = handler.unusable_ticks_;
+      outcome = handler.outcome();
     }
     r.log = loop.log();
     if (result.status == sim::LoopStatus::kIntegratorFailure) {
@@ -499,16 +496,16 @@ CaseResult runCase(const Model& model, const ExperimentSpec& spec, const CaseSpe
       r.message = fmt::format("integrator failure ({}) at t = {:.3f} s",
                               advanceName(result.advance_status),
                               result.end_time);
-    } else if (diverged) {
+    } else if (outcome.diverged) {
       r.status = CaseStatus::kDiverged;
       r.message = fmt::format("diverged at t = {:.3f} s: {} = {:.4g} out of bounds (unstable)",
-                              diverged_time,
-                              model.coordinateName(diverged_coordinate),
-                              diverged_value);
+                              outcome.diverged_time,
+                              model.coordinateName(outcome.diverged_coordinate),
+                              outcome.diverged_value);
     } else {
       computeMetrics(model, spec, r);
-      if (r.ok() && unusable_ticks > 0)
-        r.message = fmt::format("{} ticks with unusable controller output", unusable_ticks);
+      if (r.ok() && outcome.unusable_ticks > 0)
+        r.message = fmt::format("{} ticks with unusable controller output", outcome.unusable_ticks);
     }
     sampleSnapshots(model, spec, r);
   } catch (const std::exception& e) {
