@@ -665,24 +665,6 @@ void parseWorkspace(Reader& reader, const MapView& top, RobotDescription& robot)
   }
 }
 
-template <class Item, class Parse>
-void parseList(Reader& reader,
-               const MapView& top,
-               std::string_view key,
-               bool required,
-               std::string_view what,
-               std::vector<Item>& items,
-               std::vector<ItemMarks>& marks,
-               Parse&& parse) {
-  const auto node = list(reader, top, key, required, what);
-  if (!node) return;
-  items.resize(node->size());
-  marks.resize(node->size());
-  for (std::size_t i = 0; i < node->size(); ++i) {
-    parse((*node)[i], fmt::format("{}[{}]", key, i), i, items[i], marks[i]);
-  }
-}
-
 template <class Item>
 void checkUniqueNames(Reader& reader,
                       std::string_view key,
@@ -699,6 +681,27 @@ void checkUniqueNames(Reader& reader,
       }
     }
   }
+}
+
+/// The list `key` of the top-level map, each item parsed by `parse`; then no two items may share a
+/// name.
+template <class Item, class Parse>
+void parseList(Reader& reader,
+               const MapView& top,
+               std::string_view key,
+               bool required,
+               std::string_view what,
+               std::vector<Item>& items,
+               std::vector<ItemMarks>& marks,
+               Parse&& parse) {
+  const auto node = list(reader, top, key, required, what);
+  if (!node) return;
+  items.resize(node->size());
+  marks.resize(node->size());
+  for (std::size_t i = 0; i < node->size(); ++i) {
+    parse((*node)[i], fmt::format("{}[{}]", key, i), i, items[i], marks[i]);
+  }
+  checkUniqueNames(reader, key, items, marks);
 }
 
 std::vector<std::string> namesOf(const auto& items) {
@@ -746,7 +749,6 @@ void parseRobot(Reader& reader, const YAML::Node& root, RobotDescription& robot)
             [&](const YAML::Node& n, const std::string& p, std::size_t i, auto& s, auto& m) {
               parseSegment(reader, n, p, i, s, m);
             });
-  checkUniqueNames(reader, "segments", robot.segments, segment_marks);
   const auto segment_names = namesOf(robot.segments);
 
   std::vector<ItemMarks> motor_marks;
@@ -760,7 +762,6 @@ void parseRobot(Reader& reader, const YAML::Node& root, RobotDescription& robot)
             [&](const YAML::Node& n, const std::string& p, std::size_t i, auto& m, auto& mk) {
               parseMotor(reader, n, p, i, m, mk);
             });
-  checkUniqueNames(reader, "motors", robot.motors, motor_marks);
   for (std::size_t j = 0; j < robot.motors.size(); ++j) {
     for (std::size_t i = 0; i < j; ++i) {
       if (robot.motors[j].id >= 0 && robot.motors[i].id == robot.motors[j].id) {
@@ -788,7 +789,6 @@ void parseRobot(Reader& reader, const YAML::Node& root, RobotDescription& robot)
             [&](const YAML::Node& n, const std::string& p, std::size_t i, auto& t, auto& m) {
               parseTendon(reader, n, p, i, robot, segment_names, motor_names, t, m);
             });
-  checkUniqueNames(reader, "tendons", robot.tendons, tendon_marks);
   for (std::size_t j = 0; j < robot.tendons.size(); ++j) {
     for (std::size_t i = 0; i < j; ++i) {
       if (robot.tendons[j].motor >= 0 && robot.tendons[i].motor == robot.tendons[j].motor) {
@@ -815,7 +815,6 @@ void parseRobot(Reader& reader, const YAML::Node& root, RobotDescription& robot)
             [&](const YAML::Node& n, const std::string& p, std::size_t i, auto& b, auto& m) {
               parseRigidBody(reader, n, p, i, segment_names, b, m);
             });
-  checkUniqueNames(reader, "rigid_bodies", robot.rigid_bodies, body_marks);
 
   std::vector<ItemMarks> imu_marks;
   parseList(reader,
@@ -828,7 +827,6 @@ void parseRobot(Reader& reader, const YAML::Node& root, RobotDescription& robot)
             [&](const YAML::Node& n, const std::string& p, std::size_t i, auto& imu, auto& m) {
               parseImu(reader, n, p, i, segment_names, imu, m);
             });
-  checkUniqueNames(reader, "imus", robot.imus, imu_marks);
 
   parseWorkspace(reader, top, robot);
   if (top.find("quadrature_points") != nullptr) {
