@@ -546,21 +546,20 @@ void chainPass(
       if (opt.product) data.Cv[a] = Cv_local[k];
     }
 
-    // Tip frame and the spatial columns of this segment's own coordinates.
-    kinematics::evaluateSegmentLocal(seg.rest_length, 1.0, c, cd, local);
-    kinematics_detail::propagateToTip(seg, local, data, R, o, w, od);
+    // Tip frame and the spatial columns of this segment's own coordinates (and, for C q̇ only,
+    // the spatial bias acceleration instead of the columns' rates).
+    if (opt.product) {
+      kinematics::SegmentLocalRates tip_rates;
+      kinematics::evaluateSegmentLocalRates(seg.rest_length, 1.0, c, cd, tip_rates, true);
+      kinematics_detail::propagateToTipBias(seg, tip_rates, data, R, o, w, od, Av, Aw);
+    } else {
+      kinematics::evaluateSegmentLocal(seg.rest_length, 1.0, c, cd, local);
+      kinematics_detail::propagateToTip(seg, local, data, R, o, w, od);
+    }
     data.segment_tip[i].linear() = R;
     data.segment_tip[i].translation() = o;
     data.tip_angular_velocity[i] = w;
     data.tip_linear_velocity[i] = od;
-    if (opt.product) {
-      for (int k = 0; k < 3; ++k) {
-        const int a = seg.q_index[static_cast<std::size_t>(k)];
-        if (a < 0) continue;
-        Av += data.col_v_rate.col(a) * (*v)[a];
-        Aw += data.col_w_rate.col(a) * (*v)[a];
-      }
-    }
 
     // Rigid bodies fixed in this tip frame.
     Inertia bodies;

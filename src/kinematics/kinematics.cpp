@@ -59,6 +59,60 @@ void propagateToTip(const SegmentModel& segment,
   od = od_tip;
 }
 
+void propagateToTipBias(const SegmentModel& segment,
+                        const kinematics::SegmentLocalRates& tip,
+                        Data& data,
+                        Matrix3& R,
+                        Vector3& o,
+                        Vector3& w,
+                        Vector3& od,
+                        Vector3& Av,
+                        Vector3& Aw) noexcept {
+  Matrix3 Rl;
+  Matrix3 Rl_rate;
+  Matrix3 Rl_acc;  // R̈_l at zero coordinate acceleration
+  Vector3 tl;
+  Vector3 tl_rate;
+  Vector3 tl_acc;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) {
+      Rl(r, c) = tip.R[r][c].v;
+      Rl_rate(r, c) = tip.R[r][c].d;
+      Rl_acc(r, c) = tip.R[r][c].dd;
+    }
+    tl[r] = tip.t[r].v;
+    tl_rate[r] = tip.t[r].d;
+    tl_acc[r] = tip.t[r].dd;
+  }
+  const Vector3 Rt = R * tl;
+  const Vector3 o_tip = o + Rt;
+  const Vector3 w_rel = R * math::vee(Rl_rate * Rl.transpose());  // Σ_own col_w q̇
+  const Vector3 Rtd = R * tl_rate;
+  const Vector3 od_tip = od + w.cross(Rt) + Rtd;
+  for (int k = 0; k < 3; ++k) {
+    const int a = segment.q_index[static_cast<std::size_t>(k)];
+    if (a < 0) continue;
+    Matrix3 dR;
+    Vector3 dt;
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) dR(r, c) = tip.R[r][c].g[k];
+      dt[r] = tip.t[r].g[k];
+    }
+    const Vector3 wk = R * math::vee(dR * Rl.transpose());
+    data.col_w.col(a) = wk;
+    data.col_v.col(a) = R * dt - wk.cross(o_tip);
+  }
+  // Σ_own ċol q̇: d/dt of (R ω_rel, R ṫ − R ω_rel × o_tip) at q̈ = 0 (Ṙ_l Ṙ_lᵀ is symmetric, so
+  // vee(R̈_l R_lᵀ) is the relative angular acceleration)
+  const Vector3 dAw = w.cross(w_rel) + R * math::vee(Rl_acc * Rl.transpose());
+  Aw += dAw;
+  Av += w.cross(Rtd) + R * tl_acc - dAw.cross(o_tip) - w_rel.cross(od_tip);
+  R = R * Rl;
+  o = o_tip;
+  w = w + w_rel;
+  od = od_tip;
+}
+
 }  // namespace kinematics_detail
 
 void forwardKinematics(const Model& model,

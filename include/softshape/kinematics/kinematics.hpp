@@ -52,6 +52,18 @@ void propagateToTip(const SegmentModel& segment,
                     Vector3& o,
                     Vector3& w,
                     Vector3& od) noexcept;
+/// As propagateToTip, from RateJets of the whole tip rotation (C q̇ path): writes the spatial
+/// columns but not their rates, and adds the own coordinates' Σ ċol q̇ to the spatial bias
+/// acceleration (A_v, A_w) = Σ_b (ċol_v, ċol_w)_b q̇_b.
+void propagateToTipBias(const SegmentModel& segment,
+                        const kinematics::SegmentLocalRates& tip_local,
+                        Data& data,
+                        Matrix3& R,
+                        Vector3& o,
+                        Vector3& w,
+                        Vector3& od,
+                        Vector3& Av,
+                        Vector3& Aw) noexcept;
 /// Applies a rigid mount (tip → next base) to the frame state.
 void applyMount(
     const Isometry3& mount, Matrix3& R, Vector3& o, const Vector3& w, Vector3& od) noexcept;

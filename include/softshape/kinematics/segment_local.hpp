@@ -99,7 +99,7 @@ inline RateJet functionOf(const RateJet& u, double f0, double f1, double f2) noe
 
 /// Cross-section directors R e_x, R e_y and translation t at one σ, as RateJets (dynamics, C q̇).
 struct SegmentLocalRates {
-  RateJet R[3][3];  ///< R[·][2] is not evaluated
+  RateJet R[3][3];  ///< R[·][2] only with full_rotation
   RateJet t[3];
 };
 
@@ -205,13 +205,15 @@ inline void evaluateSegmentLocal(double rest_length,
   detail::evaluateLocalMap<Jet>(rest_length, sigma, c, cd, out, full_rotation);
 }
 
-/// The directors and translation with RateJets (the bias accelerations for C q̇).
+/// The directors and translation with RateJets (the bias accelerations for C q̇); the whole
+/// rotation with full_rotation.
 inline void evaluateSegmentLocalRates(double rest_length,
                                       double sigma,
                                       const Vector3& c,
                                       const Vector3& cd,
-                                      SegmentLocalRates& out) noexcept {
-  detail::evaluateLocalMap<RateJet>(rest_length, sigma, c, cd, out, false);
+                                      SegmentLocalRates& out,
+                                      bool full_rotation = false) noexcept {
+  detail::evaluateLocalMap<RateJet>(rest_length, sigma, c, cd, out, full_rotation);
 }
 
 }  // namespace softshape::kinematics

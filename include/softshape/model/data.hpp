@@ -27,8 +27,9 @@ struct Data {
   /// coordinate a's segment moves as ∂p/∂q_a = col_v.col(a) + col_w.col(a) × p.
   Matrix3X col_w;
   Matrix3X col_v;
-  Matrix3X col_w_rate;  ///< d/dt of col_w along q̇
-  Matrix3X col_v_rate;  ///< d/dt of col_v along q̇
+  Matrix3X col_w_rate;  ///< d/dt of col_w along q̇ (forwardKinematics and the C-matrix path only;
+                        ///< forwardDynamics' C q̇ path leaves it as it was)
+  Matrix3X col_v_rate;  ///< d/dt of col_v along q̇ (as col_w_rate)
 
   // --- dynamics (computeDynamicsTerms, forwardDynamics, inverseDynamics) ---
   MatrixX M;                ///< mass matrix (nq × nq) [SI per coordinate pair]
