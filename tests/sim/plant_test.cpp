@@ -107,5 +107,25 @@ TEST(SimPlant, JacobianMatchesFiniteDifferencesOfTheRhs) {
   EXPECT_EQ(jac.topLeftCorner(model.nq, model.nq).cwiseAbs().maxCoeff(), 0.0);
 }
 
+// The exact stiff block alone (what the Rosenbrock refreshes) equals that block of jacobian(), and
+// evaluating it allocates nothing.
+TEST(SimPlant, VelocityJacobianIsTheVelocityBlockOfTheJacobian) {
+  const Model model = sv2();
+  Plant plant(model);
+  State x = bentState(model);
+  for (int k = 0; k < model.nq; ++k) x[model.nq + k] = -0.2 * (k + 1);
+  MatrixX jac(plant.stateSize(), plant.stateSize());
+  plant.jacobian(x, jac);
+  MatrixX block(model.nq, model.nq);
+  plant.velocityJacobian(x, block);  // warm-up
+  {
+    const softshape::testing::AllocationCounter counter;
+    plant.velocityJacobian(x, block);
+    EXPECT_EQ(counter.count(), 0u);
+  }
+  EXPECT_TRUE(softshape::testing::compareMatrices(
+      block, jac.bottomRightCorner(model.nq, model.nq), 1e-12 * jac.cwiseAbs().maxCoeff()));
+}
+
 }  // namespace
 }  // namespace softshape::sim
