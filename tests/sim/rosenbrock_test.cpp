@@ -102,8 +102,9 @@ TEST(SimRosenbrock, TightToleranceConverges) {
   EXPECT_LT(e_tight, e_loose);
 }
 
-/// Accepted + rejected steps in each hold of a 3 s SV2 PD run (as in integrator_test.cpp).
-std::vector<long> stepsPerHold(IntegratorKind kind) {
+/// Accepted + rejected steps in each hold of a 3 s SV2 PD run (as in integrator_test.cpp); the
+/// integrator's statistics of the run into *stats.
+std::vector<long> stepsPerHold(IntegratorKind kind, IntegratorStats* stats = nullptr) {
   const Model m = sv2();
   Plant plant(m);
   auto integ = makeIntegrator(kind, plant.stateSize());
@@ -121,6 +122,7 @@ std::vector<long> stepsPerHold(IntegratorKind kind) {
     return true;
   });
   EXPECT_EQ(res.status, LoopStatus::kCompleted);
+  if (stats != nullptr) *stats = integ->stats();
   return steps;
 }
 
@@ -136,20 +138,11 @@ TEST(SimRosenbrock, OneStepPerHoldOnceTheTransientIsOver) {
 // The first step of a hold starts at the input's jump; it has its own step-size memory, so it is
 // not tried at the end-of-hold size and rejected (twice per hold of the transient without it).
 TEST(SimRosenbrock, FirstStepsOfHoldsAreRarelyRejected) {
-  const Model m = sv2();
-  Plant plant(m);
-  auto integ = makeIntegrator(IntegratorKind::kRosenbrock, plant.stateSize());
-  ZeroOrderHoldLoop loop(plant, *integ, LoopOptions{3.0, 0.01});
-  const double q_bar[3] = {0.4, -0.3, 0.003};
-  const auto res = loop.run(State::Zero(2 * m.nq), [&](double, const State& x, Input& u) {
-    for (int k = 0; k < 3; ++k) {
-      u.tau[k] = 2.0 * m.stiffness[k] * (q_bar[k] - x[k]) - 0.05 * m.stiffness[k] * x[m.nq + k];
-    }
-    return true;
-  });
-  ASSERT_EQ(res.status, LoopStatus::kCompleted);
+  IntegratorStats stats;
+  const std::vector<long> steps = stepsPerHold(IntegratorKind::kRosenbrock, &stats);
+  ASSERT_EQ(steps.size(), 301u);
   // 300 holds: 74 rejections, all in the first 0.5 s (one memory for every step: 174)
-  EXPECT_LT(integ->stats().rejected_steps, 100) << integ->stats().rejected_steps;
+  EXPECT_LT(stats.rejected_steps, 100) << stats.rejected_steps;
 }
 
 TEST(SimRosenbrock, Deterministic) {
