@@ -743,17 +743,18 @@ void forwardDynamicsJacobians(const Model& model,
                               const ConstVectorRef& tau,
                               Eigen::Ref<MatrixX> dqdd_dq,
                               Eigen::Ref<MatrixX> dqdd_dv) {
+  SOFTSHAPE_ASSERT(dqdd_dq.rows() == model.nq && dqdd_dq.cols() == model.nq);
   velocityJacobian(model, data, q, v, dqdd_dv);
-  Data work(model);
-  VectorX qp = q;
+  // Central differences of the C q̇ path (which leaves data.C as velocityJacobian set it).
+  data.q_scratch = q;
   for (Index k = 0; k < model.nq; ++k) {
     const double h = 1e-6 * std::max(1.0, std::abs(q[k]));
-    qp[k] = q[k] + h;
-    const VectorX fp = forwardDynamics(model, work, qp, v, tau);
-    qp[k] = q[k] - h;
-    const VectorX fm = forwardDynamics(model, work, qp, v, tau);
-    qp[k] = q[k];
-    dqdd_dq.col(k) = (fp - fm) / (2.0 * h);
+    data.q_scratch[k] = q[k] + h;
+    dqdd_dq.col(k) = forwardDynamics(model, data, data.q_scratch, v, tau);
+    data.q_scratch[k] = q[k] - h;
+    dqdd_dq.col(k) -= forwardDynamics(model, data, data.q_scratch, v, tau);
+    dqdd_dq.col(k) /= 2.0 * h;
+    data.q_scratch[k] = q[k];
   }
   forwardDynamics(model, data, q, v, tau);  // leave data at (q, v)
 }

@@ -26,7 +26,8 @@ Data::Data(const Model& model)
       segment_inertia(Eigen::Matrix<double, 50, Eigen::Dynamic>::Zero(50, model.num_segments)),
       coordinate_terms(Eigen::Matrix<double, 15, Eigen::Dynamic>::Zero(15, model.nq)),
       segment_bias(Eigen::Matrix<double, 12, Eigen::Dynamic>::Zero(12, model.num_segments)),
-      rhs(VectorX::Zero(model.nq)) {
+      rhs(VectorX::Zero(model.nq)),
+      q_scratch(VectorX::Zero(model.nq)) {
   // Eigen's LLT(size) leaves its ComputationInfo indeterminate until compute(); copying or moving a
   // Data before the first forwardDynamics would read it (UBSan: invalid enum load). Factorise the
   // identity once so every member is initialised.

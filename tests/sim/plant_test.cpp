@@ -108,7 +108,7 @@ TEST(SimPlant, JacobianMatchesFiniteDifferencesOfTheRhs) {
 }
 
 // The exact stiff block alone (what the Rosenbrock refreshes) equals that block of jacobian(), and
-// evaluating it allocates nothing.
+// evaluating either allocates nothing.
 TEST(SimPlant, VelocityJacobianIsTheVelocityBlockOfTheJacobian) {
   const Model model = sv2();
   Plant plant(model);
@@ -121,6 +121,7 @@ TEST(SimPlant, VelocityJacobianIsTheVelocityBlockOfTheJacobian) {
   {
     const softshape::testing::AllocationCounter counter;
     plant.velocityJacobian(x, block);
+    plant.jacobian(x, jac);
     EXPECT_EQ(counter.count(), 0u);
   }
   EXPECT_TRUE(softshape::testing::compareMatrices(

@@ -60,8 +60,8 @@ void velocityJacobian(const Model& model,
 
 /// Jacobians of q̈ = f(q, q̇, τ): ∂q̈/∂q (central differences of the exact dynamics, step 1e-6 scaled)
 /// and ∂q̈/∂q̇ = −M⁻¹(2C + D) (exact: the Christoffel symbols are symmetric in their last two
-/// indices). Both nq × nq; uses its own Data copy for the perturbations, so it allocates (setup /
-/// integrator use).
+/// indices). Both nq × nq. No allocation; leaves data at (q, v) as forwardDynamics does (and data.C
+/// at (q, v) as well).
 void forwardDynamicsJacobians(const Model& model,
                               Data& data,
                               const ConstVectorRef& q,

@@ -54,6 +54,7 @@ struct Data {
   /// accelerations (q̈ = 0), own mass (rows 0–5) and rigid bodies at its tip (rows 6–11), world.
   Eigen::Matrix<double, 12, Eigen::Dynamic> segment_bias;
   VectorX rhs;
+  VectorX q_scratch;  ///< perturbed configurations (forwardDynamicsJacobians)
 };
 
 /// True when `data` was built for a model with the same dimensions.
