@@ -107,8 +107,8 @@ TEST(SimPlant, JacobianMatchesFiniteDifferencesOfTheRhs) {
   EXPECT_EQ(jac.topLeftCorner(model.nq, model.nq).cwiseAbs().maxCoeff(), 0.0);
 }
 
-// The exact stiff block alone (what the Rosenbrock refreshes) equals that block of jacobian(), and
-// evaluating either allocates nothing.
+// The exact stiff block alone (what the Rosenbrock refreshes) matches central differences of the
+// rhs in q̇ and the block of jacobian(), and evaluating either allocates nothing.
 TEST(SimPlant, VelocityJacobianIsTheVelocityBlockOfTheJacobian) {
   const Model model = sv2();
   Plant plant(model);
@@ -124,6 +124,17 @@ TEST(SimPlant, VelocityJacobianIsTheVelocityBlockOfTheJacobian) {
     plant.jacobian(x, jac);
     EXPECT_EQ(counter.count(), 0u);
   }
+  const MatrixX fd = softshape::testing::finiteDifferenceJacobian(
+      [&](const Eigen::VectorXd& y) {
+        VectorX f(y.size());
+        plant.rhs(y, f);
+        return f;
+      },
+      x,
+      1e-6);
+  const MatrixX fd_block = fd.bottomRightCorner(model.nq, model.nq);
+  EXPECT_TRUE(softshape::testing::compareMatrices(
+      block, fd_block, 1e-6 * (1.0 + fd_block.cwiseAbs().maxCoeff())));
   EXPECT_TRUE(softshape::testing::compareMatrices(
       block, jac.bottomRightCorner(model.nq, model.nq), 1e-12 * jac.cwiseAbs().maxCoeff()));
 }
