@@ -1,9 +1,11 @@
 #include "softshape/dynamics/dynamics.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include "softshape/kinematics/kinematics.hpp"
 #include "softshape/math/pcc_functions.hpp"
+#include "softshape/math/small_dense.hpp"
 #include "softshape/math/so3.hpp"
 
 #include "point_pack.hpp"
@@ -122,7 +124,8 @@ struct LocalSums {
   Matrix3 Mloc{Matrix3::Zero()};  // Σ w a_k·a_l
   Matrix3 Y{Matrix3::Zero()};     // Σ w a_k·ȧ_l
   Matrix3 O[3]{Matrix3::Zero(), Matrix3::Zero(), Matrix3::Zero()};
-  // O[m](k, l) = Σ w a_k[i] a_l[j], (m, i, j) cyclic: (Σ w a_k × a_l)_m = O[m](k, l) − O[m](l, k)
+  // (Σ w a_k × a_l)_m = O[m](k, l) − O[m](l, k) (LocalSumsPack keeps the cross sum in O[m](k, l),
+  // k < l, and zero elsewhere)
   // only for segments with upstream coordinates:
   Vector3 c1d{Vector3::Zero()};  // Σ dm ṫ
   Matrix3 Fdt{Matrix3::Zero()};  // Fdt(k, i) = Σ dm ∂ṫ_i/∂c_k
@@ -152,75 +155,155 @@ struct LocalSums {
       for (int j = 0; j < 3; ++j) r(i, j) = Qv[i][j][k];
     return r;
   }
+};
 
-  // Plain scalar loops: Eigen's 3-vector expressions are not always inlined in a function this
-  // large, and the mixed scalar/packet accesses stall store forwarding.
-  template <bool kUpstream>
-  void addVector(const kinematics::Jet& p0,
-                 const kinematics::Jet& p1,
-                 const kinematics::Jet& p2,
-                 double w) noexcept {
-    const kinematics::Jet* p[3] = {&p0, &p1, &p2};
+// The sums of LocalSums accumulated lane by lane over eight Gauss nodes at a time (reduced by
+// finish()). Only what is independent is accumulated: Mloc and S are symmetric, O enters only as
+// the cross sums X_m(k, l) = Σ w (a_k × a_l)_m for k < l, and Tt, qk follow from Qv. Directors do
+// not depend on δL: their gradient's third entry (and its rate's) is zero and is skipped.
+struct LocalSumsPack {
+  using Pack = dynamics_detail::Pack;
+  using Jet = dynamics_detail::JetPack;
+  // Not zero-initialised: the point vector of the first chunk of nodes assigns every entry
+  // (kInit), the rest accumulate; entries past `upstream` stay unset and are not read.
+  Pack m;
+  Pack c1[3];
+  Pack Ft[3][3];    // Ft[k][i]
+  Pack Mloc[3][3];  // upper triangle
+  Pack Y[3][3];
+  Pack X[3][3];  // X[m][pair], pairs (0, 1), (0, 2), (1, 2)
+  Pack c1d[3];
+  Pack Fdt[3][3];  // Fdt[k][i]
+  Pack S[3][3];    // upper triangle
+  Pack Nd[3][3];
+  Pack Qv[3][3][3];  // Qv[i][j][k]
+  Pack Trt[3][3];    // Trt[k][m]
+  Pack Kkt[3][3];    // Kkt[k][m]
+
+  template <bool kInit>
+  static void put(Pack& sum, const Pack& term) noexcept {
+    if constexpr (kInit) {
+      sum = term;
+    } else {
+      sum += term;
+    }
+  }
+
+  static constexpr int kPair[3][3] = {{-1, 0, 1}, {0, -1, 2}, {1, 2, -1}};
+
+  template <bool kUpstream, bool kPoint, bool kInit = false>
+  void addVector(const Jet& p0, const Jet& p1, const Jet& p2, const Pack& w) noexcept {
+    static_assert(kPoint || !kInit, "only the point vector touches every sum");
+    constexpr int kCoordinates = kPoint ? 3 : 2;
+    const Jet* p[3] = {&p0, &p1, &p2};
     for (int i = 0; i < 3; ++i) {
-      const kinematics::Jet& pi = *p[i];
-      for (int k = 0; k < 3; ++k) {
-        const double wg = w * pi.g[k];
-        for (int l = 0; l < 3; ++l) {
-          Mloc(k, l) += wg * pi.g[l];
-          Y(k, l) += wg * pi.dg[l];
+      const Jet& pi = *p[i];
+      for (int k = 0; k < kCoordinates; ++k) {
+        const Pack wg = w * pi.g[k];
+        if (kInit && i == 0) {
+          for (int l = k; l < kCoordinates; ++l) Mloc[k][l] = wg * pi.g[l];
+          for (int l = 0; l < kCoordinates; ++l) Y[k][l] = wg * pi.dg[l];
+        } else {
+          for (int l = k; l < kCoordinates; ++l) Mloc[k][l] += wg * pi.g[l];
+          for (int l = 0; l < kCoordinates; ++l) Y[k][l] += wg * pi.dg[l];
         }
       }
     }
     for (int c = 0; c < 3; ++c) {
-      const kinematics::Jet& pi = *p[(c + 1) % 3];
-      const kinematics::Jet& pj = *p[(c + 2) % 3];
-      for (int k = 0; k < 3; ++k) {
-        const double wg = w * pi.g[k];
-        for (int l = 0; l < 3; ++l) O[c](k, l) += wg * pj.g[l];
+      const Jet& pi = *p[(c + 1) % 3];
+      const Jet& pj = *p[(c + 2) % 3];
+      for (int k = 0; k < kCoordinates; ++k) {
+        for (int l = k + 1; l < kCoordinates; ++l) {
+          put<kInit>(X[c][kPair[k][l]], w * (pi.g[k] * pj.g[l] - pj.g[k] * pi.g[l]));
+        }
+      }
+    }
+    if constexpr (kPoint) {
+      put<kInit>(m, w);
+      for (int i = 0; i < 3; ++i) {
+        put<kInit>(c1[i], w * p[i]->v);
+        for (int k = 0; k < 3; ++k) put<kInit>(Ft[k][i], w * p[i]->g[k]);
+        if constexpr (kUpstream) {
+          put<kInit>(c1d[i], w * p[i]->d);
+          for (int k = 0; k < 3; ++k) put<kInit>(Fdt[k][i], w * p[i]->dg[k]);
+        }
       }
     }
     if constexpr (kUpstream) {
       for (int i = 0; i < 3; ++i) {
-        const double wv = w * p[i]->v;
-        const double wd = w * p[i]->d;
+        const Pack wv = w * p[i]->v;
+        const Pack wd = w * p[i]->d;
         for (int j = 0; j < 3; ++j) {
-          S(i, j) += wv * p[j]->v;
-          Nd(i, j) += wd * p[j]->v;
-          for (int k = 0; k < 3; ++k) Qv[i][j][k] += wv * p[j]->g[k];
+          if (j >= i) put<kInit>(S[i][j], wv * p[j]->v);
+          put<kInit>(Nd[i][j], wd * p[j]->v);
+          for (int k = 0; k < kCoordinates; ++k) put<kInit>(Qv[i][j][k], wv * p[j]->g[k]);
         }
-        for (int k = 0; k < 3; ++k) qk[k] += wv * p[i]->g[k];
       }
       for (int c = 0; c < 3; ++c) {
-        const kinematics::Jet& pi = *p[(c + 1) % 3];
-        const kinematics::Jet& pj = *p[(c + 2) % 3];
-        const double wvi = w * pi.v;
-        const double wvj = w * pj.v;
-        const double wdi = w * pi.d;
-        const double wdj = w * pj.d;
-        for (int k = 0; k < 3; ++k) {
-          Tt(k, c) += wvi * pj.g[k] - wvj * pi.g[k];
-          Trt(k, c) += wvi * pj.dg[k] - wvj * pi.dg[k];
-          Kkt(k, c) += wdi * pj.g[k] - wdj * pi.g[k];
+        const Jet& pi = *p[(c + 1) % 3];
+        const Jet& pj = *p[(c + 2) % 3];
+        const Pack wvi = w * pi.v;
+        const Pack wvj = w * pj.v;
+        const Pack wdi = w * pi.d;
+        const Pack wdj = w * pj.d;
+        for (int k = 0; k < kCoordinates; ++k) {
+          put<kInit>(Trt[k][c], wvi * pj.dg[k] - wvj * pi.dg[k]);
+          put<kInit>(Kkt[k][c], wdi * pj.g[k] - wdj * pi.g[k]);
         }
       }
     }
   }
 
   template <bool kUpstream>
-  void add(const SegmentLocal& local, double dm, double wd) noexcept {
-    m += dm;
+  void add(const dynamics_detail::LocalJetsPack& local,
+           const Pack& dm,
+           const Pack& wd,
+           bool first) noexcept {
+    if (first) {
+      addVector<kUpstream, true, true>(local.t[0], local.t[1], local.t[2], dm);
+    } else {
+      addVector<kUpstream, true>(local.t[0], local.t[1], local.t[2], dm);
+    }
+    for (int e = 0; e < 2; ++e) {
+      addVector<kUpstream, false>(local.R[0][e], local.R[1][e], local.R[2][e], wd);
+    }
+  }
+
+  [[nodiscard]] LocalSums finish(bool upstream) const noexcept {
+    LocalSums t;
+    t.m = m.sum();
     for (int i = 0; i < 3; ++i) {
-      c1[i] += dm * local.t[i].v;
-      for (int k = 0; k < 3; ++k) Ft(k, i) += dm * local.t[i].g[k];
-      if constexpr (kUpstream) {
-        c1d[i] += dm * local.t[i].d;
-        for (int k = 0; k < 3; ++k) Fdt(k, i) += dm * local.t[i].dg[k];
+      t.c1[i] = c1[i].sum();
+      for (int k = 0; k < 3; ++k) {
+        t.Ft(k, i) = Ft[k][i].sum();
+        t.Mloc(i, k) = (k >= i) ? Mloc[i][k].sum() : Mloc[k][i].sum();
+        t.Y(i, k) = Y[i][k].sum();
+        for (int c = 0; c < 3; ++c) {
+          t.O[c](i, k) = (k > i) ? X[c][kPair[i][k]].sum() : 0.0;
+        }
       }
     }
-    addVector<kUpstream>(local.t[0], local.t[1], local.t[2], dm);
-    for (int e = 0; e < 2; ++e) {
-      addVector<kUpstream>(local.R[0][e], local.R[1][e], local.R[2][e], wd);
+    if (!upstream) return t;
+    for (int i = 0; i < 3; ++i) {
+      t.c1d[i] = c1d[i].sum();
+      for (int j = 0; j < 3; ++j) {
+        t.Fdt(j, i) = Fdt[j][i].sum();
+        t.S(i, j) = (j >= i) ? S[i][j].sum() : S[j][i].sum();
+        t.Nd(i, j) = Nd[i][j].sum();
+        t.Trt(i, j) = Trt[i][j].sum();
+        t.Kkt(i, j) = Kkt[i][j].sum();
+        for (int k = 0; k < 3; ++k) t.Qv[i][j][k] = Qv[i][j][k].sum();
+      }
     }
+    for (int k = 0; k < 3; ++k) {
+      t.qk[k] = t.Qv[0][0][k] + t.Qv[1][1][k] + t.Qv[2][2][k];
+      for (int c = 0; c < 3; ++c) {
+        const int i = (c + 1) % 3;
+        const int j = (c + 2) % 3;
+        t.Tt(k, c) = t.Qv[i][j][k] - t.Qv[j][i][k];
+      }
+    }
+    return t;
   }
 };
 
@@ -371,6 +454,25 @@ struct BiasSums {
   }
 };
 
+// Nodes first … first + 7 of the quadrature as lanes: σ, dm and the director weight; nodes past
+// the rule's count are padding (weight 0 at σ = 0.5).
+void nodePack(const Model& model,
+              const SegmentModel& seg,
+              std::size_t first,
+              dynamics_detail::Pack& sigma,
+              dynamics_detail::Pack& dm,
+              dynamics_detail::Pack& wd) noexcept {
+  const std::size_t num_nodes = model.quadrature_nodes.size();
+  for (std::size_t lane = 0; lane < static_cast<std::size_t>(dynamics_detail::kLanes); ++lane) {
+    const std::size_t gp = first + lane;
+    const bool real = gp < num_nodes;
+    const double weight = real ? model.quadrature_weights[gp] : 0.0;
+    sigma.x[lane] = real ? model.quadrature_nodes[gp] : 0.5;
+    dm.x[lane] = weight * seg.mass;
+    wd.x[lane] = weight * seg.director_weight;
+  }
+}
+
 struct Options {
   bool mass{true};      // M (and C or C q̇)
   bool rate{true};      // the C matrix (needs velocities)
@@ -440,16 +542,8 @@ void chainPass(
         dynamics_detail::Pack sigma;
         dynamics_detail::Pack dm;
         dynamics_detail::Pack wd;
-        for (std::size_t lane = 0; lane < static_cast<std::size_t>(dynamics_detail::kLanes);
-             ++lane) {
-          const std::size_t gp = first + lane;
-          const bool real = gp < num_nodes;  // padding: weight 0 at σ = 0.5
-          const double weight = real ? model.quadrature_weights[gp] : 0.0;
-          sigma.x[lane] = real ? model.quadrature_nodes[gp] : 0.5;
-          dm.x[lane] = weight * seg.mass;
-          wd.x[lane] = weight * seg.director_weight;
-        }
-        dynamics_detail::evaluateLocalRatesPack(seg.rest_length, sigma, c, cd, local_pack);
+        nodePack(model, seg, first, sigma, dm, wd);
+        dynamics_detail::evaluateLocalMapPack(seg.rest_length, sigma, c, cd, local_pack);
         if (upstream) {
           acc.add<true>(local_pack, dm, wd, first == 0);
         } else {
@@ -479,17 +573,21 @@ void chainPass(
         own.theta = S.trace() * Matrix3::Identity() - S;
       }
     } else if (seg.mass > 0.0) {
-      LocalSums sums;
-      for (std::size_t gp = 0; gp < num_nodes; ++gp) {
-        const double weight = model.quadrature_weights[gp];
-        kinematics::evaluateSegmentLocal(
-            seg.rest_length, model.quadrature_nodes[gp], c, cd, local, false);
+      LocalSumsPack acc;
+      dynamics_detail::LocalJetsPack local_pack;
+      for (std::size_t first = 0; first < num_nodes; first += dynamics_detail::kLanes) {
+        dynamics_detail::Pack sigma;
+        dynamics_detail::Pack dm;
+        dynamics_detail::Pack wd;
+        nodePack(model, seg, first, sigma, dm, wd);
+        dynamics_detail::evaluateLocalMapPack(seg.rest_length, sigma, c, cd, local_pack);
         if (upstream) {
-          sums.add<true>(local, weight * seg.mass, weight * seg.director_weight);
+          acc.add<true>(local_pack, dm, wd, first == 0);
         } else {
-          sums.add<false>(local, weight * seg.mass, weight * seg.director_weight);
+          acc.add<false>(local_pack, dm, wd, first == 0);
         }
       }
+      const LocalSums sums = acc.finish(upstream);
       // Back to the world frame: p = o + R t, ṗ = ȯ + R(ω × t + ṫ), ω = Rᵀ w.
       const Vector3 omega = R.transpose() * w;
       const Vector3 gl = R.transpose() * g;
@@ -576,7 +674,7 @@ void chainPass(
         continue;
       }
       bodies.addPoint(body.mass, p);
-      bodies.addPointRate(body.mass, p, od + w.cross(r));
+      if (opt.rate) bodies.addPointRate(body.mass, p, od + w.cross(r));
       if (opt.product) {  // p̈ = A_v + A_w × p + w × ṗ, d̈ = A_w × d + w × ḋ
         const Vector3 acc = Av + Aw.cross(p) + w.cross(od + w.cross(r));
         f_bodies += body.mass * acc;
@@ -585,7 +683,7 @@ void chainPass(
       for (int e = 0; e < 3; ++e) {
         const Vector3 d = R * body.directors.col(e);
         bodies.addDirector(body.director_weights[e], d);
-        bodies.addDirectorRate(body.director_weights[e], d, w.cross(d));
+        if (opt.rate) bodies.addDirectorRate(body.director_weights[e], d, w.cross(d));
         if (opt.product) {
           const Vector3 dd = w.cross(d);
           n_bodies += body.director_weights[e] * d.cross(Aw.cross(d) + w.cross(dd));
@@ -648,6 +746,12 @@ void chainPass(
       tau += terms.segment<3>(kTau);
       fr += terms.segment<3>(kFr);
       taur += terms.segment<3>(kTaur);
+      if (!opt.rate) {
+        for (Index b = 0; b < n_up; ++b) {
+          data.M(a, b) = data.col_v.col(b).dot(f) + data.col_w.col(b).dot(tau);
+        }
+        continue;
+      }
       const Vector3 kappa =
           terms.segment<3>(kKappa) + composite.P.cross(va) + composite.K.transpose() * wa;
       for (Index b = 0; b < n_up; ++b) {
@@ -656,7 +760,6 @@ void chainPass(
         const double mab = vb.dot(f) + wb.dot(tau);
         data.M(a, b) = mab;
         data.M(b, a) = mab;
-        if (!opt.rate) continue;
         data.C(a, b) =
             data.col_v_rate.col(b).dot(f) + data.col_w_rate.col(b).dot(tau) + wb.dot(kappa);
         data.C(b, a) = vb.dot(fr) + wb.dot(taur);
@@ -670,6 +773,27 @@ void chainPass(
   if (opt.mass) data.M.triangularView<Eigen::StrictlyUpper>() = data.M.transpose();
 }
 
+// M, C (or C q̇), G, Kq, Dv, Cv at (q, v): computeDynamicsTerms without the kinetic and elastic
+// energies (which the equations of motion do not need).
+void equationTerms(const Model& model,
+                   Data& data,
+                   const ConstVectorRef& q,
+                   const ConstVectorRef& v,
+                   CoriolisTerms coriolis) {
+  const bool matrix = coriolis == CoriolisTerms::kMatrix;
+  chainPass(model, data, q, &v, Options{true, matrix, !matrix});
+  data.Kq = model.stiffness.cwiseProduct(q);
+  data.Dv = model.damping.cwiseProduct(v);
+  if (matrix) data.Cv.noalias() = data.C * v;
+}
+
+// data.M_factor = L with M = L Lᵀ; false when M is not positive definite (a corrupt state: NaN
+// or a configuration far outside the model's range).
+bool factorizeMass(const Model& model, Data& data) noexcept {
+  data.M_factor = data.M;
+  return math::choleskyInPlace(data.M_factor.data(), model.nq);
+}
+
 }  // namespace
 
 void computeDynamicsTerms(const Model& model,
@@ -677,11 +801,7 @@ void computeDynamicsTerms(const Model& model,
                           const ConstVectorRef& q,
                           const ConstVectorRef& v,
                           CoriolisTerms coriolis) {
-  const bool matrix = coriolis == CoriolisTerms::kMatrix;
-  chainPass(model, data, q, &v, Options{true, matrix, !matrix});
-  data.Kq = model.stiffness.cwiseProduct(q);
-  data.Dv = model.damping.cwiseProduct(v);
-  if (matrix) data.Cv.noalias() = data.C * v;
+  equationTerms(model, data, q, v, coriolis);
   data.rhs.noalias() = data.M * v;  // scratch: M q̇ without a temporary
   data.kinetic_energy = 0.5 * v.dot(data.rhs);
   data.elastic_energy = 0.5 * q.dot(data.Kq);
@@ -697,10 +817,13 @@ const VectorX& forwardDynamics(const Model& model,
                                const ConstVectorRef& q,
                                const ConstVectorRef& v,
                                const ConstVectorRef& tau) {
-  computeDynamicsTerms(model, data, q, v, CoriolisTerms::kProduct);
-  data.rhs = tau - data.Cv - data.Dv - data.G - data.Kq;
-  data.M_llt.compute(data.M);
-  data.qdd = data.M_llt.solve(data.rhs);
+  equationTerms(model, data, q, v, CoriolisTerms::kProduct);
+  data.qdd = tau - data.Cv - data.Dv - data.G - data.Kq;
+  if (!factorizeMass(model, data)) {
+    data.qdd.setConstant(std::numeric_limits<double>::quiet_NaN());
+    return data.qdd;
+  }
+  math::choleskySolveInPlace(data.M_factor.data(), model.nq, data.qdd.data());
   return data.qdd;
 }
 
@@ -709,7 +832,7 @@ const VectorX& inverseDynamics(const Model& model,
                                const ConstVectorRef& q,
                                const ConstVectorRef& v,
                                const ConstVectorRef& a) {
-  computeDynamicsTerms(model, data, q, v, CoriolisTerms::kProduct);
+  equationTerms(model, data, q, v, CoriolisTerms::kProduct);
   data.tau.noalias() = data.M * a;
   data.tau += data.Cv + data.Dv + data.G + data.Kq;
   return data.tau;
@@ -729,11 +852,16 @@ void velocityJacobian(const Model& model,
                       const ConstVectorRef& v,
                       Eigen::Ref<MatrixX> out) {
   SOFTSHAPE_ASSERT(out.rows() == model.nq && out.cols() == model.nq);
-  computeDynamicsTerms(model, data, q, v, CoriolisTerms::kMatrix);
-  data.M_llt.compute(data.M);
+  equationTerms(model, data, q, v, CoriolisTerms::kMatrix);
+  if (!factorizeMass(model, data)) {
+    out.setConstant(std::numeric_limits<double>::quiet_NaN());
+    return;
+  }
   out = -2.0 * data.C;
   out.diagonal() -= model.damping;
-  data.M_llt.solveInPlace(out);
+  for (Index c = 0; c < model.nq; ++c) {
+    math::choleskySolveInPlace(data.M_factor.data(), model.nq, out.col(c).data());
+  }
 }
 
 void forwardDynamicsJacobians(const Model& model,

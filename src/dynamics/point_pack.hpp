@@ -94,11 +94,43 @@ inline RateJetPack oneMinus(const RateJetPack& a) noexcept {
   return {1.0 + (-a.v), {-a.g[0], -a.g[1], -a.g[2]}, -a.d, -a.dd};
 }
 
-/// The directors R e_x, R e_y (R[i][e]) and translation t of the local map at eight nodes.
-struct LocalRatesPack {
-  RateJetPack R[3][2];
-  RateJetPack t[3];
+/// kinematics::Jet with one lane per Gauss point: value, gradient in (Δx, Δy, δL), rate and the
+/// gradient of the rate (what the C matrix needs).
+struct JetPack {
+  Pack v;
+  Pack g[3];
+  Pack d;
+  Pack dg[3];
 };
+
+/// a · c_k for the coordinate c_k (value c, rate cd, gradient e_k).
+inline JetPack timesCoordinate(const JetPack& a, double c, double cd, int k) noexcept {
+  JetPack r;
+  r.v = c * a.v;
+  for (int j = 0; j < 3; ++j) {
+    r.g[j] = c * a.g[j];
+    r.dg[j] = c * a.dg[j] + cd * a.g[j];
+  }
+  r.g[k] += a.v;
+  r.dg[k] += a.d;
+  r.d = c * a.d + cd * a.v;
+  return r;
+}
+inline JetPack negate(const JetPack& a) noexcept {
+  return {-a.v, {-a.g[0], -a.g[1], -a.g[2]}, -a.d, {-a.dg[0], -a.dg[1], -a.dg[2]}};
+}
+inline JetPack oneMinus(const JetPack& a) noexcept {
+  return {1.0 + (-a.v), {-a.g[0], -a.g[1], -a.g[2]}, -a.d, {-a.dg[0], -a.dg[1], -a.dg[2]}};
+}
+
+/// The directors R e_x, R e_y (R[i][e]) and translation t of the local map at eight nodes.
+template <class JetP>
+struct LocalMapPack {
+  JetP R[3][2];
+  JetP t[3];
+};
+using LocalRatesPack = LocalMapPack<RateJetPack>;  ///< for C q̇ (bias accelerations)
+using LocalJetsPack = LocalMapPack<JetPack>;       ///< for the C matrix
 
 namespace detail {
 // Σ_{k<N} c_k w^k by Horner, lane by lane (the lanes are the independent chains).
@@ -149,38 +181,52 @@ inline void alphaBetaPack(const Pack& w, Pack fa[3], Pack fb[3]) noexcept {
   }
 }
 
-// f(u) for the uniform u = Δx² + Δy² (gradient (2Δx, 2Δy, 0), rate ud, second rate udd) with
-// lane values f0 and u-derivatives f1, f2.
-inline RateJetPack functionOfBend(const Vector3& ug,
-                                  double ud,
-                                  double udd,
-                                  const Pack& f0,
-                                  const Pack& f1,
-                                  const Pack& f2) noexcept {
-  RateJetPack r;
+// f(u) for the uniform u = Δx² + Δy² (gradient ug = (2Δx, 2Δy, 0), rate ud, second rate udd,
+// gradient of the rate udg = (2Δẋ, 2Δẏ, 0)) with lane values f0 and u-derivatives f1, f2.
+struct Bend {
+  Vector3 ug;
+  double ud;
+  double udd;
+  Vector3 udg;
+};
+inline void functionOfBend(
+    const Bend& u, const Pack& f0, const Pack& f1, const Pack& f2, RateJetPack& r) noexcept {
   r.v = f0;
-  r.g[0] = ug[0] * f1;
-  r.g[1] = ug[1] * f1;
+  r.g[0] = u.ug[0] * f1;
+  r.g[1] = u.ug[1] * f1;
   r.g[2] = Pack::constant(0.0);
-  r.d = ud * f1;
-  r.dd = (ud * ud) * f2 + udd * f1;
-  return r;
+  r.d = u.ud * f1;
+  r.dd = (u.ud * u.ud) * f2 + u.udd * f1;
+}
+inline void functionOfBend(
+    const Bend& u, const Pack& f0, const Pack& f1, const Pack& f2, JetPack& r) noexcept {
+  r.v = f0;
+  r.g[2] = Pack::constant(0.0);
+  r.dg[2] = Pack::constant(0.0);
+  for (int j = 0; j < 2; ++j) {
+    r.g[j] = u.ug[j] * f1;
+    r.dg[j] = (u.ud * u.ug[j]) * f2 + u.udg[j] * f1;
+  }
+  r.d = u.ud * f1;
 }
 }  // namespace detail
 
-/// The local PCC map (kinematics::evaluateSegmentLocalRates) at eight nodes σ.
-inline void evaluateLocalRatesPack(double rest_length,
-                                   const Pack& sigma,
-                                   const Vector3& c,
-                                   const Vector3& cd,
-                                   LocalRatesPack& out) noexcept {
+/// The local PCC map (kinematics::detail::evaluateLocalMap, directors and translation) at eight
+/// nodes σ, with RateJets (LocalRatesPack) or Jets (LocalJetsPack).
+template <class JetP>
+inline void evaluateLocalMapPack(double rest_length,
+                                 const Pack& sigma,
+                                 const Vector3& c,
+                                 const Vector3& cd,
+                                 LocalMapPack<JetP>& out) noexcept {
   const double x = c[0];
   const double y = c[1];
   const double len = rest_length + c[2];
   const double u = x * x + y * y;
-  const Vector3 ug(2.0 * x, 2.0 * y, 0.0);
-  const double ud = 2.0 * (x * cd[0] + y * cd[1]);
-  const double udd = 2.0 * (cd[0] * cd[0] + cd[1] * cd[1]);
+  const detail::Bend bend{Vector3(2.0 * x, 2.0 * y, 0.0),
+                          2.0 * (x * cd[0] + y * cd[1]),
+                          2.0 * (cd[0] * cd[0] + cd[1] * cd[1]),
+                          Vector3(2.0 * cd[0], 2.0 * cd[1], 0.0)};
 
   const Pack s2 = sigma * sigma;
   Pack fa[3];
@@ -188,16 +234,16 @@ inline void evaluateLocalRatesPack(double rest_length,
   detail::alphaBetaPack(u * s2, fa, fb);
   // A(u) = σ²α(σ²u), B(u) = σβ(σ²u) and their u-derivatives, lane by lane.
   const Pack s4 = s2 * s2;
-  const RateJetPack A =
-      detail::functionOfBend(ug, ud, udd, s2 * fa[0], s4 * fa[1], (s4 * s2) * fa[2]);
-  const RateJetPack B = detail::functionOfBend(
-      ug, ud, udd, sigma * fb[0], (sigma * s2) * fb[1], (sigma * s4) * fb[2]);
+  JetP A;
+  JetP B;
+  detail::functionOfBend(bend, s2 * fa[0], s4 * fa[1], (s4 * s2) * fa[2], A);
+  detail::functionOfBend(bend, sigma * fb[0], (sigma * s2) * fb[1], (sigma * s4) * fb[2], B);
 
-  const RateJetPack Ax = timesCoordinate(A, x, cd[0], 0);
-  const RateJetPack Ay = timesCoordinate(A, y, cd[1], 1);
-  const RateJetPack Axy = timesCoordinate(Ax, y, cd[1], 1);
-  const RateJetPack Bx = timesCoordinate(B, x, cd[0], 0);
-  const RateJetPack By = timesCoordinate(B, y, cd[1], 1);
+  const JetP Ax = timesCoordinate(A, x, cd[0], 0);
+  const JetP Ay = timesCoordinate(A, y, cd[1], 1);
+  const JetP Axy = timesCoordinate(Ax, y, cd[1], 1);
+  const JetP Bx = timesCoordinate(B, x, cd[0], 0);
+  const JetP By = timesCoordinate(B, y, cd[1], 1);
   out.R[0][0] = oneMinus(timesCoordinate(Ax, x, cd[0], 0));
   out.R[1][0] = negate(Axy);
   out.R[2][0] = negate(Bx);

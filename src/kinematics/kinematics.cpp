@@ -24,6 +24,23 @@ void applyMount(
   R = R * mount.linear();
 }
 
+namespace {
+// vee(A Bᵀ) for the matrices A, B of two parts of a tip's rotation jets (`a`, `b`: the value, the
+// rate, the second rate or a gradient entry): only the three entries of A Bᵀ that vee reads.
+template <class Tip, class PartA, class PartB>
+Vector3 veeOfProduct(const Tip& tip, PartA a, PartB b) noexcept {
+  const auto entry = [&](int i, int j) {  // (A Bᵀ)(i, j)
+    double s = 0.0;
+    for (int c = 0; c < 3; ++c) s += a(tip.R[i][c]) * b(tip.R[j][c]);
+    return s;
+  };
+  return 0.5 *
+         Vector3(entry(2, 1) - entry(1, 2), entry(0, 2) - entry(2, 0), entry(1, 0) - entry(0, 1));
+}
+constexpr auto kValue = [](const auto& j) { return j.v; };
+constexpr auto kRate = [](const auto& j) { return j.d; };
+}  // namespace
+
 void propagateToTip(const SegmentModel& segment,
                     const SegmentLocal& tip,
                     Data& data,
@@ -33,20 +50,20 @@ void propagateToTip(const SegmentModel& segment,
                     Vector3& od) noexcept {
   const Matrix3 Rl = tip.rotation();
   const Vector3 tl = tip.translation();
-  const Matrix3 Rl_rate = tip.rotationRate();
   const Vector3 Rt = R * tl;
   const Vector3 o_tip = o + Rt;
-  const Vector3 w_tip = w + R * math::vee(Rl_rate * Rl.transpose());
+  const Vector3 w_tip = w + R * veeOfProduct(tip, kRate, kValue);  // vee(Ṙ_l R_lᵀ)
   const Vector3 od_tip = od + w.cross(Rt) + R * tip.translationRate();
   for (int k = 0; k < 3; ++k) {
     const int a = segment.q_index[static_cast<std::size_t>(k)];
     if (a < 0) continue;
-    const Matrix3 dR = tip.rotationGradient(k);
-    const Vector3 wk = R * math::vee(dR * Rl.transpose());
+    const auto gradient = [k](const kinematics::Jet& j) { return j.g[k]; };
+    const auto rate_gradient = [k](const kinematics::Jet& j) { return j.dg[k]; };
+    const Vector3 wk = R * veeOfProduct(tip, gradient, kValue);
     const Vector3 vk = R * tip.translationGradient(k);
-    const Vector3 wk_rate =
-        w.cross(wk) +
-        R * math::vee(tip.rotationRateGradient(k) * Rl.transpose() + dR * Rl_rate.transpose());
+    // d/dt vee(∂R_l/∂q_k R_lᵀ) = vee(∂Ṙ_l/∂q_k R_lᵀ + ∂R_l/∂q_k Ṙ_lᵀ)
+    const Vector3 wk_rate = w.cross(wk) + R * (veeOfProduct(tip, rate_gradient, kValue) +
+                                               veeOfProduct(tip, gradient, kRate));
     const Vector3 vk_rate = w.cross(vk) + R * tip.translationRateGradient(k);
     data.col_w.col(a) = wk;
     data.col_v.col(a) = vk - wk.cross(o_tip);
@@ -69,42 +86,36 @@ void propagateToTipBias(const SegmentModel& segment,
                         Vector3& Av,
                         Vector3& Aw) noexcept {
   Matrix3 Rl;
-  Matrix3 Rl_rate;
-  Matrix3 Rl_acc;  // R̈_l at zero coordinate acceleration
   Vector3 tl;
   Vector3 tl_rate;
-  Vector3 tl_acc;
+  Vector3 tl_acc;  // at zero coordinate acceleration
   for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) {
-      Rl(r, c) = tip.R[r][c].v;
-      Rl_rate(r, c) = tip.R[r][c].d;
-      Rl_acc(r, c) = tip.R[r][c].dd;
-    }
+    for (int c = 0; c < 3; ++c) Rl(r, c) = tip.R[r][c].v;
     tl[r] = tip.t[r].v;
     tl_rate[r] = tip.t[r].d;
     tl_acc[r] = tip.t[r].dd;
   }
   const Vector3 Rt = R * tl;
   const Vector3 o_tip = o + Rt;
-  const Vector3 w_rel = R * math::vee(Rl_rate * Rl.transpose());  // Σ_own col_w q̇
+  // Σ_own col_w q̇ = R vee(Ṙ_l R_lᵀ)
+  const Vector3 w_rel = R * veeOfProduct(tip, kRate, kValue);
   const Vector3 Rtd = R * tl_rate;
   const Vector3 od_tip = od + w.cross(Rt) + Rtd;
   for (int k = 0; k < 3; ++k) {
     const int a = segment.q_index[static_cast<std::size_t>(k)];
     if (a < 0) continue;
-    Matrix3 dR;
     Vector3 dt;
-    for (int r = 0; r < 3; ++r) {
-      for (int c = 0; c < 3; ++c) dR(r, c) = tip.R[r][c].g[k];
-      dt[r] = tip.t[r].g[k];
-    }
-    const Vector3 wk = R * math::vee(dR * Rl.transpose());
+    for (int r = 0; r < 3; ++r) dt[r] = tip.t[r].g[k];
+    const Vector3 wk = R * veeOfProduct(
+                               tip, [k](const kinematics::RateJet& j) { return j.g[k]; }, kValue);
     data.col_w.col(a) = wk;
     data.col_v.col(a) = R * dt - wk.cross(o_tip);
   }
   // Σ_own ċol q̇: d/dt of (R ω_rel, R ṫ − R ω_rel × o_tip) at q̈ = 0 (Ṙ_l Ṙ_lᵀ is symmetric, so
   // vee(R̈_l R_lᵀ) is the relative angular acceleration)
-  const Vector3 dAw = w.cross(w_rel) + R * math::vee(Rl_acc * Rl.transpose());
+  const Vector3 dAw =
+      w.cross(w_rel) + R * veeOfProduct(
+                               tip, [](const kinematics::RateJet& j) { return j.dd; }, kValue);
   Aw += dAw;
   Av += w.cross(Rtd) + R * tl_acc - dAw.cross(o_tip) - w_rel.cross(od_tip);
   R = R * Rl;

@@ -22,17 +22,12 @@ Data::Data(const Model& model)
       Cv(VectorX::Zero(model.nq)),
       qdd(VectorX::Zero(model.nq)),
       tau(VectorX::Zero(model.nq)),
-      M_llt(model.nq),
+      M_factor(MatrixX::Identity(model.nq, model.nq)),
       segment_inertia(Eigen::Matrix<double, 50, Eigen::Dynamic>::Zero(50, model.num_segments)),
       coordinate_terms(Eigen::Matrix<double, 15, Eigen::Dynamic>::Zero(15, model.nq)),
       segment_bias(Eigen::Matrix<double, 12, Eigen::Dynamic>::Zero(12, model.num_segments)),
       rhs(VectorX::Zero(model.nq)),
-      q_scratch(VectorX::Zero(model.nq)) {
-  // Eigen's LLT(size) leaves its ComputationInfo indeterminate until compute(); copying or moving a
-  // Data before the first forwardDynamics would read it (UBSan: invalid enum load). Factorise the
-  // identity once so every member is initialised.
-  M_llt.compute(MatrixX::Identity(model.nq, model.nq));
-}
+      q_scratch(VectorX::Zero(model.nq)) {}
 
 bool isConsistent(const Model& model, const Data& data) noexcept {
   return data.nq == model.nq && data.segment_base.size() == model.segments.size() &&

@@ -1,12 +1,14 @@
 // The error-controlled Rosenbrock-W integrator ROS34PW2 (the default): linearly implicit, one LU
 // of W = I − hγJ per step size, no Newton iteration; the Jacobian may be stale (W-method).
-#include <Eigen/LU>
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <utility>
+#include <vector>
 
 #include "softshape/core/assert.hpp"
+#include "softshape/math/small_dense.hpp"
 #include "softshape/sim/integrator.hpp"
 
 namespace softshape::sim {
@@ -88,7 +90,7 @@ class RosenbrockIntegrator final : public Integrator {
         jac_raw_(MatrixX::Zero(n, n)),
         jac_(MatrixX::Zero(n, n)),
         w_(MatrixX::Zero(n, n)),
-        lu_(n),
+        pivots_(static_cast<std::size_t>(n), 0),
         f0_(VectorX::Zero(n)),
         stage_(VectorX::Zero(n)),
         f_(VectorX::Zero(n)),
@@ -259,7 +261,9 @@ class RosenbrockIntegrator final : public Integrator {
     if (options_.adaptive && h_lu_ > 0.0 && std::abs(h - h_lu_) <= kStepReuse * h_lu_) return;
     w_ = -(h * kGamma) * jac_;
     w_.diagonal().array() += 1.0;
-    lu_.compute(w_);
+    // A singular W (a corrupt Jacobian) leaves NaN in the stages: the step is rejected as
+    // non-finite and h shrinks.
+    lu_ok_ = math::luInPlace(w_.data(), static_cast<int>(w_.rows()), pivots_.data());
     ++stats_.factorizations;
     h_lu_ = h;
   }
@@ -278,8 +282,13 @@ class RosenbrockIntegrator final : public Integrator {
           f_ += (kTableau.c[i][j] / h) * u_[static_cast<std::size_t>(j)];
         }
       }
-      f_ *= hg;
-      u_[static_cast<std::size_t>(i)].noalias() = lu_.solve(f_);
+      VectorX& u = u_[static_cast<std::size_t>(i)];
+      u = hg * f_;
+      if (lu_ok_) {
+        math::luSolveInPlace(w_.data(), pivots_.data(), static_cast<int>(u.size()), u.data());
+      } else {
+        u.setConstant(std::numeric_limits<double>::quiet_NaN());
+      }
     }
     stats_.rhs_evals += kStages - 1;
     x1_ = x;
@@ -309,10 +318,11 @@ class RosenbrockIntegrator final : public Integrator {
   }
 
   JacobianTransform transform_;
-  MatrixX jac_raw_;  ///< ∂f/∂x as evaluated (possibly stale)
-  MatrixX jac_;      ///< the J of W = I − hγJ: transform(jac_raw_)
-  MatrixX w_;
-  Eigen::PartialPivLU<MatrixX> lu_;
+  MatrixX jac_raw_;          ///< ∂f/∂x as evaluated (possibly stale)
+  MatrixX jac_;              ///< the J of W = I − hγJ: transform(jac_raw_)
+  MatrixX w_;                ///< LU factors of W = I − hγJ (math::luInPlace)
+  std::vector<int> pivots_;  ///< W's row interchanges
+  bool lu_ok_{false};
   std::array<VectorX, kStages> u_;
   VectorX f0_, stage_, f_, x1_, err_, x_jac_;
   double h_first_{0.0};  ///< step-size proposal for the first step of the next hold [s]

@@ -2,7 +2,7 @@
 // Data: every mutable buffer the algorithms use for one Model, sized at construction
 // (DESIGN.md §4). One Data per thread; algorithms write their results here and never allocate.
 
-#include <Eigen/Cholesky>
+#include <Eigen/Core>
 #include <vector>
 
 #include "softshape/core/types.hpp"
@@ -40,10 +40,12 @@ struct Data {
   VectorX Cv;               ///< C(q, q̇) q̇ (nq)
   VectorX qdd;              ///< output of forwardDynamics (nq)
   VectorX tau;              ///< output of inverseDynamics (nq)
-  double kinetic_energy{};  ///< T = ½ q̇ᵀ M q̇ [J]
+  double kinetic_energy{};  ///< T = ½ q̇ᵀ M q̇ [J] (computeDynamicsTerms, computeMechanicalEnergy)
   double gravity_energy{};  ///< U_g = −Σ m gᵀ p [J]
-  double elastic_energy{};  ///< U_e = ½ qᵀ K q [J]
-  Eigen::LLT<MatrixX> M_llt;  ///< factorisation of M (forwardDynamics)
+  double elastic_energy{};  ///< U_e = ½ qᵀ K q [J] (as kinetic_energy)
+  /// Cholesky factor L of M = L Lᵀ in the lower triangle (forwardDynamics, velocityJacobian; the
+  /// strict upper triangle holds M's entries)
+  MatrixX M_factor;
 
   // --- scratch, private to the algorithms ---
   /// Per-segment inertia sums (Gauss-point mass, then rigid bodies at its tip), world frame.
