@@ -157,6 +157,16 @@ struct LocalSums {
   }
 };
 
+// sum = term for the first chunk of Gauss nodes (kInit), sum += term for the rest.
+template <bool kInit>
+void accumulate(dynamics_detail::Pack& sum, const dynamics_detail::Pack& term) noexcept {
+  if constexpr (kInit) {
+    sum = term;
+  } else {
+    sum += term;
+  }
+}
+
 // The sums of LocalSums accumulated lane by lane over eight Gauss nodes at a time (reduced by
 // finish()). Only what is independent is accumulated: Mloc and S are symmetric, O enters only as
 // the cross sums X_m(k, l) = Σ w (a_k × a_l)_m for k < l, and Tt, qk follow from Qv. Directors do
@@ -179,15 +189,6 @@ struct LocalSumsPack {
   Pack Qv[3][3][3];  // Qv[i][j][k]
   Pack Trt[3][3];    // Trt[k][m]
   Pack Kkt[3][3];    // Kkt[k][m]
-
-  template <bool kInit>
-  static void put(Pack& sum, const Pack& term) noexcept {
-    if constexpr (kInit) {
-      sum = term;
-    } else {
-      sum += term;
-    }
-  }
 
   static constexpr int kPair[3][3] = {{-1, 0, 1}, {0, -1, 2}, {1, 2, -1}};
 
@@ -214,18 +215,18 @@ struct LocalSumsPack {
       const Jet& pj = *p[(c + 2) % 3];
       for (int k = 0; k < kCoordinates; ++k) {
         for (int l = k + 1; l < kCoordinates; ++l) {
-          put<kInit>(X[c][kPair[k][l]], w * (pi.g[k] * pj.g[l] - pj.g[k] * pi.g[l]));
+          accumulate<kInit>(X[c][kPair[k][l]], w * (pi.g[k] * pj.g[l] - pj.g[k] * pi.g[l]));
         }
       }
     }
     if constexpr (kPoint) {
-      put<kInit>(m, w);
+      accumulate<kInit>(m, w);
       for (int i = 0; i < 3; ++i) {
-        put<kInit>(c1[i], w * p[i]->v);
-        for (int k = 0; k < 3; ++k) put<kInit>(Ft[k][i], w * p[i]->g[k]);
+        accumulate<kInit>(c1[i], w * p[i]->v);
+        for (int k = 0; k < 3; ++k) accumulate<kInit>(Ft[k][i], w * p[i]->g[k]);
         if constexpr (kUpstream) {
-          put<kInit>(c1d[i], w * p[i]->d);
-          for (int k = 0; k < 3; ++k) put<kInit>(Fdt[k][i], w * p[i]->dg[k]);
+          accumulate<kInit>(c1d[i], w * p[i]->d);
+          for (int k = 0; k < 3; ++k) accumulate<kInit>(Fdt[k][i], w * p[i]->dg[k]);
         }
       }
     }
@@ -234,9 +235,9 @@ struct LocalSumsPack {
         const Pack wv = w * p[i]->v;
         const Pack wd = w * p[i]->d;
         for (int j = 0; j < 3; ++j) {
-          if (j >= i) put<kInit>(S[i][j], wv * p[j]->v);
-          put<kInit>(Nd[i][j], wd * p[j]->v);
-          for (int k = 0; k < kCoordinates; ++k) put<kInit>(Qv[i][j][k], wv * p[j]->g[k]);
+          if (j >= i) accumulate<kInit>(S[i][j], wv * p[j]->v);
+          accumulate<kInit>(Nd[i][j], wd * p[j]->v);
+          for (int k = 0; k < kCoordinates; ++k) accumulate<kInit>(Qv[i][j][k], wv * p[j]->g[k]);
         }
       }
       for (int c = 0; c < 3; ++c) {
@@ -247,25 +248,10 @@ struct LocalSumsPack {
         const Pack wdi = w * pi.d;
         const Pack wdj = w * pj.d;
         for (int k = 0; k < kCoordinates; ++k) {
-          put<kInit>(Trt[k][c], wvi * pj.dg[k] - wvj * pi.dg[k]);
-          put<kInit>(Kkt[k][c], wdi * pj.g[k] - wdj * pi.g[k]);
+          accumulate<kInit>(Trt[k][c], wvi * pj.dg[k] - wvj * pi.dg[k]);
+          accumulate<kInit>(Kkt[k][c], wdi * pj.g[k] - wdj * pi.g[k]);
         }
       }
-    }
-  }
-
-  template <bool kUpstream>
-  void add(const dynamics_detail::LocalJetsPack& local,
-           const Pack& dm,
-           const Pack& wd,
-           bool first) noexcept {
-    if (first) {
-      addVector<kUpstream, true, true>(local.t[0], local.t[1], local.t[2], dm);
-    } else {
-      addVector<kUpstream, true>(local.t[0], local.t[1], local.t[2], dm);
-    }
-    for (int e = 0; e < 2; ++e) {
-      addVector<kUpstream, false>(local.R[0][e], local.R[1][e], local.R[2][e], wd);
     }
   }
 
@@ -332,15 +318,6 @@ struct BiasSums {
   Pack S[3][3];   // Σ w p pᵀ (upper triangle)
   Pack Tt[3][3];  // Tt[k][m] = (Σ w p × a_k)_m
 
-  template <bool kInit>
-  static void put(Pack& sum, const Pack& term) noexcept {
-    if constexpr (kInit) {
-      sum = term;
-    } else {
-      sum += term;
-    }
-  }
-
   BiasSums(const Vector3& omega_, const Vector3& alpha_, const Vector3& a0_)
       : omega(omega_), alpha(alpha_), a0(a0_) {}
 
@@ -383,43 +360,29 @@ struct BiasSums {
     for (int i = 0; i < 3; ++i) {
       const int i1 = (i + 1) % 3;
       const int i2 = (i + 2) % 3;
-      put<kInit>(nl[i], p[i1]->v * acc[i2] - p[i2]->v * acc[i1]);
+      accumulate<kInit>(nl[i], p[i1]->v * acc[i2] - p[i2]->v * acc[i1]);
     }
     if constexpr (kPoint) {
-      put<kInit>(m, w);
+      accumulate<kInit>(m, w);
       for (int i = 0; i < 3; ++i) {
-        put<kInit>(c1[i], w * p[i]->v);
-        put<kInit>(fl[i], acc[i]);
-        for (int k = 0; k < 3; ++k) put<kInit>(Ft[k][i], w * p[i]->g[k]);
+        accumulate<kInit>(c1[i], w * p[i]->v);
+        accumulate<kInit>(fl[i], acc[i]);
+        for (int k = 0; k < 3; ++k) accumulate<kInit>(Ft[k][i], w * p[i]->g[k]);
       }
     }
     if constexpr (kUpstream) {
       for (int i = 0; i < 3; ++i) {
         const Pack wv = w * p[i]->v;
-        for (int j = i; j < 3; ++j) put<kInit>(S[i][j], wv * p[j]->v);
+        for (int j = i; j < 3; ++j) accumulate<kInit>(S[i][j], wv * p[j]->v);
       }
       for (int c = 0; c < 3; ++c) {
         const Jet& pi = *p[(c + 1) % 3];
         const Jet& pj = *p[(c + 2) % 3];
         const Pack wvi = w * pi.v;
         const Pack wvj = w * pj.v;
-        for (int k = 0; k < kCoordinates; ++k) put<kInit>(Tt[k][c], wvi * pj.g[k] - wvj * pi.g[k]);
+        for (int k = 0; k < kCoordinates; ++k)
+          accumulate<kInit>(Tt[k][c], wvi * pj.g[k] - wvj * pi.g[k]);
       }
-    }
-  }
-
-  template <bool kUpstream>
-  void add(const dynamics_detail::LocalRatesPack& local,
-           const Pack& dm,
-           const Pack& wd,
-           bool first) noexcept {
-    if (first) {
-      addVector<kUpstream, true, true>(local.t[0], local.t[1], local.t[2], dm);
-    } else {
-      addVector<kUpstream, true>(local.t[0], local.t[1], local.t[2], dm);
-    }
-    for (int e = 0; e < 2; ++e) {
-      addVector<kUpstream, false>(local.R[0][e], local.R[1][e], local.R[2][e], wd);
     }
   }
 
@@ -470,6 +433,44 @@ void nodePack(const Model& model,
     sigma.x[lane] = real ? model.quadrature_nodes[gp] : 0.5;
     dm.x[lane] = weight * seg.mass;
     wd.x[lane] = weight * seg.director_weight;
+  }
+}
+
+// Every Gauss node of a segment into `sums` (LocalSumsPack or BiasSums), eight at a time: the local
+// map at the chunk's nodes (LocalJetsPack or LocalRatesPack), then its point t (weight dm; the
+// first chunk's point assigns every sum) and its two directors (weight wd).
+template <class LocalPack, class Sums>
+void sumOverNodes(const Model& model,
+                  const SegmentModel& seg,
+                  const Vector3& c,
+                  const Vector3& cd,
+                  bool upstream,
+                  Sums& sums) noexcept {
+  LocalPack local;
+  const auto add = [&]<bool kUpstream>(const dynamics_detail::Pack& dm,
+                                       const dynamics_detail::Pack& wd,
+                                       bool first) {
+    if (first) {
+      sums.template addVector<kUpstream, true, true>(local.t[0], local.t[1], local.t[2], dm);
+    } else {
+      sums.template addVector<kUpstream, true>(local.t[0], local.t[1], local.t[2], dm);
+    }
+    for (int e = 0; e < 2; ++e) {
+      sums.template addVector<kUpstream, false>(local.R[0][e], local.R[1][e], local.R[2][e], wd);
+    }
+  };
+  for (std::size_t first = 0; first < model.quadrature_nodes.size();
+       first += dynamics_detail::kLanes) {
+    dynamics_detail::Pack sigma;
+    dynamics_detail::Pack dm;
+    dynamics_detail::Pack wd;
+    nodePack(model, seg, first, sigma, dm, wd);
+    dynamics_detail::evaluateLocalMapPack(seg.rest_length, sigma, c, cd, local);
+    if (upstream) {
+      add.template operator()<true>(dm, wd, first == 0);
+    } else {
+      add.template operator()<false>(dm, wd, first == 0);
+    }
   }
 }
 
@@ -537,19 +538,7 @@ void chainPass(
     } else if (seg.mass > 0.0 && opt.product) {
       const Vector3 omega = R.transpose() * w;
       BiasSums acc(omega, R.transpose() * Aw, R.transpose() * (Av + Aw.cross(o) + w.cross(od)));
-      dynamics_detail::LocalRatesPack local_pack;
-      for (std::size_t first = 0; first < num_nodes; first += dynamics_detail::kLanes) {
-        dynamics_detail::Pack sigma;
-        dynamics_detail::Pack dm;
-        dynamics_detail::Pack wd;
-        nodePack(model, seg, first, sigma, dm, wd);
-        dynamics_detail::evaluateLocalMapPack(seg.rest_length, sigma, c, cd, local_pack);
-        if (upstream) {
-          acc.add<true>(local_pack, dm, wd, first == 0);
-        } else {
-          acc.add<false>(local_pack, dm, wd, first == 0);
-        }
-      }
+      sumOverNodes<dynamics_detail::LocalRatesPack>(model, seg, c, cd, upstream, acc);
       const BiasSums::Totals sums = acc.finish(upstream);
       const Vector3 gl = R.transpose() * g;
       const Vector3 Rc1 = R * sums.c1;
@@ -574,19 +563,7 @@ void chainPass(
       }
     } else if (seg.mass > 0.0) {
       LocalSumsPack acc;
-      dynamics_detail::LocalJetsPack local_pack;
-      for (std::size_t first = 0; first < num_nodes; first += dynamics_detail::kLanes) {
-        dynamics_detail::Pack sigma;
-        dynamics_detail::Pack dm;
-        dynamics_detail::Pack wd;
-        nodePack(model, seg, first, sigma, dm, wd);
-        dynamics_detail::evaluateLocalMapPack(seg.rest_length, sigma, c, cd, local_pack);
-        if (upstream) {
-          acc.add<true>(local_pack, dm, wd, first == 0);
-        } else {
-          acc.add<false>(local_pack, dm, wd, first == 0);
-        }
-      }
+      sumOverNodes<dynamics_detail::LocalJetsPack>(model, seg, c, cd, upstream, acc);
       const LocalSums sums = acc.finish(upstream);
       // Back to the world frame: p = o + R t, ṗ = ȯ + R(ω × t + ṫ), ω = Rᵀ w.
       const Vector3 omega = R.transpose() * w;
