@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <gtest/gtest.h>
+#include <limits>
 #include <random>
 
 #include "softshape/kinematics/kinematics.hpp"
@@ -320,6 +321,25 @@ TEST(Dynamics, InverseOfForwardDynamicsIsIdentity) {
     const VectorX tau_back = inverseDynamics(f.model, data, q, v, qdd);
     EXPECT_TRUE(compareMatrices(tau_back, tau, 1e-10));
   }
+}
+
+// A corrupt state (NaN in q) must not give finite accelerations (the integrators reject a
+// non-finite step): the mass matrix factorisation reports it, and the next finite state is fine.
+TEST(Dynamics, ForwardDynamicsOfACorruptStateIsNotFinite) {
+  Fixture f(testing::sampleSv2());
+  Data data(f.model);
+  const VectorX v = VectorX::Zero(f.model.nq);
+  const VectorX tau = VectorX::Zero(f.model.nq);
+  VectorX q = VectorX::Zero(f.model.nq);
+  q[0] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(forwardDynamics(f.model, data, q, v, tau).allFinite());
+  MatrixX dv(f.model.nq, f.model.nq);
+  velocityJacobian(f.model, data, q, v, dv);
+  EXPECT_FALSE(dv.allFinite());
+  q[0] = 0.1;
+  const VectorX qdd = forwardDynamics(f.model, data, q, v, tau);
+  ASSERT_TRUE(qdd.allFinite());
+  EXPECT_TRUE(compareMatrices(inverseDynamics(f.model, data, q, v, qdd), tau, 1e-10));
 }
 
 // dE/dt = τᵀq̇ − q̇ᵀDq̇ along the dynamics, with E = T + U_g + U_e.
