@@ -38,6 +38,7 @@ struct SimulateArgs {
   std::string path{"stack"};
   double duration{10.0};
   double rate{100.0};
+  double rtol{sim::IntegratorOptions{}.rtol};  ///< relative tolerance of the integrator [-]
   bool sensor_noise{false};
   bool speed_limit{false};
   std::uint64_t seed{1};
@@ -87,6 +88,8 @@ Status applyConfigFile(const std::string& path, SimulateArgs& a) {
         a.rate = v.as<double>();
       else if (key == "integrator")
         a.integrator = v.as<std::string>();
+      else if (key == "rtol")
+        a.rtol = v.as<double>();
       else if (key == "seed")
         a.seed = v.as<std::uint64_t>();
       else
@@ -94,7 +97,7 @@ Status applyConfigFile(const std::string& path, SimulateArgs& a) {
                      key +
                      "': expected robot, controller, gains, target, passive_target, duration [s], "
                      "rate [Hz], "
-                     "integrator or seed"};
+                     "integrator, rtol or seed"};
     } catch (const YAML::Exception& e) {
       return Error{path + ":" + std::to_string(v.Mark().line + 1) + ": field '" + key +
                    "': " + e.what()};
@@ -108,6 +111,12 @@ int fail(const std::string& message) {
   return 2;
 }
 
+// Accepted integrator tolerances; atol follows rtol (the defaults 1e-5 and 1e-8: q of order 1e-3
+// rad or m near the straight pose keeps a relative test).
+constexpr double kMinRtol = 1e-12;
+constexpr double kMaxRtol = 1e-1;
+constexpr double kAtolPerRtol = 1e-3;
+
 int runSimulate(const SimulateArgs& a) {
   auto model_or = loadModel(a.robot);
   if (!model_or) return fail(model_or.error().message);
@@ -118,6 +127,11 @@ int runSimulate(const SimulateArgs& a) {
     return fail(fmt::format("option --duration: value {} s: expected > 0 s", a.duration));
   if (!(a.rate >= 1.0 && a.rate <= 10000.0))
     return fail(fmt::format("option --rate: value {} Hz: expected 1..10000 Hz", a.rate));
+  if (!(a.rtol >= kMinRtol && a.rtol <= kMaxRtol))
+    return fail(fmt::format("option --rtol: value {}: expected a relative tolerance in {:g}..{:g}",
+                            a.rtol,
+                            kMinRtol,
+                            kMaxRtol));
 
   // Reference: actuated target q̄_a, or a passive target q̄_u through the underactuated solver.
   std::vector<control::Setpoint> setpoints(1);
@@ -148,7 +162,10 @@ int runSimulate(const SimulateArgs& a) {
   sim::PlantOptions plant_options;
   plant_options.speed_limit = a.speed_limit;
   sim::Plant plant(model, plant_options);
-  auto integrator = sim::makeIntegrator(kind, plant.stateSize());
+  sim::IntegratorOptions integrator_options;
+  integrator_options.rtol = a.rtol;
+  integrator_options.atol = kAtolPerRtol * a.rtol;
+  auto integrator = sim::makeIntegrator(kind, plant.stateSize(), integrator_options);
   sim::ZeroOrderHoldLoop loop(plant, *integrator, {a.duration, 1.0 / a.rate});
   const double dt = 1.0 / a.rate;
   const int nq = model.nq;
@@ -245,6 +262,8 @@ int runSimulate(const SimulateArgs& a) {
     extra["controller"] = a.controller;
     extra["gains"] = a.gains;
     extra["rate_hz"] = a.rate;
+    extra["rtol"] = a.rtol;
+    extra["atol"] = integrator_options.atol;
     extra["path"] = a.path;
     extra["sensor_noise"] = a.sensor_noise;
     extra["speed_limit"] = a.speed_limit;
@@ -256,14 +275,17 @@ int runSimulate(const SimulateArgs& a) {
   std::vector<double> times(static_cast<std::size_t>(log.rows));
   for (int r = 0; r < log.rows; ++r) times[static_cast<std::size_t>(r)] = log.at(r, 0);
   const VectorX& q_bar = reference->full(0);
-  std::printf("softshape simulate: robot %s, controller %s (%s), %s, %.3g s at %.4g Hz, %d ticks\n",
-              model.name.c_str(),
-              a.controller.c_str(),
-              a.gains.c_str(),
-              std::string(sim::integratorName(kind)).c_str(),
-              a.duration,
-              a.rate,
-              log.rows);
+  std::printf(
+      "softshape simulate: robot %s, controller %s (%s), %s (rtol %g), %.3g s at %.4g Hz, %d "
+      "ticks\n",
+      model.name.c_str(),
+      a.controller.c_str(),
+      a.gains.c_str(),
+      std::string(sim::integratorName(kind)).c_str(),
+      a.rtol,
+      a.duration,
+      a.rate,
+      log.rows);
   std::printf(
       "  %-8s %12s %12s %14s %12s\n", "coord", "target", "final", "settling [s]", "overshoot %");
   for (int k = 0; k < nq; ++k) {
@@ -324,6 +346,11 @@ void addSimulateCommand(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   cmd->add_option("--integrator", args->integrator, std::string(sim::integratorNameList()))
       ->capture_default_str();
+  cmd->add_option("--rtol",
+                  args->rtol,
+                  "relative tolerance of the error-controlled integrators (rosenbrock, sdirk, "
+                  "cvode); atol = 1e-3 rtol")
+      ->capture_default_str();
   cmd->add_option("--out", args->out, "CSV log with a JSON metadata header");
   cmd->add_option("--path",
                   args->path,
@@ -352,6 +379,7 @@ void addSimulateCommand(CLI::App& app, int& exit_code) {
       if (!keep("--duration")) a.duration = from_file.duration;
       if (!keep("--rate")) a.rate = from_file.rate;
       if (!keep("--integrator")) a.integrator = from_file.integrator;
+      if (!keep("--rtol")) a.rtol = from_file.rtol;
       if (!keep("--seed")) a.seed = from_file.seed;
     }
     exit_code = runSimulate(a);

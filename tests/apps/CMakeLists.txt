@@ -22,6 +22,15 @@ add_test(NAME cli.simulate_sv1_reaches_target
           --target 0.2,0,0 --duration 4)
 set_tests_properties(cli.simulate_sv1_reaches_target PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "S1.dx +0.2 +0.19[89][0-9]*")
+add_test(NAME cli.simulate_accepts_rtol
+  COMMAND ${cli} simulate --robot sv1 --controller psatid-poly --gains kp=15,kd=1,ki=11,p=2
+          --target 0.2,0,0 --duration 4 --rtol 3e-5)
+set_tests_properties(cli.simulate_accepts_rtol PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "rosenbrock \\(rtol 3e-05\\).*S1.dx +0.2 +0.19[89][0-9]*")
+add_test(NAME cli.simulate_rejects_bad_rtol
+  COMMAND ${cli} simulate --robot sv1 --controller pd --gains kp=1,kd=0.1 --target 0,0,0 --rtol 2)
+set_tests_properties(cli.simulate_rejects_bad_rtol PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "option --rtol: value 2: expected a relative tolerance in 1e-12..0.1")
 add_test(NAME cli.simulate_rejects_unknown_controller
   COMMAND ${cli} simulate --robot sv1 --controller pdx --gains kp=1,kd=0 --target 0,0,0)
 set_tests_properties(cli.simulate_rejects_unknown_controller PROPERTIES LABELS integration
