@@ -2,6 +2,7 @@
 // Jacobians, agreement with CVODE, one step per hold, determinism, no allocation, energy decay.
 #include <cmath>
 #include <gtest/gtest.h>
+#include <limits>
 
 #include "softshape/sim/integrator.hpp"
 
@@ -208,6 +209,25 @@ TEST(SimRosenbrock, ResetClearsStatisticsAndCarriedState) {
   ASSERT_EQ(integ->advance(plant, x, 0.0, 0.01, u), AdvanceStatus::kOk);
   EXPECT_EQ((x - first).cwiseAbs().maxCoeff(), 0.0);  // as from a fresh object
   EXPECT_EQ(integ->stats().steps, steps);
+}
+
+// Fault injection: a corrupt Jacobian (NaN) makes W = I − hγJ unfactorisable; every step is then
+// rejected as non-finite, the step size shrinks and advance() ends with a failure status. The
+// state is never overwritten by a rejected step.
+TEST(SimRosenbrock, CorruptJacobianEndsTheAdvanceWithAFailureStatus) {
+  const Model m = sv1();
+  Plant plant(m);
+  auto integ = makeRosenbrockIntegrator(plant.stateSize(), IntegratorOptions{}, [](MatrixX& J) {
+    J(0, 0) = std::numeric_limits<double>::quiet_NaN();
+  });
+  const Input u = Input::zero(plant.numTendons(), m.nq);
+  State x = bentState(m);
+  const State before = x;
+  const AdvanceStatus status = integ->advance(plant, x, 0.0, 0.01, u);
+  EXPECT_NE(status, AdvanceStatus::kOk);
+  EXPECT_EQ((x - before).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ(integ->stats().steps, 0);
+  EXPECT_GT(integ->stats().rejected_steps, 0);
 }
 
 TEST(SimRosenbrock, NamesRoundTrip) {
