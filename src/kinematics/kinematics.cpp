@@ -1,10 +1,25 @@
 #include "softshape/kinematics/kinematics.hpp"
 
-#include "softshape/math/so3.hpp"
-
 namespace softshape {
 
 using kinematics::SegmentLocal;
+
+namespace {
+// vee(A Bᵀ) for the matrices A, B of two parts of a local map's rotation jets (`a`, `b`: the value,
+// the rate, the second rate or a gradient entry): only the three entries of A Bᵀ that vee reads.
+template <class Tip, class PartA, class PartB>
+Vector3 veeOfProduct(const Tip& tip, PartA a, PartB b) noexcept {
+  const auto entry = [&](int i, int j) {  // (A Bᵀ)(i, j)
+    double s = 0.0;
+    for (int c = 0; c < 3; ++c) s += a(tip.R[i][c]) * b(tip.R[j][c]);
+    return s;
+  };
+  return 0.5 *
+         Vector3(entry(2, 1) - entry(1, 2), entry(0, 2) - entry(2, 0), entry(1, 0) - entry(0, 1));
+}
+constexpr auto kValue = [](const auto& j) { return j.v; };
+constexpr auto kRate = [](const auto& j) { return j.d; };
+}  // namespace
 
 Vector3 segmentCoordinates(const SegmentModel& segment, const ConstVectorRef& q) noexcept {
   Vector3 c = Vector3::Zero();
@@ -23,23 +38,6 @@ void applyMount(
   od += w.cross(offset);
   R = R * mount.linear();
 }
-
-namespace {
-// vee(A Bᵀ) for the matrices A, B of two parts of a tip's rotation jets (`a`, `b`: the value, the
-// rate, the second rate or a gradient entry): only the three entries of A Bᵀ that vee reads.
-template <class Tip, class PartA, class PartB>
-Vector3 veeOfProduct(const Tip& tip, PartA a, PartB b) noexcept {
-  const auto entry = [&](int i, int j) {  // (A Bᵀ)(i, j)
-    double s = 0.0;
-    for (int c = 0; c < 3; ++c) s += a(tip.R[i][c]) * b(tip.R[j][c]);
-    return s;
-  };
-  return 0.5 *
-         Vector3(entry(2, 1) - entry(1, 2), entry(0, 2) - entry(2, 0), entry(1, 0) - entry(0, 1));
-}
-constexpr auto kValue = [](const auto& j) { return j.v; };
-constexpr auto kRate = [](const auto& j) { return j.d; };
-}  // namespace
 
 void propagateToTip(const SegmentModel& segment,
                     const SegmentLocal& tip,
@@ -183,7 +181,6 @@ void frameJacobian(const Model& model,
       seg.rest_length, sigma, segmentCoordinates(seg, q), Vector3::Zero(), local);
   const Matrix3 Rb = data.segment_base[i].linear();
   const Vector3 p = data.segment_base[i] * local.translation();
-  const Matrix3 Rl = local.rotation();
   J.setZero();
   for (int a = 0; a < seg.first_index; ++a) {
     J.col(a).head<3>() = data.col_v.col(a) + data.col_w.col(a).cross(p);
@@ -193,7 +190,8 @@ void frameJacobian(const Model& model,
     const int a = seg.q_index[static_cast<std::size_t>(k)];
     if (a < 0) continue;
     J.col(a).head<3>() = Rb * local.translationGradient(k);
-    J.col(a).tail<3>() = Rb * math::vee(local.rotationGradient(k) * Rl.transpose());
+    J.col(a).tail<3>() = Rb * veeOfProduct(
+                                  local, [k](const kinematics::Jet& j) { return j.g[k]; }, kValue);
   }
 }
 

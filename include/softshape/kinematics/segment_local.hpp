@@ -115,31 +115,11 @@ struct SegmentLocal {
     return M;
   }
   [[nodiscard]] Vector3 translation() const noexcept { return {t[0].v, t[1].v, t[2].v}; }
-  /// ∂R/∂q_k (k = 0: Δx, 1: Δy, 2: δL).
-  [[nodiscard]] Matrix3 rotationGradient(int k) const noexcept {
-    Matrix3 M;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) M(r, c) = R[r][c].g[k];
-    return M;
-  }
+  /// ∂t/∂q_k (k = 0: Δx, 1: Δy, 2: δL); the rotation's parts: kinematics.cpp's veeOfProduct.
   [[nodiscard]] Vector3 translationGradient(int k) const noexcept {
     return {t[0].g[k], t[1].g[k], t[2].g[k]};
   }
-  /// dR/dt along the local velocity.
-  [[nodiscard]] Matrix3 rotationRate() const noexcept {
-    Matrix3 M;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) M(r, c) = R[r][c].d;
-    return M;
-  }
   [[nodiscard]] Vector3 translationRate() const noexcept { return {t[0].d, t[1].d, t[2].d}; }
-  /// ∂(dR/dt)/∂q_k.
-  [[nodiscard]] Matrix3 rotationRateGradient(int k) const noexcept {
-    Matrix3 M;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) M(r, c) = R[r][c].dg[k];
-    return M;
-  }
   [[nodiscard]] Vector3 translationRateGradient(int k) const noexcept {
     return {t[0].dg[k], t[1].dg[k], t[2].dg[k]};
   }
