@@ -13,6 +13,18 @@ using testing_support::bentState;
 using testing_support::sv1;
 using testing_support::sv2;
 
+/// ∂(rhs)/∂x by central differences (step 1e-6) at x, with the plant's current input.
+MatrixX rhsFiniteDifferences(Plant& plant, const State& x) {
+  return softshape::testing::finiteDifferenceJacobian(
+      [&](const Eigen::VectorXd& y) {
+        VectorX f(y.size());
+        plant.rhs(y, f);
+        return f;
+      },
+      x,
+      1e-6);
+}
+
 TEST(SimPlant, CurrentIsQuantisedToTheLsbAndClamped) {
   MotorParams m;                        // 2.69 mA/LSB, 648 LSB, 2.6 N·m/A, 10 mm spool
   EXPECT_EQ(currentToLsb(m, 0.1), 37);  // 0.1 / 2.69e-3 = 37.17
@@ -94,14 +106,7 @@ TEST(SimPlant, JacobianMatchesFiniteDifferencesOfTheRhs) {
   for (int k = 0; k < model.nq; ++k) x[model.nq + k] = 0.1 * (k + 1);
   MatrixX jac(plant.stateSize(), plant.stateSize());
   plant.jacobian(x, jac);
-  const MatrixX fd = softshape::testing::finiteDifferenceJacobian(
-      [&](const Eigen::VectorXd& y) {
-        VectorX f(y.size());
-        plant.rhs(y, f);
-        return f;
-      },
-      x,
-      1e-6);
+  const MatrixX fd = rhsFiniteDifferences(plant, x);
   EXPECT_TRUE(
       softshape::testing::compareMatrices(jac, fd, 1e-4 * (1.0 + fd.cwiseAbs().maxCoeff())));
   EXPECT_EQ(jac.topLeftCorner(model.nq, model.nq).cwiseAbs().maxCoeff(), 0.0);
@@ -124,14 +129,7 @@ TEST(SimPlant, VelocityJacobianIsTheVelocityBlockOfTheJacobian) {
     plant.jacobian(x, jac);
     EXPECT_EQ(counter.count(), 0u);
   }
-  const MatrixX fd = softshape::testing::finiteDifferenceJacobian(
-      [&](const Eigen::VectorXd& y) {
-        VectorX f(y.size());
-        plant.rhs(y, f);
-        return f;
-      },
-      x,
-      1e-6);
+  const MatrixX fd = rhsFiniteDifferences(plant, x);
   const MatrixX fd_block = fd.bottomRightCorner(model.nq, model.nq);
   EXPECT_TRUE(softshape::testing::compareMatrices(
       block, fd_block, 1e-6 * (1.0 + fd_block.cwiseAbs().maxCoeff())));
