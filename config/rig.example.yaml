@@ -9,11 +9,11 @@ bus:                          # one U2D2 (FTDI) with the four XH430-W350 daisy-c
   fast_sync_read: false       # Fast Sync Read (0x8A) instead of Sync Read
   reply_timeout_ms: 3         # allowance beyond the wire time (USB latency, turnaround)
 
-motors:                       # robot-file motor name -> bus ID and wiring sign
-  - {name: M1, id: 1, sign: 1}   # sign -1: the spool is wound the other way round
-  - {name: M2, id: 2, sign: 1}
-  - {name: M3, id: 3, sign: 1}
-  - {name: M4, id: 4, sign: 1}
+motors:                       # robot-file motor name -> bus ID (direction: robot file)
+  - {name: M1, id: 1}
+  - {name: M2, id: 2}
+  - {name: M3, id: 3}
+  - {name: M4, id: 4}
 
 imus:                         # BNO055 breakouts in UART mode (PS1 = 1, PS0 = 0) on USB-serial adapters
   - {name: imu_S1, port: /dev/ttyUSB1}

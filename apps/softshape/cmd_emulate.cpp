@@ -95,8 +95,7 @@ int runEmulate(const EmulateArgs& a) {
   for (auto id : (*devices)->motorIds()) std::printf(" %u", id);
   std::printf(")\n");
   for (std::size_t k = 0; k < paths.imus.size(); ++k)
-    std::printf(
-        "  imu %zu (%s): %s\n", k, model->description.imus[k].name.c_str(), paths.imus[k].c_str());
+    std::printf("  imu %zu (%s): %s\n", k, model->imus[k].name.c_str(), paths.imus[k].c_str());
   if (!a.dir.empty()) {
     if (Status s = (*devices)->linkInto(a.dir); !s) return failEmulate(s.message());
     std::printf("  links in %s: dxl_bus, imu_0 .. imu_%zu\n", a.dir.c_str(), paths.imus.size() - 1);

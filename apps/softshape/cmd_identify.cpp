@@ -56,8 +56,8 @@ int runIdentify(const IdentifyArgs& a) {
   const bool per_segment = o.parametrization == ident::Parametrization::kSegment;
   for (std::size_t j = 0; j < r->stiffness.size(); ++j) {
     const auto& p = r->stiffness[j];
-    const double nominal = per_segment ? model.description.segments[j].youngs_modulus
-                                       : model.stiffness[static_cast<Index>(j)];
+    const double nominal =
+        per_segment ? model.segments[j].youngs_modulus : model.stiffness[static_cast<Index>(j)];
     std::printf("  %-12s %14.6g %14.3g %14.6g  %s\n",
                 p.name.c_str(),
                 p.value,
@@ -69,8 +69,7 @@ int runIdentify(const IdentifyArgs& a) {
     const auto& p = r->damping[j];
     double nominal = 0.0;
     if (per_segment) {
-      const auto& seg = model.description.segments[j];
-      nominal = seg.damping_eta ? *seg.damping_eta : 0.0;
+      nominal = model.segments[j].damping_eta;
     } else {
       nominal = model.damping[static_cast<Index>(j)];
     }

@@ -146,7 +146,7 @@ void addRunCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--target", args->target, "actuated target q̄_a (rad, rad, m), comma separated");
   cmd->add_option("--passive-target", args->passive_target, "passive target q̄_u (rad)");
   cmd->add_option("--duration", args->duration, "run time [s]")->capture_default_str();
-  cmd->add_option("--devices", args->devices, "rig.yaml (ports, IDs, signs, IMU mounts, limits)");
+  cmd->add_option("--devices", args->devices, "rig.yaml (ports, IDs, IMU mounts, limits)");
   cmd->add_flag("--virtual", args->virtual_rig, "start the emulated rig in-process");
   cmd->add_option("--rate", args->rate, "control rate [Hz] (overrides rig.yaml; 1..1000)");
   cmd->add_option("--virtual-baud", args->virtual_baud, "bus line rate of the emulated rig [bit/s]")

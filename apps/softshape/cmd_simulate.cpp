@@ -207,16 +207,13 @@ int runSimulate(const SimulateArgs& a) {
     std::vector<sim::ImuModel> imus;
     sim::ImuModelOptions imu_options;
     if (!a.sensor_noise) imu_options = sim::ImuModelOptions{0.0, 0.0, 0.0, 100.0};
-    for (std::size_t i = 0; i < model.description.imus.size(); ++i)
-      imus.emplace_back(imu_options, a.seed + i);
+    for (std::size_t i = 0; i < model.imus.size(); ++i) imus.emplace_back(imu_options, a.seed + i);
     const sim::EncoderModel encoder;
     VectorX motor_angles(stack.estimator().encoders().numMotors());
-    const auto& tendons = model.description.tendons;
-    const auto& motors = model.description.motors;
     result = loop.run(sim::State::Zero(2 * nq), [&](double t, const sim::State& x, sim::Input& u) {
       const auto q = x.head(nq);
       for (std::size_t i = 0; i < imus.size(); ++i) {
-        const auto& imu = model.description.imus[i];
+        const auto& imu = model.imus[i];
         const Quaternion truth =
             sim::segmentTipOrientation(model, sensor_data, q, imu.segment) * imu.mount;
         const Quaternion& reading = imus[i].measure(t, truth);
@@ -233,14 +230,10 @@ int runSimulate(const SimulateArgs& a) {
       if (status == control::TickStatus::kUnusable) ++unusable_ticks;
       if (status == control::TickStatus::kDegraded) ++degraded_ticks;
       u.mode = sim::TensionCommand::kCurrent;
-      if (u.current_a.size() != static_cast<Index>(tendons.size()))
-        u.current_a = VectorX::Zero(static_cast<Index>(tendons.size()));
-      for (std::size_t j = 0; j < tendons.size(); ++j) {
-        const auto& motor = motors[static_cast<std::size_t>(tendons[j].motor)];
-        // the plant's motor model takes the winding current; LSB carry the motor's direction sign
-        u.current_a[static_cast<Index>(j)] =
-            motor.direction * out.current_lsb[tendons[j].motor] * motor.current_unit;
-      }
+      if (u.current_a.size() != model.numMotors()) u.current_a = VectorX::Zero(model.numMotors());
+      for (int k = 0; k < model.numMotors(); ++k)
+        u.current_a[k] = currentLsbToDeviceCurrent(model.motors[static_cast<std::size_t>(k)],
+                                                   out.current_lsb[k]);
       return true;
     });
   }
@@ -294,7 +287,7 @@ int runSimulate(const SimulateArgs& a) {
     for (int r = 0; r < log.rows; ++r)
       values[static_cast<std::size_t>(r)] = log.at(r, col >= 0 ? col : 1 + k);
     experiment::StepResponseOptions opt;
-    opt.band_floor = model.coordinate_kind[static_cast<std::size_t>(k)] == 2 ? 1e-5 : 1e-4;
+    opt.band_floor = !model.isAngle(k) ? 1e-5 : 1e-4;
     opt.zero_step_threshold = opt.band_floor;
     auto m = experiment::computeStepMetrics(times, values, {0.0, q_bar[k], 0.0}, opt);
     const double final_value = values.back();

@@ -27,7 +27,7 @@ struct Setup {
         v(VectorX::LinSpaced(model.nq, -0.5, 0.4)),
         tau(VectorX::Constant(model.nq, 0.1)) {
     for (int k = 0; k < model.nq; ++k) {
-      if (model.coordinate_kind[static_cast<std::size_t>(k)] == 2) q[k] *= 0.01;
+      if (!model.isAngle(k)) q[k] *= 0.01;
     }
   }
 };

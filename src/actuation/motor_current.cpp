@@ -6,7 +6,7 @@
 
 namespace softshape {
 
-CurrentStatus tensionToCurrentLsb(const MotorConstants& motor,
+CurrentStatus tensionToCurrentLsb(const MotorModel& motor,
                                   double tension,
                                   std::int32_t& current_lsb) noexcept {
   if (!std::isfinite(tension)) {
@@ -28,12 +28,24 @@ CurrentStatus tensionToCurrentLsb(const MotorConstants& motor,
   return CurrentStatus::kOk;
 }
 
-double currentLsbToAmpere(const MotorConstants& motor, std::int32_t current_lsb) noexcept {
+std::int32_t deviceCurrentToLsb(const MotorModel& motor, double device_current_a) noexcept {
+  if (!std::isfinite(device_current_a)) return 0;
+  const double limit = static_cast<double>(motor.current_limit);
+  return static_cast<std::int32_t>(
+      std::clamp(std::round(device_current_a / motor.current_unit), -limit, limit));
+}
+
+double tendonTensionFromDeviceCurrent(const MotorModel& motor, double device_current_a) noexcept {
+  const double f = currentLsbToTension(motor, deviceCurrentToLsb(motor, device_current_a));
+  return f > 0.0 ? f : 0.0;
+}
+
+double currentLsbToAmpere(const MotorModel& motor, std::int32_t current_lsb) noexcept {
   return static_cast<double>(motor.direction) * static_cast<double>(current_lsb) *
          motor.current_unit;
 }
 
-double currentLsbToTension(const MotorConstants& motor, std::int32_t current_lsb) noexcept {
+double currentLsbToTension(const MotorModel& motor, std::int32_t current_lsb) noexcept {
   return currentLsbToAmpere(motor, current_lsb) * motor.torque_constant / motor.spool_radius;
 }
 
@@ -44,44 +56,14 @@ Expected<CurrentConverter> CurrentConverter::create(const Model& model) {
 CurrentConverter::CurrentConverter(const Model& model) : CurrentConverter(build(model).value()) {}
 
 Expected<CurrentConverter> CurrentConverter::build(const Model& model) {
-  const std::string src =
-      model.description.source.empty() ? std::string("robot") : model.description.source;
   CurrentConverter c;
-  const auto& motors = model.description.motors;
-  for (std::size_t i = 0; i < motors.size(); ++i) {
-    const MotorDescription& d = motors[i];
-    const std::string f = src + ": motors[" + std::to_string(i) + "] '" + d.name + "'";
-    auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
-    if (!positive(d.spool_radius))
-      return Error{f + ".spool_radius: value " + std::to_string(d.spool_radius) +
-                   " m: expected > 0 m"};
-    if (!positive(d.torque_constant))
-      return Error{f + ".torque_constant: value " + std::to_string(d.torque_constant) +
-                   " N*m/A: expected > 0 N*m/A"};
-    if (!positive(d.current_unit))
-      return Error{f + ".current_unit: value " + std::to_string(d.current_unit) +
-                   " A: expected > 0 A"};
-    if (d.current_limit <= 0)
-      return Error{f + ".current_limit: value " + std::to_string(d.current_limit) +
-                   " LSB: expected > 0 LSB"};
-    if (d.direction != 1 && d.direction != -1)
-      return Error{f + ".direction: value " + std::to_string(d.direction) + ": expected +1 or -1"};
-    c.motors_.push_back(MotorConstants{
-        d.spool_radius, d.torque_constant, d.current_unit, d.current_limit, d.direction});
-  }
-  const auto& tendons = model.description.tendons;
-  std::vector<int> used(motors.size(), -1);
-  for (std::size_t j = 0; j < tendons.size(); ++j) {
-    const int m = tendons[j].motor;
-    const std::string f = src + ": tendons[" + std::to_string(j) + "].motor";
-    if (m < 0 || m >= static_cast<int>(motors.size()))
-      return Error{f + ": value " + std::to_string(m) + ": expected a motor index in 0.." +
-                   std::to_string(static_cast<int>(motors.size()) - 1)};
-    if (used[static_cast<std::size_t>(m)] >= 0)
-      return Error{f + ": motor " + std::to_string(m) + " already drives tendons[" +
-                   std::to_string(used[static_cast<std::size_t>(m)]) +
-                   "]: expected one tendon per motor"};
-    used[static_cast<std::size_t>(m)] = static_cast<int>(j);
+  c.motors_ = model.motors;
+  for (std::size_t j = 0; j < model.tendons.size(); ++j) {
+    const int m = model.tendons[j].motor;
+    if (m < 0 || m >= model.numMotors())
+      return Error{model.source + ": tendons[" + std::to_string(j) + "] '" + model.tendons[j].name +
+                   "'.motor: none: expected a motor driving every tendon (a motor index in 0.." +
+                   std::to_string(model.numMotors() - 1) + ")"};
     c.tendon_motor_.push_back(m);
   }
   return c;
@@ -92,7 +74,7 @@ int CurrentConverter::motorOfTendon(int tendon) const noexcept {
   return tendon_motor_[static_cast<std::size_t>(tendon)];
 }
 
-const MotorConstants& CurrentConverter::motor(int index) const noexcept {
+const MotorModel& CurrentConverter::motor(int index) const noexcept {
   SOFTSHAPE_DEMAND(index >= 0 && index < numMotors());
   return motors_[static_cast<std::size_t>(index)];
 }

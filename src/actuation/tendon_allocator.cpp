@@ -17,7 +17,7 @@ std::string segmentName(const Model& model, int i) {
 }
 
 std::string where(const Model& model) {
-  return model.description.source.empty() ? std::string("robot") : model.description.source;
+  return model.source.empty() ? std::string("robot") : model.source;
 }
 
 AllocationStatus worse(AllocationStatus a, AllocationStatus b) noexcept {
@@ -43,7 +43,7 @@ Expected<TendonAllocator> TendonAllocator::build(const Model& model,
   if (!(options.bending_priority >= 1.0 && std::isfinite(options.bending_priority)))
     return Error{"allocator options: bending_priority " + std::to_string(options.bending_priority) +
                  ": expected finite and >= 1"};
-  const auto& tendons = model.description.tendons;
+  const auto& tendons = model.tendons;
   const Index nt = static_cast<Index>(tendons.size());
   if (model.tendon_jacobian.rows() != model.nq || model.tendon_jacobian.cols() != nt)
     return Error{src + ": tendon_jacobian is " + std::to_string(model.tendon_jacobian.rows()) +

@@ -31,7 +31,7 @@ namespace {
 
 // Index of the first workspace violation of q, or an empty string.
 std::string workspaceViolation(const Model& model, const VectorX& q) {
-  const WorkspaceLimits& lim = model.description.limits;
+  const WorkspaceLimits& lim = model.limits;
   const auto per_segment = unpackCoordinates(model, q);
   for (std::size_t i = 0; i < per_segment.size(); ++i) {
     const Vector3& c = per_segment[i];
@@ -147,7 +147,7 @@ ReferenceResult solveUnderactuatedReference(const Model& model,
       fixed =
           std::find(fixed_actuated->begin(), fixed_actuated->end(), idx) != fixed_actuated->end();
     } else {
-      fixed = model.coordinate_kind[static_cast<std::size_t>(idx)] == 2;
+      fixed = !model.isAngle(idx);
     }
     if (!fixed) free.push_back(idx);
   }

@@ -50,9 +50,7 @@ class WatchedHandler : public sim::TickHandler {
  protected:
   WatchedHandler(const Model& model, const ExperimentSpec& spec) : model_(model), spec_(spec) {}
 
-  [[nodiscard]] bool isAngle(int k) const {
-    return model_.coordinate_kind[static_cast<std::size_t>(k)] < 2;
-  }
+  [[nodiscard]] bool isAngle(int k) const { return model_.isAngle(k); }
 
   /// Takes the tick time; false (and the divergence recorded) when a coordinate or rate of `x` is
   /// not finite or a coordinate leaves its bound: divergence_angle for angles, half the segment's
@@ -178,7 +176,7 @@ class StackHandler final : public WatchedHandler {
         data_(model),
         measurement_(stack.makeMeasurement()),
         out_(stack.makeOutput()) {
-    for (std::size_t i = 0; i < model.description.imus.size(); ++i) {
+    for (std::size_t i = 0; i < model.imus.size(); ++i) {
       sim::ImuModelOptions o;
       o.noise_std = spec.noise.angle_std;
       o.bias_std = 0.0;
@@ -193,7 +191,7 @@ class StackHandler final : public WatchedHandler {
     const auto q = x.head(model_.nq);
     forwardKinematics(model_, data_, q);
     for (std::size_t i = 0; i < imus_.size(); ++i) {
-      const auto& imu = model_.description.imus[i];
+      const auto& imu = model_.imus[i];
       const Quaternion truth(data_.segment_tip[static_cast<std::size_t>(imu.segment)].linear() *
                              imu.mount.toRotationMatrix());
       const Quaternion& m = imus_[i].measure(t, truth);
@@ -205,17 +203,11 @@ class StackHandler final : public WatchedHandler {
       measurement_.motor_angles[j] = encoder_.measure(measurement_.motor_angles[j]);
     measurement_.time = t;
     if (stack_.tick(measurement_, out_) == control::TickStatus::kUnusable) countUnusableTick();
-    const auto& tendons = model_.description.tendons;
     u.mode = sim::TensionCommand::kCurrent;
-    if (u.current_a.size() != static_cast<Index>(tendons.size()))
-      u.current_a = VectorX::Zero(static_cast<Index>(tendons.size()));
-    for (std::size_t j = 0; j < tendons.size(); ++j) {
-      const int m = tendons[j].motor;
-      if (m < 0) continue;
-      const auto& motor = model_.description.motors[static_cast<std::size_t>(m)];
-      u.current_a[static_cast<Index>(j)] =
-          static_cast<double>(out_.current_lsb[m] * motor.direction) * motor.current_unit;
-    }
+    if (u.current_a.size() != model_.numMotors()) u.current_a = VectorX::Zero(model_.numMotors());
+    for (int k = 0; k < model_.numMotors(); ++k)
+      u.current_a[k] = currentLsbToDeviceCurrent(model_.motors[static_cast<std::size_t>(k)],
+                                                 out_.current_lsb[k]);
     return true;
   }
 
@@ -277,7 +269,7 @@ void computeMetrics(const Model& model, const ExperimentSpec& spec, CaseResult& 
   std::vector<StepResponseOptions> options(static_cast<std::size_t>(model.nq));
   for (int k = 0; k < model.nq; ++k) {
     auto& o = options[static_cast<std::size_t>(k)];
-    const bool angle = model.coordinate_kind[static_cast<std::size_t>(k)] < 2;
+    const bool angle = model.isAngle(k);
     o.band_fraction = spec.metrics.band_fraction;
     o.band_floor = angle ? spec.metrics.angle_floor : spec.metrics.length_floor;
     o.zero_step_threshold = std::max(o.band_floor, 1e-12);
@@ -300,9 +292,7 @@ void computeMetrics(const Model& model, const ExperimentSpec& spec, CaseResult& 
       std::vector<StepMetrics> coords;
       for (int k = 0; k < model.nq; ++k) {
         if (model.coordinate_segment[static_cast<std::size_t>(k)] != s) continue;
-        if (spec.metrics.coordinates == MetricCoordinates::kBending &&
-            model.coordinate_kind[static_cast<std::size_t>(k)] == 2)
-          continue;
+        if (spec.metrics.coordinates == MetricCoordinates::kBending && !model.isAngle(k)) continue;
         coords.push_back(step.coordinates[static_cast<std::size_t>(k)]);
       }
       if (coords.empty()) {

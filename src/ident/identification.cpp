@@ -78,7 +78,7 @@ MatrixX smooth(const MatrixX& x, int window) {
 }
 
 std::string coordinateUnit(const Model& model, int k, bool damping) {
-  const bool elong = model.coordinate_kind[static_cast<std::size_t>(k)] == 2;
+  const bool elong = !model.isAngle(k);
   if (damping) return elong ? "N*s/m" : "N*m*s/rad";
   return elong ? "N/m" : "N*m/rad";
 }
@@ -206,8 +206,7 @@ Expected<IdentificationResult> identifyParameters(const Model& model,
     const int seg = model.coordinate_segment[static_cast<std::size_t>(k)];
     if (per_segment) {
       param_of[static_cast<std::size_t>(k)] = seg;
-      const double e_nominal =
-          model.description.segments[static_cast<std::size_t>(seg)].youngs_modulus;
+      const double e_nominal = model.segments[static_cast<std::size_t>(seg)].youngs_modulus;
       scale[k] = model.stiffness[k] / e_nominal;
     } else {
       param_of[static_cast<std::size_t>(k)] = k;
@@ -230,7 +229,7 @@ Expected<IdentificationResult> identifyParameters(const Model& model,
         data_in.t[static_cast<std::size_t>(i + 1)] - data_in.t[static_cast<std::size_t>(i)];
     bool is_steady = true;
     for (int k = 0; k < nq && is_steady; ++k) {
-      const bool elongation = model.coordinate_kind[static_cast<std::size_t>(k)] == 2;
+      const bool elongation = !model.isAngle(k);
       const double v_tol =
           elongation ? o.steady_elongation_velocity_tolerance : o.steady_velocity_tolerance;
       const double a_tol =

@@ -18,7 +18,7 @@ constexpr double kAngleDivergence = 3.0;        // [rad]
 constexpr double kElongationDivergence = 0.05;  // [m]
 
 double unitScale(const Model& model, int k) {
-  return model.coordinate_kind[static_cast<std::size_t>(k)] == 2 ? 0.01 : 1.0;
+  return !model.isAngle(k) ? 0.01 : 1.0;
 }
 
 Evaluation failed(Evaluation ev, const CostWeights& weights, std::string why, bool unstable) {
@@ -115,9 +115,7 @@ Evaluation evaluateGains(const TuningProblem& problem, const Gains& gains) {
           return false;
         }
         for (int k = 0; k < nq; ++k) {
-          const double limit = cm.coordinate_kind[static_cast<std::size_t>(k)] == 2
-                                   ? kElongationDivergence
-                                   : kAngleDivergence;
+          const double limit = !cm.isAngle(k) ? kElongationDivergence : kAngleDivergence;
           if (std::abs(x[k]) > limit) {
             diverged = true;
             return false;
@@ -150,7 +148,7 @@ Evaluation evaluateGains(const TuningProblem& problem, const Gains& gains) {
   double best_step = 0.0;
   std::vector<int> stepped;
   for (int k = 0; k < nq; ++k) {
-    const double threshold = cm.coordinate_kind[static_cast<std::size_t>(k)] == 2 ? 1e-5 : 1e-4;
+    const double threshold = !cm.isAngle(k) ? 1e-5 : 1e-4;
     if (std::abs(q_bar[k]) <= threshold) continue;
     stepped.push_back(k);
     const double scaled = std::abs(q_bar[k]) / unitScale(cm, k);
@@ -181,7 +179,7 @@ Evaluation evaluateGains(const TuningProblem& problem, const Gains& gains) {
   for (int k : stepped) {
     for (int r = 0; r < log.rows; ++r) values[static_cast<std::size_t>(r)] = log.at(r, 1 + k);
     experiment::StepResponseOptions opt = problem.metric_options;
-    opt.band_floor = cm.coordinate_kind[static_cast<std::size_t>(k)] == 2 ? 1e-5 : 1e-4;
+    opt.band_floor = !cm.isAngle(k) ? 1e-5 : 1e-4;
     opt.zero_step_threshold = opt.band_floor;
     auto m = experiment::computeStepMetrics(times, values, {0.0, q_bar[k], 0.0}, opt);
     if (!m) return failed(std::move(ev), w, m.error().message, false);

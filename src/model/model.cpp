@@ -25,19 +25,72 @@ std::string num(double x) {
   return os.str();
 }
 
+/// The motors of the one motor model: constants validated, each motor winding at most one tendon.
+Status compileMotors(const RobotDescription& d, Model& m) {
+  for (std::size_t i = 0; i < d.motors.size(); ++i) {
+    const MotorDescription& md = d.motors[i];
+    const std::string f = "motors[" + std::to_string(i) + "]";
+    if (!finitePositive(md.spool_radius))
+      return Error{where(d, f + ".spool_radius") + ": value " + num(md.spool_radius) +
+                   " m: expected > 0 m"};
+    if (!finitePositive(md.torque_constant))
+      return Error{where(d, f + ".torque_constant") + ": value " + num(md.torque_constant) +
+                   " N*m/A: expected > 0 N*m/A"};
+    if (!finitePositive(md.current_unit))
+      return Error{where(d, f + ".current_unit") + ": value " + num(md.current_unit) +
+                   " A: expected > 0 A"};
+    if (md.current_limit <= 0)
+      return Error{where(d, f + ".current_limit") + ": value " + std::to_string(md.current_limit) +
+                   " LSB: expected > 0 LSB"};
+    if (!std::isfinite(md.speed_limit) || md.speed_limit < 0.0)
+      return Error{where(d, f + ".speed_limit") + ": value " + num(md.speed_limit) +
+                   " rad/s: expected >= 0 rad/s"};
+    if (md.direction != 1 && md.direction != -1)
+      return Error{where(d, f + ".direction") + ": value " + std::to_string(md.direction) +
+                   ": expected +1 or -1"};
+    MotorModel motor;
+    motor.name = md.name;
+    motor.id = md.id;
+    motor.spool_radius = md.spool_radius;
+    motor.torque_constant = md.torque_constant;
+    motor.current_unit = md.current_unit;
+    motor.current_limit = md.current_limit;
+    motor.speed_limit = md.speed_limit;
+    motor.direction = md.direction;
+    m.motors.push_back(motor);
+  }
+  for (std::size_t j = 0; j < m.tendons.size(); ++j) {
+    const int k = m.tendons[j].motor;
+    const std::string f = "tendons[" + std::to_string(j) + "].motor";
+    if (k < 0) continue;
+    if (k >= static_cast<int>(m.motors.size()))
+      return Error{where(d, f) + ": value " + std::to_string(k) +
+                   ": expected a motor index in 0.." +
+                   std::to_string(static_cast<int>(m.motors.size()) - 1)};
+    MotorModel& motor = m.motors[static_cast<std::size_t>(k)];
+    if (motor.tendon >= 0)
+      return Error{where(d, f) + ": motor " + std::to_string(k) + " already drives tendons[" +
+                   std::to_string(motor.tendon) + "]: expected one tendon per motor"};
+    motor.tendon = static_cast<int>(j);
+  }
+  return Status::ok();
+}
+
 }  // namespace
 
 std::string Model::coordinateName(int k) const {
   static const char* kKinds[] = {"dx", "dy", "dL"};
   const auto idx = static_cast<std::size_t>(k);
   return segments[static_cast<std::size_t>(coordinate_segment[idx])].name + "." +
-         kKinds[coordinate_kind[idx]];
+         kKinds[static_cast<std::size_t>(coordinate_kind[idx])];
 }
 
 Expected<Model> buildModel(const RobotDescription& d) {
   Model m;
   m.name = d.name;
   m.description = d;
+  m.source = d.source.empty() ? std::string("built-in") : d.source;
+  m.limits = d.limits;
   if (d.segments.empty()) return Error{where(d, "segments") + ": expected at least one segment"};
   if (!d.gravity.allFinite())
     return Error{where(d, "gravity") + ": expected a finite vector [m/s^2]"};
@@ -82,6 +135,7 @@ Expected<Model> buildModel(const RobotDescription& d) {
       const double bend = s.youngs_modulus * second_moment / s.rest_length;
       seg.stiffness = Vector3(bend, bend, s.youngs_modulus * area / s.rest_length);
     }
+    seg.youngs_modulus = s.youngs_modulus;
     if (s.damping_eta.has_value() == s.damping_diagonal.has_value())
       return Error{where(d, f + ".damping") +
                    ": expected exactly one of eta [s] (Kelvin-Voigt) or an explicit diagonal"};
@@ -90,6 +144,7 @@ Expected<Model> buildModel(const RobotDescription& d) {
         return Error{where(d, f + ".damping.eta") + ": value " + num(*s.damping_eta) +
                      " s: expected >= 0 s"};
       seg.damping = *s.damping_eta * seg.stiffness;
+      seg.damping_eta = *s.damping_eta;
     } else {
       if (!s.damping_diagonal->allFinite() || (s.damping_diagonal->array() < 0.0).any())
         return Error{where(d, f + ".damping.diagonal") +
@@ -103,7 +158,7 @@ Expected<Model> buildModel(const RobotDescription& d) {
       if (s.frozen[static_cast<std::size_t>(k)]) continue;
       seg.q_index[static_cast<std::size_t>(k)] = index;
       m.coordinate_segment.push_back(static_cast<int>(i));
-      m.coordinate_kind.push_back(k);
+      m.coordinate_kind.push_back(static_cast<CoordinateKind>(k));
       (s.actuated ? m.actuated_indices : m.unactuated_indices).push_back(index);
       ++index;
     }
@@ -170,6 +225,16 @@ Expected<Model> buildModel(const RobotDescription& d) {
     if (seg.q_index[0] >= 0) m.tendon_jacobian(seg.q_index[0], col) = t.offset.x();
     if (seg.q_index[1] >= 0) m.tendon_jacobian(seg.q_index[1], col) = t.offset.y();
     if (seg.q_index[2] >= 0) m.tendon_jacobian(seg.q_index[2], col) = -1.0;
+    m.tendons.push_back({t.name, t.segment, t.offset, t.min_tension, t.motor});
+  }
+  if (auto st = compileMotors(d, m); !st) return Error{st.message()};
+  for (std::size_t i = 0; i < d.imus.size(); ++i) {
+    const ImuDescription& imu = d.imus[i];
+    if (imu.segment < 0 || imu.segment >= m.num_segments)
+      return Error{where(d, "imus[" + std::to_string(i) + "].segment") + ": value " +
+                   std::to_string(imu.segment) + ": expected a segment index in 0.." +
+                   std::to_string(m.num_segments - 1)};
+    m.imus.push_back({imu.name, imu.segment, imu.mount.normalized()});
   }
   return m;
 }

@@ -1,6 +1,7 @@
 #include "softshape/rig/rig_config.hpp"
 
 #include <cmath>
+#include <fmt/format.h>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -46,9 +47,8 @@ Expected<double> number(const Ctx& c,
   auto v = scalar<double>(c, n, field);
   if (!v) return v.error();
   if (!std::isfinite(*v) || *v < lo || *v > hi)
-    return c.err(
-        field,
-        "value " + n.Scalar() + ": expected " + std::to_string(lo) + " .. " + std::to_string(hi));
+    return c.err(field,
+                 "value " + n.Scalar() + ": expected " + fmt::format("{:g} .. {:g}", lo, hi));
   return *v;
 }
 
@@ -91,9 +91,8 @@ RigConfig defaultRigConfig(const Model& model,
   c.source = "defaults";
   c.bus_port = bus_port;
   c.bus_baud = bus_baud;
-  for (const auto& m : model.description.motors)
-    c.motors.push_back({m.name, static_cast<std::uint8_t>(m.id), +1});
-  const auto& imus = model.description.imus;
+  for (const auto& m : model.motors) c.motors.push_back({m.name, static_cast<std::uint8_t>(m.id)});
+  const auto& imus = model.imus;
   for (std::size_t k = 0; k < imus.size(); ++k)
     c.imus.push_back({imus[k].name, k < imu_ports.size() ? imu_ports[k] : std::string{}, {}});
   return c;
@@ -152,7 +151,7 @@ Expected<RigConfig> parseRigYaml(const std::string& yaml_text,
   cfg.reply_timeout_ms = *rto;
 
   // motors: one entry per robot motor
-  const auto& robot_motors = model.description.motors;
+  const auto& robot_motors = model.motors;
   const YAML::Node motors = root["motors"];
   if (!motors || !motors.IsSequence())
     return c.err("motors",
@@ -164,8 +163,12 @@ Expected<RigConfig> parseRigYaml(const std::string& yaml_text,
   for (std::size_t i = 0; i < motors.size(); ++i) {
     const std::string f = "motors[" + std::to_string(i) + "]";
     const YAML::Node m = motors[i];
-    if (!m.IsMap()) return c.err(f, "expected a mapping {name, id, sign}");
-    if (Status s = checkKeys(c, m, f + ".", {"name", "id", "sign"}); !s) return Error{s.message()};
+    if (!m.IsMap()) return c.err(f, "expected a mapping {name, id}");
+    if (m["sign"])
+      return c.err(f + ".sign",
+                   "not a rig setting: the sign between device current and tendon pull is the "
+                   "robot file's motors[].direction (a rig file sets devices, not the physics)");
+    if (Status s = checkKeys(c, m, f + ".", {"name", "id"}); !s) return Error{s.message()};
     auto name = text(c, m["name"], f + ".name");
     if (!name) return name.error();
     std::size_t k = robot_motors.size();
@@ -179,18 +182,14 @@ Expected<RigConfig> parseRigYaml(const std::string& yaml_text,
     if (!id) return id.error();
     if (!ids.insert(static_cast<int>(*id)).second)
       return c.err(f + ".id", "value " + std::to_string(static_cast<int>(*id)) + ": duplicate ID");
-    auto sign = number(c, m, "sign", f + ".sign", 1, -1, 1);
-    if (!sign) return sign.error();
-    if (*sign != 1.0 && *sign != -1.0)
-      return c.err(f + ".sign", "value " + m["sign"].Scalar() + ": expected 1 or -1");
-    cfg.motors[k] = {*name, static_cast<std::uint8_t>(*id), static_cast<int>(*sign)};
+    cfg.motors[k] = {*name, static_cast<std::uint8_t>(*id)};
   }
   for (std::size_t k = 0; k < seen.size(); ++k)
     if (!seen[k])
       return c.err("motors", "robot motor '" + robot_motors[k].name + "' is not listed");
 
   // imus
-  const auto& robot_imus = model.description.imus;
+  const auto& robot_imus = model.imus;
   const YAML::Node imus = root["imus"];
   if (robot_imus.empty() && !imus) {
     // nothing

@@ -30,14 +30,14 @@ const char* toString(RigFault fault) noexcept {
 
 rt::SafetyConfig makeSafetyConfig(const Model& model, const RigConfig& config) {
   rt::SafetyConfig s;
-  const auto& motors = model.description.motors;
+  const auto& motors = model.motors;
   for (const auto& m : motors) {
     const double lim = m.current_unit * static_cast<double>(std::min<int>(
                                             m.current_limit, config.current_limit_lsb));
     s.max_abs_current.push_back(
         config.safety.max_current_a > 0.0 ? std::min(config.safety.max_current_a, lim) : lim);
   }
-  for (const auto& t : model.description.tendons) {
+  for (const auto& t : model.tendons) {
     double max_tension = 1e3;
     if (t.motor >= 0 && t.motor < static_cast<int>(motors.size())) {
       const auto& m = motors[static_cast<std::size_t>(t.motor)];
@@ -48,10 +48,9 @@ rt::SafetyConfig makeSafetyConfig(const Model& model, const RigConfig& config) {
     s.max_tension.push_back(max_tension);
   }
   rt::BoundBox box;
-  const auto& lim = model.description.limits;
+  const auto& lim = model.limits;
   for (int k = 0; k < model.nq; ++k) {
-    const int kind = model.coordinate_kind[static_cast<std::size_t>(k)];
-    if (kind == 2) {
+    if (!model.isAngle(k)) {
       box.lower.push_back(lim.min_elongation - config.safety.workspace_margin_m);
       box.upper.push_back(lim.max_elongation + config.safety.workspace_margin_m);
     } else {
@@ -61,8 +60,7 @@ rt::SafetyConfig makeSafetyConfig(const Model& model, const RigConfig& config) {
   }
   s.workspace.push_back(box);
   // Sensors: the IMUs first, then the motors.
-  s.max_sensor_age.assign(model.description.imus.size() + motors.size(),
-                          config.safety.max_sensor_age_s);
+  s.max_sensor_age.assign(model.imus.size() + motors.size(), config.safety.max_sensor_age_s);
   s.max_consecutive_bus_errors = config.safety.max_consecutive_bus_errors;
   s.ramp_down_ticks = config.safety.ramp_down_ticks;
   return s;
@@ -152,8 +150,7 @@ Status RigRunner::setup() {
   for (int attempt = 0; attempt < 50 && good < 5; ++attempt) {
     if (bus_->syncReadState() != hw::IoStatus::kOk) continue;
     for (std::size_t k = 0; k < nm; ++k)
-      angles[static_cast<Index>(k)] +=
-          static_cast<double>(config_.motors[k].sign) * bus_->states()[k].position_rad;
+      angles[static_cast<Index>(k)] += bus_->states()[k].position_rad;
     ++good;
   }
   if (good < 5)
@@ -225,18 +222,18 @@ bool writeCsvRecord(std::FILE* f,
 
 std::string csvHeader(const Model& model) {
   std::string h = "tick,t,io_ms,bus_status";
-  const std::size_t ni = model.description.imus.size();
-  const std::size_t nm = model.description.motors.size();
+  const std::size_t ni = model.imus.size();
+  const std::size_t nm = model.motors.size();
   for (std::size_t k = 0; k < ni; ++k) h += ",imu" + std::to_string(k) + "_status";
   h += ",stack_status,safety_action,safety_reason,fault,stopping";
   for (int k = 0; k < model.nq; ++k) h += "," + model.coordinateName(k);
   for (int k = 0; k < model.numActuated(); ++k)
     h += ",ref_" + model.coordinateName(model.actuated_indices[static_cast<std::size_t>(k)]);
-  for (std::size_t k = 0; k < nm; ++k) h += ",angle_" + model.description.motors[k].name;
-  for (std::size_t k = 0; k < nm; ++k) h += ",goal_lsb_" + model.description.motors[k].name;
-  for (std::size_t k = 0; k < nm; ++k) h += ",present_lsb_" + model.description.motors[k].name;
+  for (std::size_t k = 0; k < nm; ++k) h += ",angle_" + model.motors[k].name;
+  for (std::size_t k = 0; k < nm; ++k) h += ",goal_lsb_" + model.motors[k].name;
+  for (std::size_t k = 0; k < nm; ++k) h += ",present_lsb_" + model.motors[k].name;
   for (std::size_t k = 0; k < ni; ++k) {
-    const std::string& n = model.description.imus[k].name;
+    const std::string& n = model.imus[k].name;
     h += "," + n + "_w," + n + "_x," + n + "_y," + n + "_z";
   }
   return h + "\n";
@@ -299,8 +296,8 @@ RunReport RigRunner::run(const RunOptions& options) {
   std::vector<double> units(nm);
   std::vector<int> limits(nm);
   for (std::size_t k = 0; k < nm; ++k) {
-    units[k] = model.description.motors[k].current_unit;
-    limits[k] = std::min<int>(model.description.motors[k].current_limit, config_.current_limit_lsb);
+    units[k] = model.motors[k].current_unit;
+    limits[k] = std::min<int>(model.motors[k].current_limit, config_.current_limit_lsb);
   }
   std::vector<std::int16_t> goal(nm, 0);
   std::vector<double> ages(ni + nm, 0.0);
@@ -354,8 +351,7 @@ RunReport RigRunner::run(const RunOptions& options) {
       const auto& s = states[k];
       if (s.status == hw::IoStatus::kOk) last_fresh[ni + k] = t;
       if (s.hardware_error != 0 || (s.error_byte & 0x80u) != 0) hardware_error = true;
-      meas.motor_angles[static_cast<Index>(k)] =
-          static_cast<double>(config_.motors[k].sign) * s.position_rad;
+      meas.motor_angles[static_cast<Index>(k)] = s.position_rad;
       rec.motor_angle[k] = meas.motor_angles[static_cast<Index>(k)];
       rec.present_current_lsb[k] = s.current_lsb;
     }
@@ -408,9 +404,8 @@ RunReport RigRunner::run(const RunOptions& options) {
     }
     if (torque_off_now) std::fill(currents.begin(), currents.end(), 0.0);
     for (std::size_t k = 0; k < nm; ++k) {
-      const double lsb =
-          std::round(static_cast<double>(config_.motors[k].sign) * currents[k] / units[k]);
-      goal[k] = static_cast<std::int16_t>(std::clamp<double>(lsb, -limits[k], limits[k]));
+      const std::int32_t lsb = deviceCurrentToLsb(model.motors[k], currents[k]);
+      goal[k] = static_cast<std::int16_t>(std::clamp<std::int32_t>(lsb, -limits[k], limits[k]));
       rec.goal_current_lsb[k] = goal[k];
     }
     const Clock::TimePoint io1 = clock_.now();

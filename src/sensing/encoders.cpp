@@ -13,19 +13,18 @@ Expected<TendonEncoderMap> TendonEncoderMap::create(const Model& model) {
 TendonEncoderMap::TendonEncoderMap(const Model& model) : TendonEncoderMap(build(model).value()) {}
 
 Expected<TendonEncoderMap> TendonEncoderMap::build(const Model& model) {
-  const std::string src =
-      model.description.source.empty() ? std::string("robot") : model.description.source;
+  const std::string src = model.source.empty() ? std::string("robot") : model.source;
   TendonEncoderMap e;
-  const auto& motors = model.description.motors;
-  const auto& tendons = model.description.tendons;
+  const auto& motors = model.motors;
+  const auto& tendons = model.tendons;
   e.num_motors_ = static_cast<int>(motors.size());
   for (std::size_t j = 0; j < tendons.size(); ++j) {
-    const TendonDescription& t = tendons[j];
+    const TendonModel& t = tendons[j];
     const std::string f = src + ": tendons[" + std::to_string(j) + "]";
     if (t.motor < 0 || t.motor >= e.num_motors_)
       return Error{f + ".motor: value " + std::to_string(t.motor) +
                    ": expected a motor index in 0.." + std::to_string(e.num_motors_ - 1)};
-    const MotorDescription& m = motors[static_cast<std::size_t>(t.motor)];
+    const MotorModel& m = motors[static_cast<std::size_t>(t.motor)];
     if (!(std::isfinite(m.spool_radius) && m.spool_radius > 0.0))
       return Error{src + ": motors[" + std::to_string(t.motor) + "].spool_radius: value " +
                    std::to_string(m.spool_radius) + " m: expected > 0 m"};

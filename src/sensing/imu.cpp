@@ -11,7 +11,7 @@ namespace softshape {
 namespace {
 
 std::string sourceOf(const Model& model) {
-  return model.description.source.empty() ? std::string("robot") : model.description.source;
+  return model.source.empty() ? std::string("robot") : model.source;
 }
 
 bool isRotation(const Matrix3& R) {
@@ -53,7 +53,7 @@ ImuMap::ImuMap(const Model& model) : ImuMap(build(model).value()) {}
 Expected<ImuMap> ImuMap::build(const Model& model) {
   const std::string src = sourceOf(model);
   ImuMap m;
-  const auto& imus = model.description.imus;
+  const auto& imus = model.imus;
   m.segment_imu_.assign(static_cast<std::size_t>(model.num_segments), -1);
   for (std::size_t k = 0; k < imus.size(); ++k) {
     const int seg = imus[k].segment;
@@ -85,7 +85,7 @@ Expected<ImuMap> ImuMap::build(const Model& model) {
 
 ImuCalibration ImuMap::nominalCalibration(const Model& model) {
   ImuCalibration c;
-  for (const ImuDescription& imu : model.description.imus) {
+  for (const ImuSite& imu : model.imus) {
     c.world_base.push_back(model.base.linear());
     c.imu_tip.push_back(imu.mount.normalized().toRotationMatrix().transpose());
   }
@@ -145,9 +145,9 @@ void ImuMap::segmentRotations(const std::vector<Matrix3>& imu_orientations,
 
 std::vector<Vector3> bendingAxesForDirection(const Model& model, int segment, double psi) {
   SOFTSHAPE_DEMAND(segment >= 0 && segment < model.num_segments);
-  std::vector<Vector3> axes(model.description.imus.size(), Vector3::Zero());
+  std::vector<Vector3> axes(model.imus.size(), Vector3::Zero());
   for (std::size_t k = 0; k < axes.size(); ++k) {
-    const int j = model.description.imus[k].segment;
+    const int j = model.imus[k].segment;
     if (j < segment) continue;
     // axis = (T_{i+1} … T_j)ᵀ n
     Matrix3 chain = Matrix3::Identity();

@@ -7,9 +7,9 @@
 namespace softshape {
 
 SensorMeasurement::SensorMeasurement(const Model& model)
-    : imu_quaternions(Matrix4X::Zero(4, static_cast<Index>(model.description.imus.size()))),
-      imu_time(VectorX::Zero(static_cast<Index>(model.description.imus.size()))),
-      motor_angles(VectorX::Zero(static_cast<Index>(model.description.motors.size()))) {
+    : imu_quaternions(Matrix4X::Zero(4, static_cast<Index>(model.imus.size()))),
+      imu_time(VectorX::Zero(static_cast<Index>(model.imus.size()))),
+      motor_angles(VectorX::Zero(static_cast<Index>(model.motors.size()))) {
   imu_quaternions.row(0).setOnes();
 }
 
@@ -45,11 +45,10 @@ Expected<ShapeEstimator> ShapeEstimator::build(const Model& model,
   for (int i = 0; i < model.num_segments; ++i) {
     const SegmentModel& s = model.segments[static_cast<std::size_t>(i)];
     if (s.q_index[2] >= 0 && !e.encoders_.segmentMeasured(i))
-      return Error{
-          (model.description.source.empty() ? std::string("robot") : model.description.source) +
-          ": segments[" + std::to_string(i) + "] '" + s.name +
-          "': elongation dL is a coordinate but no tendon measures it: expected tendons "
-          "ending at the segment or frozen: [dL]"};
+      return Error{(model.source.empty() ? std::string("robot") : model.source) + ": segments[" +
+                   std::to_string(i) + "] '" + s.name +
+                   "': elongation dL is a coordinate but no tendon measures it: expected tendons "
+                   "ending at the segment or frozen: [dL]"};
     e.q_index_.push_back(s.q_index);
   }
   const auto ns = static_cast<std::size_t>(model.num_segments);

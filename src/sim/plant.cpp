@@ -3,36 +3,27 @@
 #include <algorithm>
 #include <cmath>
 
+#include "softshape/actuation/motor_current.hpp"
 #include "softshape/core/assert.hpp"
 #include "softshape/dynamics/dynamics.hpp"
 
 namespace softshape::sim {
 
-Input Input::zero(int num_tendons, int nq) {
+Input Input::zero(const Model& model) {
   Input u;
-  u.tension = VectorX::Zero(num_tendons);
-  u.current_a = VectorX::Zero(num_tendons);
-  u.tau = VectorX::Zero(nq);
+  u.tension = VectorX::Zero(model.numTendons());
+  u.current_a = VectorX::Zero(model.numMotors());
+  u.tau = VectorX::Zero(model.nq);
   return u;
-}
-
-int currentToLsb(const MotorParams& motor, double current_a) noexcept {
-  const double lsb = std::round(current_a / motor.current_unit);
-  const double limit = static_cast<double>(motor.current_limit_lsb);
-  return static_cast<int>(std::clamp(lsb, -limit, limit));
-}
-
-double tensionFromCurrent(const MotorParams& motor, double current_a) noexcept {
-  const double current = static_cast<double>(currentToLsb(motor, current_a)) * motor.current_unit;
-  return std::max(0.0, current * motor.torque_constant / motor.spool_radius);
 }
 
 Plant::Plant(const Model& model, PlantOptions options)
     : model_(&model),
-      options_(std::move(options)),
+      options_(options),
       data_(model),
       nq_(model.nq),
       num_tendons_(static_cast<int>(model.tendon_jacobian.cols())),
+      max_retraction_speed_(VectorX::Zero(model.tendon_jacobian.cols())),
       held_tension_(VectorX::Zero(model.tendon_jacobian.cols())),
       applied_tension_(VectorX::Zero(model.tendon_jacobian.cols())),
       tau_ext_(VectorX::Zero(model.nq)),
@@ -40,38 +31,28 @@ Plant::Plant(const Model& model, PlantOptions options)
       dqdd_dq_(MatrixX::Zero(model.nq, model.nq)),
       dqdd_dv_(MatrixX::Zero(model.nq, model.nq)) {
   SOFTSHAPE_DEMAND(model.tendon_jacobian.rows() == model.nq || num_tendons_ == 0);
-  if (!options_.motors.empty()) {
-    SOFTSHAPE_DEMAND(static_cast<int>(options_.motors.size()) == num_tendons_);
-    motors_ = options_.motors;
-  } else {
-    motors_.assign(static_cast<std::size_t>(num_tendons_), MotorParams{});
-    const auto& desc = model.description;
-    for (int j = 0; j < num_tendons_ && j < static_cast<int>(desc.tendons.size()); ++j) {
-      const int m = desc.tendons[static_cast<std::size_t>(j)].motor;
-      if (m >= 0 && m < static_cast<int>(desc.motors.size())) {
-        const auto& md = desc.motors[static_cast<std::size_t>(m)];
-        MotorParams& p = motors_[static_cast<std::size_t>(j)];
-        if (md.spool_radius > 0) p.spool_radius = md.spool_radius;
-        if (md.torque_constant > 0) p.torque_constant = md.torque_constant;
-        if (md.current_unit > 0) p.current_unit = md.current_unit;
-        p.current_limit_lsb = md.current_limit;
-        if (md.speed_limit > 0) p.speed_limit = md.speed_limit;
-      }
-    }
+  SOFTSHAPE_DEMAND(model.numTendons() == num_tendons_);
+  for (const MotorModel& motor : model.motors) {
+    if (motor.tendon >= 0)
+      max_retraction_speed_[motor.tendon] = motor.spool_radius * motor.speed_limit;
   }
 }
 
 void Plant::setInput(const Input& u) noexcept {
-  for (int j = 0; j < num_tendons_; ++j) {
-    double f = 0.0;
-    if (u.mode == TensionCommand::kCurrent) {
-      if (u.current_a.size() == num_tendons_) {
-        f = tensionFromCurrent(motors_[static_cast<std::size_t>(j)], u.current_a[j]);
+  held_tension_.setZero();
+  if (u.mode == TensionCommand::kCurrent) {
+    if (u.current_a.size() == model_->numMotors()) {
+      for (int k = 0; k < model_->numMotors(); ++k) {
+        const MotorModel& motor = model_->motors[static_cast<std::size_t>(k)];
+        if (motor.tendon >= 0)
+          held_tension_[motor.tendon] = tendonTensionFromDeviceCurrent(motor, u.current_a[k]);
       }
-    } else if (u.tension.size() == num_tendons_) {
-      f = u.tension[j];
     }
-    held_tension_[j] = (f > 0.0) ? f : 0.0;  // tendons only pull (NaN → 0 as well)
+  } else if (u.tension.size() == num_tendons_) {
+    for (int j = 0; j < num_tendons_; ++j) {
+      const double f = u.tension[j];
+      held_tension_[j] = (f > 0.0) ? f : 0.0;  // tendons only pull (NaN → 0 as well)
+    }
   }
   if (u.tau.size() == nq_) {
     tau_ext_ = u.tau;
@@ -84,9 +65,8 @@ const VectorX& Plant::generalizedForce(const ConstVectorRef& x) noexcept {
   const auto v = x.tail(nq_);
   for (int j = 0; j < num_tendons_; ++j) {
     double f = held_tension_[j];
-    if (options_.speed_limit && f > 0.0) {
-      const MotorParams& m = motors_[static_cast<std::size_t>(j)];
-      const double s_max = m.spool_radius * m.speed_limit;
+    const double s_max = max_retraction_speed_[j];
+    if (options_.speed_limit && f > 0.0 && s_max > 0.0) {
       const double s = model_->tendon_jacobian.col(j).dot(v);  // retraction speed [m/s]
       if (s > s_max) {
         const double scale = 1.0 - (s - s_max) / (options_.speed_limit_band * s_max);

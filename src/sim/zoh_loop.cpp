@@ -40,7 +40,7 @@ LoopResult ZeroOrderHoldLoop::run(const State& x0, TickHandler& handler) {
   for (int k = 0; k < nq; ++k) log_.columns.push_back("d_" + model.coordinateName(k));
   for (int j = 0; j < nt; ++j) log_.columns.push_back("F_cmd" + std::to_string(j + 1));
   for (int j = 0; j < nt; ++j) log_.columns.push_back("F" + std::to_string(j + 1));
-  for (int j = 0; j < nt; ++j) log_.columns.push_back("i" + std::to_string(j + 1));
+  for (int k = 0; k < model.numMotors(); ++k) log_.columns.push_back("i" + std::to_string(k + 1));
   for (int k = 0; k < nq; ++k) log_.columns.push_back("tau_" + model.coordinateName(k));
   const auto extra = handler.extraColumnNames();
   num_extra_ = static_cast<int>(extra.size());
@@ -48,7 +48,7 @@ LoopResult ZeroOrderHoldLoop::run(const State& x0, TickHandler& handler) {
   log_.values.assign(static_cast<std::size_t>(n_ticks + 1) * log_.columns.size(), 0.0);
   log_.rows = 0;
 
-  Input u = Input::zero(nt, nq);
+  Input u = Input::zero(model);
   x_ = x0;
   LoopResult result;
   for (int k = 0; k <= n_ticks; ++k) {
@@ -87,9 +87,10 @@ void ZeroOrderHoldLoop::record(int row, double t, const Input& u, const TickHand
     r[c++] = (u.mode == TensionCommand::kTension && u.tension.size() == nt) ? u.tension[j] : 0.0;
   }
   for (int j = 0; j < nt; ++j) r[c++] = plant_->heldTension()[j];
-  for (int j = 0; j < nt; ++j) {
+  const int nm = plant_->model().numMotors();
+  for (int k = 0; k < nm; ++k) {
     r[c++] =
-        (u.mode == TensionCommand::kCurrent && u.current_a.size() == nt) ? u.current_a[j] : 0.0;
+        (u.mode == TensionCommand::kCurrent && u.current_a.size() == nm) ? u.current_a[k] : 0.0;
   }
   for (int k = 0; k < nq; ++k) r[c++] = u.tau.size() == nq ? u.tau[k] : 0.0;
   handler.extraColumns(std::span<double>(r + c, static_cast<std::size_t>(num_extra_)));

@@ -19,7 +19,7 @@ Expected<std::unique_ptr<DigitalTwinDevices>> DigitalTwinDevices::create(
 
   hw::VirtualDynamixelBusOptions bus = options.bus;
   if (bus.motors.empty()) {
-    const auto& motors = model.description.motors;
+    const auto& motors = model.motors;
     for (std::size_t k = 0; k < motors.size(); ++k) {
       hw::VirtualMotorSpec spec;
       spec.id = static_cast<std::uint8_t>(motors[k].id);

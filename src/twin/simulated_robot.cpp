@@ -22,7 +22,7 @@ SimulatedRobot::SimulatedRobot(const Model& model, SimulatedRobotOptions options
       encoders_(TendonEncoderMap::create(model).value()),
       data_(model) {
   const int nq = model.nq;
-  const auto n_motors = static_cast<Index>(model.description.motors.size());
+  const auto n_motors = static_cast<Index>(model.motors.size());
   if (n_motors == 0) throw SetupError("SimulatedRobot: robot '" + model.name + "' has no motors");
   if (options_.initial_state.size() == 0) {
     x_ = VectorX::Zero(2 * nq);
@@ -33,14 +33,14 @@ SimulatedRobot::SimulatedRobot(const Model& model, SimulatedRobotOptions options
   } else {
     x_ = options_.initial_state;
   }
-  input_ = sim::Input::zero(plant_.numTendons(), nq);
+  input_ = sim::Input::zero(model);
   input_.mode = sim::TensionCommand::kCurrent;
   command_a_ = VectorX::Zero(n_motors);
   angles_ = VectorX::Zero(n_motors);
   angle_rates_ = VectorX::Zero(n_motors);
   scratch_q_ = VectorX::Zero(nq);
   scratch_angles_ = VectorX::Zero(n_motors);
-  imu_world_.assign(model.description.imus.size(), Quaternion::Identity());
+  imu_world_.assign(model.imus.size(), Quaternion::Identity());
   plant_.setInput(input_);
   refreshOutputsLocked();
 }
@@ -59,15 +59,8 @@ void SimulatedRobot::setCommandedCurrent(std::size_t motor, double current_a) no
   std::lock_guard lock(mutex_);
   if (motor >= motorCount()) return;
   command_a_[static_cast<Index>(motor)] = std::isfinite(current_a) ? current_a : 0.0;
-  // Winding current per tendon: the device current times the motor's direction.
-  const auto& tendons = model_->description.tendons;
-  for (std::size_t j = 0; j < tendons.size(); ++j) {
-    const int m = tendons[j].motor;
-    if (m < 0 || m >= static_cast<int>(motorCount())) continue;
-    const double direction =
-        static_cast<double>(model_->description.motors[static_cast<std::size_t>(m)].direction);
-    input_.current_a[static_cast<Index>(j)] = direction * command_a_[m];
-  }
+  // Device currents per motor; the plant's motor model applies direction and quantisation.
+  input_.current_a = command_a_;
   plant_.setInput(input_);
 }
 
@@ -119,7 +112,7 @@ void SimulatedRobot::refreshOutputsLocked() noexcept {
   encoders_.motorAnglesFromConfiguration(scratch_q_, scratch_angles_);
   angle_rates_ = (scratch_angles_ - angles_) / kVelocityStep;
   angles_.array() += options_.motor_zero_angle;
-  const auto& imus = model_->description.imus;
+  const auto& imus = model_->imus;
   for (std::size_t k = 0; k < imus.size(); ++k) {
     const Quaternion tip = sim::segmentTipOrientation(*model_, data_, q, imus[k].segment);
     imu_world_[k] = (tip * imus[k].mount).normalized();
@@ -133,7 +126,7 @@ hw::MotorSample SimulatedRobot::motorSample(std::size_t motor) const noexcept {
   const auto k = static_cast<Index>(motor);
   s.angle_rad = angles_[k];
   s.velocity_rad_s = angle_rates_[k];
-  const auto& d = model_->description.motors[motor];
+  const auto& d = model_->motors[motor];
   const double limit = d.current_unit * static_cast<double>(d.current_limit);
   s.current_a = std::clamp(command_a_[k], -limit, limit);
   return s;

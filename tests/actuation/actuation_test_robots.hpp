@@ -63,6 +63,7 @@ inline std::vector<Eigen::Vector2d> quadrantOffsets(double d) {
 /// SV2 as in sample_robots.hpp plus four XH430 motors and one IMU per segment tip.
 inline RobotDescription sampleSv2WithDevices() {
   RobotDescription d = sampleSv2();
+  d.motors.clear();
   for (int j = 0; j < 4; ++j) d.motors.push_back(xh430Motor(j + 1));
   for (int i = 0; i < 2; ++i) {
     ImuDescription imu;

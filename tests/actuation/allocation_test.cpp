@@ -247,10 +247,8 @@ void sweepGeneral(const RobotDescription& d,
   for (int trial = 0; trial < trials; ++trial) {
     VectorX tau(J.rows());
     for (Index r = 0; r < J.rows(); ++r)
-      tau[r] = model.coordinate_kind[static_cast<std::size_t>(
-                   model.actuated_indices[static_cast<std::size_t>(r)])] == 2
-                   ? elong(rng)
-                   : bend(rng);
+      tau[r] = model.isAngle(model.actuated_indices[static_cast<std::size_t>(r)]) ? bend(rng)
+                                                                                  : elong(rng);
     const AllocationStatus status = alloc.allocate(tau, F, report);
     ASSERT_TRUE(((F - fmin).array() >= 0.0).all()) << "trial " << trial;
     const bool feasible = referenceQp(J, tau, fmin, ref);

@@ -10,8 +10,14 @@
 namespace softshape {
 namespace {
 
-MotorConstants xh430() {
-  return MotorConstants{0.01, 2.6, 2.69e-3, 648, 1};
+MotorModel xh430() {
+  MotorModel m;
+  m.spool_radius = 0.01;
+  m.torque_constant = 2.6;
+  m.current_unit = 2.69e-3;
+  m.current_limit = 648;
+  m.direction = 1;
+  return m;
 }
 
 TEST(MotorCurrent, GoldenValue) {
@@ -23,7 +29,7 @@ TEST(MotorCurrent, GoldenValue) {
   EXPECT_DOUBLE_EQ(currentLsbToTension(xh430(), 14), 14 * 2.69e-3 * 2.6 / 0.01);
   EXPECT_DOUBLE_EQ(tensionToTorque(xh430(), 10.0), 0.1);
   EXPECT_DOUBLE_EQ(currentLsbToTorque(xh430(), 14), 14 * 2.69e-3 * 2.6);
-  MotorConstants reversed = xh430();
+  MotorModel reversed = xh430();
   reversed.direction = -1;
   EXPECT_EQ(tensionToCurrentLsb(reversed, 10.0, lsb), CurrentStatus::kOk);
   EXPECT_EQ(lsb, -14);
@@ -33,7 +39,7 @@ TEST(MotorCurrent, GoldenValue) {
 TEST(MotorCurrent, RoundTripWithinHalfLsbInTorque) {
   std::mt19937_64 rng(41);
   for (int direction : {1, -1}) {
-    MotorConstants m = xh430();
+    MotorModel m = xh430();
     m.direction = direction;
     const double limit_tension = m.current_limit * tensionPerLsb(m);
     std::uniform_real_distribution<double> tension(-limit_tension, limit_tension);
@@ -55,7 +61,7 @@ TEST(MotorCurrent, RoundTripWithinHalfLsbInTorque) {
 }
 
 TEST(MotorCurrent, ClampsToLimitAndRejectsNaN) {
-  MotorConstants m = xh430();
+  MotorModel m = xh430();
   std::int32_t lsb = 0;
   EXPECT_EQ(tensionToCurrentLsb(m, 1e4, lsb), CurrentStatus::kClamped);
   EXPECT_EQ(lsb, 648);
@@ -104,23 +110,35 @@ TEST(CurrentConverter, MapsTendonsToTheirMotors) {
   EXPECT_EQ(counter.count(), 0u);
 }
 
-TEST(CurrentConverter, RejectsBadMotors) {
+TEST(CurrentConverter, BadMotorsAreRefusedWhenTheModelIsBuilt) {
   RobotDescription d = testing::sampleSv2WithDevices();
   d.motors[2].spool_radius = 0.0;
-  auto r = CurrentConverter::create(buildModel(d).value());
+  auto r = buildModel(d);
   ASSERT_FALSE(r.hasValue());
-  EXPECT_NE(r.error().message.find("motors[2]"), std::string::npos);
-  EXPECT_NE(r.error().message.find("spool_radius"), std::string::npos);
+  EXPECT_NE(r.error().message.find("motors[2].spool_radius"), std::string::npos);
 
   d = testing::sampleSv2WithDevices();
   d.tendons[1].motor = 0;
-  auto dup = CurrentConverter::create(buildModel(d).value());
+  auto dup = buildModel(d);
   ASSERT_FALSE(dup.hasValue());
   EXPECT_NE(dup.error().message.find("tendons[1].motor"), std::string::npos);
+  EXPECT_NE(dup.error().message.find("one tendon per motor"), std::string::npos);
 
   d = testing::sampleSv2WithDevices();
   d.motors[0].direction = 0;
-  EXPECT_THROW(CurrentConverter{buildModel(d).value()}, SetupError);
+  auto dir = buildModel(d);
+  ASSERT_FALSE(dir.hasValue());
+  EXPECT_NE(dir.error().message.find("motors[0].direction"), std::string::npos);
+
+  // A tendon without a motor is a valid model, but no current converter can drive it.
+  d = testing::sampleSv2WithDevices();
+  d.tendons[3].motor = -1;
+  const Model model = buildModel(d).value();
+  EXPECT_EQ(model.motors[3].tendon, -1);
+  auto conv = CurrentConverter::create(model);
+  ASSERT_FALSE(conv.hasValue());
+  EXPECT_NE(conv.error().message.find("tendons[3]"), std::string::npos);
+  EXPECT_THROW(CurrentConverter{model}, SetupError);
 }
 
 }  // namespace

@@ -32,11 +32,10 @@ struct StackFixture {
   // lengths.
   void measure(ControlStack& stack, const VectorX& q, double t, SensorMeasurement& m) {
     forwardKinematics(model, data, q);
-    for (int i = 0; i < static_cast<int>(model.description.imus.size()); ++i) {
-      const int seg = model.description.imus[static_cast<std::size_t>(i)].segment;
-      const Quaternion Q(
-          data.segment_tip[static_cast<std::size_t>(seg)].linear() *
-          model.description.imus[static_cast<std::size_t>(i)].mount.toRotationMatrix());
+    for (int i = 0; i < static_cast<int>(model.imus.size()); ++i) {
+      const int seg = model.imus[static_cast<std::size_t>(i)].segment;
+      const Quaternion Q(data.segment_tip[static_cast<std::size_t>(seg)].linear() *
+                         model.imus[static_cast<std::size_t>(i)].mount.toRotationMatrix());
       m.imu_quaternions.col(i) = Eigen::Vector4d(Q.w(), Q.x(), Q.y(), Q.z());
       m.imu_time[i] = t;
     }
@@ -72,7 +71,7 @@ TEST(ControlStack, TickEstimatesShapeAndProducesConsistentCommands) {
   }
   // currents: each motor's LSB within ½ LSB of the tension it must produce
   for (int j = 0; j < 4; ++j) {
-    const auto& motor = f.model.description.motors[static_cast<std::size_t>(j)];
+    const auto& motor = f.model.motors[static_cast<std::size_t>(j)];
     const double lsb =
         out.tensions[j] * motor.spool_radius / motor.torque_constant / motor.current_unit;
     EXPECT_NEAR(out.current_lsb[j] * motor.direction, lsb, 0.5 + 1e-9);

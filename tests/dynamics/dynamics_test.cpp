@@ -25,7 +25,7 @@ struct Fixture {
 VectorX randomQ(std::mt19937_64& rng, const Model& model, double bend = 1.0) {
   VectorX q = testing::uniformVector(rng, model.nq, -bend, bend);
   for (int k = 0; k < model.nq; ++k) {
-    if (model.coordinate_kind[static_cast<std::size_t>(k)] == 2) q[k] *= 0.01;  // δL in metres
+    if (!model.isAngle(k)) q[k] *= 0.01;  // δL in metres
   }
   return q;
 }

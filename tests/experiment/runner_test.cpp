@@ -200,7 +200,7 @@ TEST(ExperimentRunner, ControlStackPathReachesTheTargetThroughCurrents) {
   // Commands went through the motor model: the logged currents are multiples of the LSB quantum.
   const int i1 = r.log.column("i1");
   ASSERT_GE(i1, 0);
-  const double unit = model.description.motors[0].current_unit;
+  const double unit = model.motors[0].current_unit;
   bool any_current = false;
   for (int row = 0; row < r.log.rows; ++row) {
     const double lsb = r.log.at(row, i1) / unit;

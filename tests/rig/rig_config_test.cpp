@@ -14,7 +14,7 @@ Model sv2() {
 const char* kGood = R"(
 bus: {port: /dev/ttyUSB0, baud: 4000000, return_delay_time: 0, current_limit: 600}
 motors:
-  - {name: M2, id: 12, sign: -1}
+  - {name: M2, id: 12}
   - {name: M1, id: 11}
   - {name: M3, id: 13}
   - {name: M4, id: 14}
@@ -34,9 +34,7 @@ TEST(RigConfig, ParsesAndOrdersByTheRobotFile) {
   ASSERT_EQ(c->motors.size(), 4u);
   EXPECT_EQ(c->motors[0].name, "M1");
   EXPECT_EQ(c->motors[0].id, 11);
-  EXPECT_EQ(c->motors[0].sign, 1);
   EXPECT_EQ(c->motors[1].id, 12);
-  EXPECT_EQ(c->motors[1].sign, -1);
   ASSERT_EQ(c->imus.size(), 2u);
   EXPECT_EQ(c->imus[0].port, "/dev/ttyUSB1");
   EXPECT_FALSE(c->imus[0].mount.has_value());
@@ -72,10 +70,11 @@ TEST(RigConfig, RejectsBadFieldsWithTheirNames) {
           imus,
       "duplicate ID");
   expectError(
-      "bus: {port: /x}\nmotors: [{name: M1, id: 1, sign: 0}, {name: M2, id: 2}, "
+      "bus: {port: /x}\nmotors: [{name: M1, id: 1, sign: -1}, {name: M2, id: 2}, "
       "{name: M3, id: 3}, {name: M4, id: 4}]\n" +
           imus,
-      "motors[0].sign");
+      "motors[0].sign: not a rig setting: the sign between device current and tendon pull is the "
+      "robot file's motors[].direction");
   expectError("bus: {port: /x}\n" + motors +
                   "imus: [{name: imu_S1, port: /a, mount: [1, 1, 0, 0]}, "
                   "{name: imu_S2, port: /b}]\n",

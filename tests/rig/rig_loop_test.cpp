@@ -221,9 +221,7 @@ TEST(RigLoop, ClosedLoopThroughEmulatorsMatchesInProcessSimulation) {
   // ... and agree within the effect of the sensor quantisation (IMU 2^-14, encoder 4096/rev;
   // observed: ~2e-4 rad, ~2e-6 m).
   for (Index k = 0; k < 5; ++k)
-    EXPECT_NEAR(rig.snapshot_[k],
-                reference[k],
-                sv2().coordinate_kind[static_cast<std::size_t>(k)] == 2 ? 1e-4 : 3e-3)
+    EXPECT_NEAR(rig.snapshot_[k], reference[k], !sv2().isAngle(static_cast<int>(k)) ? 1e-4 : 3e-3)
         << sv2().coordinateName(static_cast<int>(k));
   // The estimate the rig ended with is close to the robot's true configuration.
   EXPECT_NEAR(r.final_q[0], rig.devices_->robot().configuration()[0], 0.02);
@@ -445,7 +443,7 @@ TEST(RigLoop, RealTimeVirtualRigOnTheSteadyClock) {
 
 TEST(RigLoop, SetupRefusesAMotorWithTheWrongModel) {
   twin::DigitalTwinOptions o;
-  const auto& motors = sv2().description.motors;
+  const auto& motors = sv2().motors;
   for (std::size_t k = 0; k < motors.size(); ++k) {
     hw::VirtualMotorSpec s;
     s.id = static_cast<std::uint8_t>(motors[k].id);

@@ -76,7 +76,9 @@ TEST(TendonEncoders, LeastSquaresForAsymmetricLayouts) {
 }
 
 TEST(TendonEncoders, RejectsMissingMotor) {
-  RobotDescription d = testing::sampleSv2();  // tendons reference motors that do not exist
+  RobotDescription d = testing::sampleSv2();
+  d.motors.clear();  // tendons without motors: a valid model that no encoder can measure
+  for (auto& t : d.tendons) t.motor = -1;
   auto r = TendonEncoderMap::create(buildModel(d).value());
   ASSERT_FALSE(r.hasValue());
   EXPECT_NE(r.error().message.find("tendons[0].motor"), std::string::npos);

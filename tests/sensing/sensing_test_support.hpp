@@ -66,7 +66,7 @@ inline Matrix4X imuQuaternions(const Model& model,
   forwardKinematics(model, data, q);
   Matrix4X out(4, static_cast<Index>(t.tip_imu.size()));
   for (std::size_t k = 0; k < t.tip_imu.size(); ++k) {
-    const int seg = model.description.imus[k].segment;
+    const int seg = model.imus[k].segment;
     const Matrix3 Q =
         t.fused_world[k] * data.segment_tip[static_cast<std::size_t>(seg)].linear() * t.tip_imu[k];
     const Quaternion qq = toQuaternion(Q);
@@ -81,8 +81,7 @@ inline VectorX randomConfiguration(const Model& model, std::mt19937_64& rng, dou
   std::uniform_real_distribution<double> bend(-max_bend / std::sqrt(2.0),
                                               max_bend / std::sqrt(2.0));
   std::uniform_real_distribution<double> elong(-0.005, 0.005);
-  for (int k = 0; k < model.nq; ++k)
-    q[k] = model.coordinate_kind[static_cast<std::size_t>(k)] == 2 ? elong(rng) : bend(rng);
+  for (int k = 0; k < model.nq; ++k) q[k] = !model.isAngle(k) ? elong(rng) : bend(rng);
   return q;
 }
 

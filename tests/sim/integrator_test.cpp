@@ -114,7 +114,7 @@ TEST(SimIntegrators, ImplicitMethodsStableAtTheControlPeriodWhereRk4Diverges) {
     auto integ = makeIntegrator(kind, plant.stateSize(), o);
     State x = x0;
     AdvanceStatus status = AdvanceStatus::kOk;
-    const Input u = Input::zero(plant.numTendons(), m.nq);
+    const Input u = Input::zero(m);
     for (int k = 0; k < 100 && status == AdvanceStatus::kOk; ++k) {
       status = integ->advance(plant, x, 0.01 * k, 0.01 * (k + 1), u);
     }
@@ -133,7 +133,7 @@ TEST(SimIntegrators, ResetClearsStatistics) {
   Plant plant(m);
   auto integ = makeIntegrator(IntegratorKind::kSdirk, plant.stateSize());
   State x = bentState(m);
-  ASSERT_EQ(integ->advance(plant, x, 0.0, 0.01, Input::zero(4, m.nq)), AdvanceStatus::kOk);
+  ASSERT_EQ(integ->advance(plant, x, 0.0, 0.01, Input::zero(m)), AdvanceStatus::kOk);
   EXPECT_GT(integ->stats().steps, 0);
   integ->reset();
   EXPECT_EQ(integ->stats().steps, 0);

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 #include <random>
 
+#include "softshape/actuation/motor_current.hpp"
+
 #include "sim_test_support.hpp"
 #include "softshape_testing.hpp"
 
@@ -26,31 +28,65 @@ MatrixX rhsFiniteDifferences(Plant& plant, const State& x) {
 }
 
 TEST(SimPlant, CurrentIsQuantisedToTheLsbAndClamped) {
-  MotorParams m;                        // 2.69 mA/LSB, 648 LSB, 2.6 N·m/A, 10 mm spool
-  EXPECT_EQ(currentToLsb(m, 0.1), 37);  // 0.1 / 2.69e-3 = 37.17
-  EXPECT_EQ(currentToLsb(m, (37 + 0.4) * 2.69e-3), 37);
-  EXPECT_EQ(currentToLsb(m, (37 + 0.6) * 2.69e-3), 38);
-  EXPECT_EQ(currentToLsb(m, 5.0), 648);
-  EXPECT_EQ(currentToLsb(m, -5.0), -648);
-  EXPECT_DOUBLE_EQ(tensionFromCurrent(m, 0.1), 37 * 2.69e-3 * 2.6 / 0.01);
-  EXPECT_DOUBLE_EQ(tensionFromCurrent(m, 10.0), 648 * 2.69e-3 * 2.6 / 0.01);
-  EXPECT_EQ(tensionFromCurrent(m, -0.5), 0.0);  // unwinding: slack tendon
+  const Model model = sv1();
+  const MotorModel& m = model.motors[0];  // 2.69 mA/LSB, 648 LSB, 2.6 N·m/A, 10 mm spool
+  ASSERT_EQ(m.direction, 1);
+  EXPECT_EQ(deviceCurrentToLsb(m, 0.1), 37);  // 0.1 / 2.69e-3 = 37.17
+  EXPECT_EQ(deviceCurrentToLsb(m, (37 + 0.4) * 2.69e-3), 37);
+  EXPECT_EQ(deviceCurrentToLsb(m, (37 + 0.6) * 2.69e-3), 38);
+  EXPECT_EQ(deviceCurrentToLsb(m, 5.0), 648);
+  EXPECT_EQ(deviceCurrentToLsb(m, -5.0), -648);
+  EXPECT_DOUBLE_EQ(tendonTensionFromDeviceCurrent(m, 0.1), 37 * 2.69e-3 * 2.6 / 0.01);
+  EXPECT_DOUBLE_EQ(tendonTensionFromDeviceCurrent(m, 10.0), 648 * 2.69e-3 * 2.6 / 0.01);
+  EXPECT_EQ(tendonTensionFromDeviceCurrent(m, -0.5), 0.0);  // unwinding: slack tendon
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> dist(0.0, 1.7);
   for (int i = 0; i < 1000; ++i) {
     const double current = dist(rng);
-    const double f = tensionFromCurrent(m, current);
+    const double f = tendonTensionFromDeviceCurrent(m, current);
     const double f_exact = current * m.torque_constant / m.spool_radius;
     EXPECT_LE(std::abs(f - f_exact),
               0.5 * m.current_unit * m.torque_constant / m.spool_radius + 1e-12);
   }
 }
 
+TEST(SimPlant, MotorDirectionIsTheOnlySignBetweenDeviceCurrentAndTension) {
+  // Motor 1 winds its tendon with negative device current; tendon j is driven by motor 3 − j.
+  RobotDescription d = sv2().description;
+  for (int j = 0; j < 4; ++j) d.tendons[static_cast<std::size_t>(j)].motor = 3 - j;
+  d.motors[1].direction = -1;
+  const Model model = buildModel(d).value();
+  Plant plant(model);
+  Input u = Input::zero(model);
+  u.mode = TensionCommand::kCurrent;
+  u.current_a << 0.1, -0.1, 0.2, 0.0;  // per motor, device frame [A]
+  plant.setInput(u);
+  const double per_a = model.motors[0].torque_constant / model.motors[0].spool_radius;
+  EXPECT_NEAR(plant.heldTension()[3], 37 * 2.69e-3 * per_a, 1e-12);  // motor 0 → tendon 3
+  EXPECT_NEAR(plant.heldTension()[2], 37 * 2.69e-3 * per_a, 1e-12);  // motor 1, reversed
+  EXPECT_NEAR(plant.heldTension()[1], 74 * 2.69e-3 * per_a, 1e-12);  // motor 2 → tendon 1
+  EXPECT_EQ(plant.heldTension()[0], 0.0);
+  u.current_a << 0.0, 0.1, 0.0, 0.0;  // motor 1 unwinds: slack
+  plant.setInput(u);
+  EXPECT_EQ(plant.heldTension()[2], 0.0);
+  // The control side's conversion is the inverse of the plant's: tension → LSB → tension.
+  const CurrentConverter converter(model);
+  Eigen::VectorXi lsb(4);
+  CurrentReport report;
+  const Eigen::Vector4d tensions(3.0, 5.0, 7.0, 11.0);
+  (void)converter.tensionsToCurrents(tensions, lsb, report);
+  for (int k = 0; k < 4; ++k)
+    u.current_a[k] = currentLsbToDeviceCurrent(model.motors[static_cast<std::size_t>(k)], lsb[k]);
+  plant.setInput(u);
+  for (int j = 0; j < 4; ++j)
+    EXPECT_NEAR(plant.heldTension()[j], tensions[j], 0.5 * tensionPerLsb(model.motors[0]) + 1e-12);
+}
+
 TEST(SimPlant, TendonsNeverPush) {
   const Model model = sv1();
   Plant plant(model);
   ASSERT_EQ(plant.numTendons(), 4);
-  Input u = Input::zero(4, model.nq);
+  Input u = Input::zero(model);
   u.tension << -3.0, 2.0, -1.0, 0.5;
   plant.setInput(u);
   EXPECT_TRUE(
@@ -64,7 +100,7 @@ TEST(SimPlant, TendonsNeverPush) {
   u.current_a << -0.3, 0.2, 0.0, -1e-3;
   plant.setInput(u);
   EXPECT_EQ(plant.heldTension()[0], 0.0);
-  EXPECT_DOUBLE_EQ(plant.heldTension()[1], tensionFromCurrent(MotorParams{}, 0.2));
+  EXPECT_DOUBLE_EQ(plant.heldTension()[1], tendonTensionFromDeviceCurrent(model.motors[1], 0.2));
   EXPECT_EQ(plant.heldTension()[3], 0.0);
 }
 
@@ -73,10 +109,10 @@ TEST(SimPlant, SpeedLimitReducesTensionOfAFastRetractingTendon) {
   PlantOptions opt;
   opt.speed_limit = true;
   Plant plant(model, opt);
-  Input u = Input::zero(4, model.nq);
+  Input u = Input::zero(model);
   u.tension.setConstant(5.0);
   plant.setInput(u);
-  const MotorParams& m = plant.motors()[0];
+  const MotorModel& m = model.motors[0];
   const double s_max = m.spool_radius * m.speed_limit;
   State x = bentState(model);
   // Pure shortening δL̇ < 0: every tendon retracts at −δL̇ (column entry −1).
@@ -99,7 +135,7 @@ TEST(SimPlant, SpeedLimitReducesTensionOfAFastRetractingTendon) {
 TEST(SimPlant, JacobianMatchesFiniteDifferencesOfTheRhs) {
   const Model model = sv2();
   Plant plant(model);
-  Input u = Input::zero(4, model.nq);
+  Input u = Input::zero(model);
   u.tension << 1.0, 2.0, 0.5, 3.0;
   plant.setInput(u);
   State x = bentState(model);

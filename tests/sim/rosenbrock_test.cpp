@@ -35,7 +35,7 @@ State fixedStepRun(const Model& m, double h, int holds, JacobianTransform transf
   o.fixed_step = h;
   auto integ = makeRosenbrockIntegrator(plant.stateSize(), o, std::move(transform));
   State x = bentState(m);
-  const Input u = Input::zero(plant.numTendons(), m.nq);
+  const Input u = Input::zero(m);
   for (int k = 0; k < holds; ++k) {
     EXPECT_EQ(integ->advance(plant, x, 0.01 * k, 0.01 * (k + 1), u), AdvanceStatus::kOk);
   }
@@ -161,7 +161,7 @@ TEST(SimRosenbrock, NoAllocationInAdvanceAfterTheFirstCall) {
   Plant plant(m);
   auto integ = makeIntegrator(IntegratorKind::kRosenbrock, plant.stateSize());
   State x = bentState(m);
-  Input u = Input::zero(plant.numTendons(), m.nq);
+  Input u = Input::zero(m);
   ASSERT_EQ(integ->advance(plant, x, 0.0, 0.01, u), AdvanceStatus::kOk);
   const long jacobians = integ->stats().jacobian_evals;
   const testing::AllocationCounter counter;  // operator new (Eigen's own mallocs are not seen)
@@ -180,7 +180,7 @@ TEST(SimRosenbrock, EnergyDecaysWithDampingAndNoInput) {
     Plant plant(m);
     auto integ = makeIntegrator(IntegratorKind::kRosenbrock, plant.stateSize());
     State x = bentState(m);
-    const Input u = Input::zero(plant.numTendons(), m.nq);
+    const Input u = Input::zero(m);
     double e = plant.energy(x);
     const double e0 = e;
     for (int k = 0; k < 200; ++k) {
@@ -197,7 +197,7 @@ TEST(SimRosenbrock, ResetClearsStatisticsAndCarriedState) {
   const Model m = sv1();
   Plant plant(m);
   auto integ = makeIntegrator(IntegratorKind::kRosenbrock, plant.stateSize());
-  const Input u = Input::zero(plant.numTendons(), m.nq);
+  const Input u = Input::zero(m);
   State x = bentState(m);
   ASSERT_EQ(integ->advance(plant, x, 0.0, 0.01, u), AdvanceStatus::kOk);
   const State first = x;
@@ -220,7 +220,7 @@ TEST(SimRosenbrock, CorruptJacobianEndsTheAdvanceWithAFailureStatus) {
   auto integ = makeRosenbrockIntegrator(plant.stateSize(), IntegratorOptions{}, [](MatrixX& J) {
     J(0, 0) = std::numeric_limits<double>::quiet_NaN();
   });
-  const Input u = Input::zero(plant.numTendons(), m.nq);
+  const Input u = Input::zero(m);
   State x = bentState(m);
   const State before = x;
   const AdvanceStatus status = integ->advance(plant, x, 0.0, 0.01, u);

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <string>
 
 #include "softshape/model/description.hpp"
 
@@ -20,7 +21,21 @@ inline SegmentDescription tableTwoSegment(bool second) {
   return s;
 }
 
-/// SV1: S1 alone with its platform (0.203 kg disc) and four quadrant tendons.
+/// A Dynamixel XH430-W350 on a 10 mm spool (the built-in robots' values).
+inline MotorDescription sampleXh430(int id) {
+  MotorDescription m;
+  m.name = "M" + std::to_string(id);
+  m.id = id;
+  m.spool_radius = 0.01;
+  m.torque_constant = 2.6;
+  m.current_unit = 2.69e-3;
+  m.current_limit = 648;
+  m.speed_limit = 3.1;
+  m.direction = 1;
+  return m;
+}
+
+/// SV1: S1 alone with its platform (0.203 kg disc), four quadrant tendons and their motors.
 inline RobotDescription sampleSv1() {
   RobotDescription d;
   d.name = "sv1-test";
@@ -43,6 +58,7 @@ inline RobotDescription sampleSv1() {
     t.min_tension = 0.5;
     t.motor = j;
     d.tendons.push_back(t);
+    d.motors.push_back(sampleXh430(j + 1));
   }
   return d;
 }

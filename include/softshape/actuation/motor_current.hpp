@@ -13,15 +13,10 @@
 
 namespace softshape {
 
-/// Constants of one tendon motor, SI (validated by CurrentConverter::create).
-struct MotorConstants {
-  double spool_radius{};         ///< r_spool [m], > 0
-  double torque_constant{};      ///< k_t [N·m/A], > 0
-  double current_unit{2.69e-3};  ///< [A per LSB], > 0
-  int current_limit{648};        ///< [LSB], > 0
-  int direction{1};              ///< +1 or −1: sign of the current that winds the tendon
-};
-
+/// The constants of one tendon motor are softshape::MotorModel (model.hpp), validated by
+/// buildModel(). Every conversion between tendon tension, spool torque, winding current, device
+/// current [A] and device units [LSB] anywhere in softshape goes through the functions below; the
+/// motor's `direction` is the only sign between device values and tendon pull.
 /// Outcome of one conversion of a single value.
 enum class [[nodiscard]] CurrentStatus{
     kOk,
@@ -30,23 +25,35 @@ enum class [[nodiscard]] CurrentStatus{
 };
 
 /// Tension F [N] → goal current [LSB] of one motor (rounded to nearest, clamped). noexcept.
-CurrentStatus tensionToCurrentLsb(const MotorConstants& motor,
+CurrentStatus tensionToCurrentLsb(const MotorModel& motor,
                                   double tension,
                                   std::int32_t& current_lsb) noexcept;
+/// Device current [A] → device command [LSB]: rounded to the nearest LSB and clamped to
+/// ±current_limit (what the motor does with a goal current; non-finite → 0).
+std::int32_t deviceCurrentToLsb(const MotorModel& motor, double device_current_a) noexcept;
+/// Device command [LSB] → device current [A] (no sign applied: the value on the wire × unit).
+inline double currentLsbToDeviceCurrent(const MotorModel& motor,
+                                        std::int32_t current_lsb) noexcept {
+  return static_cast<double>(current_lsb) * motor.current_unit;
+}
+/// Tension [N] a device current [A] exerts on the tendon: quantised and clamped as the motor
+/// does (deviceCurrentToLsb), times direction·k_t/r_spool, and ≥ 0 (a current that unwinds leaves
+/// the tendon slack). The plant, the twin and the rig's tension estimate all use this.
+double tendonTensionFromDeviceCurrent(const MotorModel& motor, double device_current_a) noexcept;
 /// Current [LSB] → tension [N] the motor exerts on its tendon (may be negative). noexcept.
-double currentLsbToTension(const MotorConstants& motor, std::int32_t current_lsb) noexcept;
+double currentLsbToTension(const MotorModel& motor, std::int32_t current_lsb) noexcept;
 /// Current [LSB] → current [A] (direction applied: positive winds the tendon).
-double currentLsbToAmpere(const MotorConstants& motor, std::int32_t current_lsb) noexcept;
+double currentLsbToAmpere(const MotorModel& motor, std::int32_t current_lsb) noexcept;
 /// Current [LSB] → spool torque [N·m] (direction applied: positive winds the tendon).
-inline double currentLsbToTorque(const MotorConstants& motor, std::int32_t current_lsb) noexcept {
+inline double currentLsbToTorque(const MotorModel& motor, std::int32_t current_lsb) noexcept {
   return currentLsbToAmpere(motor, current_lsb) * motor.torque_constant;
 }
 /// Spool torque [N·m] for a tension [N].
-inline double tensionToTorque(const MotorConstants& motor, double tension) noexcept {
+inline double tensionToTorque(const MotorModel& motor, double tension) noexcept {
   return tension * motor.spool_radius;
 }
 /// Quantisation step of one motor in tension terms [N per LSB].
-inline double tensionPerLsb(const MotorConstants& motor) noexcept {
+inline double tensionPerLsb(const MotorModel& motor) noexcept {
   return motor.current_unit * motor.torque_constant / motor.spool_radius;
 }
 
@@ -58,17 +65,17 @@ struct CurrentReport {
 };
 
 /// Converts all tendon tensions to motor commands; built once from a Model.
-/// Tendon j drives motor model.description.tendons[j].motor; each motor drives at most one tendon.
+/// Tendon j drives motor model.tendons[j].motor; each motor drives at most one tendon.
 class CurrentConverter {
  public:
-  /// Validates the motors (radius, torque constant, unit, limit, direction) and the tendon→motor
-  /// map; the Error names the field and value.
+  /// Checks that every tendon has a motor (the constants were validated by buildModel); the Error
+  /// names the tendon.
   [[nodiscard]] static Expected<CurrentConverter> create(const Model& model);
   /// Same, throwing SetupError.
   explicit CurrentConverter(const Model& model);
 
   /// Tendon tensions [N] (numTendons()) → goal currents [LSB] per motor (numMotors(), ordered as
-  /// model.description.motors; motors with no tendon get 0). Never allocates.
+  /// model.motors; motors with no tendon get 0). Never allocates.
   CurrentStatus tensionsToCurrents(const ConstVectorRef& tensions,
                                    Eigen::Ref<Eigen::VectorXi> current_lsb,
                                    CurrentReport& report) const noexcept;
@@ -80,12 +87,12 @@ class CurrentConverter {
   [[nodiscard]] int numMotors() const noexcept { return static_cast<int>(motors_.size()); }
   /// Motor index driving tendon j.
   [[nodiscard]] int motorOfTendon(int tendon) const noexcept;
-  [[nodiscard]] const MotorConstants& motor(int index) const noexcept;
+  [[nodiscard]] const MotorModel& motor(int index) const noexcept;
 
  private:
   CurrentConverter() = default;
   static Expected<CurrentConverter> build(const Model& model);
-  std::vector<MotorConstants> motors_;
+  std::vector<MotorModel> motors_;
   std::vector<int> tendon_motor_;
 };
 

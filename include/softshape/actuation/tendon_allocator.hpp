@@ -2,7 +2,7 @@
 // Non-negative tendon tension allocation (model-notes §3.5, DESIGN.md §3 "Tendons").
 //
 // Given the generalised force τ_a over the actuated coordinates (ordered as
-// Model::actuated_indices), find tensions F (one per tendon, ordered as Model::description.tendons)
+// Model::actuated_indices), find tensions F (one per tendon, ordered as Model::tendons)
 // with
 //   J_T F = τ_a,  F_j ≥ F_min,j,  |F|² minimal,
 // where J_T is the actuated block of Model::tendon_jacobian (column j = (d_xj, d_yj, −1) on tendon
@@ -69,7 +69,7 @@ class TendonAllocator {
   /// Same as create(), throwing SetupError on failure.
   explicit TendonAllocator(const Model& model, const AllocatorOptions& options = {});
 
-  /// Tensions F [N] (size numTendons(), ordered as model.description.tendons) for the generalised
+  /// Tensions F [N] (size numTendons(), ordered as model.tendons) for the generalised
   /// force τ_a (size numActuated(), ordered as model.actuated_indices) [N·m for Δ, N for δL].
   /// Never allocates, never throws; F ≥ F_min holds for every return status.
   AllocationStatus allocate(const ConstVectorRef& tau_actuated,

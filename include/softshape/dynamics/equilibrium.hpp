@@ -15,7 +15,7 @@ enum class SolveStatus {
   kConverged,         ///< residual below tolerance
   kMaxIterations,     ///< no convergence within the iteration budget
   kSingular,          ///< the Jacobian became singular / ill-conditioned
-  kOutsideWorkspace,  ///< converged, but outside model.description.limits
+  kOutsideWorkspace,  ///< converged, but outside model.limits
   kInfeasible,        ///< no equilibrium reaches the target (residual stalls above tolerance)
 };
 const char* toString(SolveStatus status) noexcept;

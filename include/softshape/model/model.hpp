@@ -6,6 +6,7 @@
 // coordinates left out (docs/conventions.md).
 
 #include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,8 @@ struct SegmentModel {
   /// Cross-section rotational inertia per unit mass expressed as two director weights:
   /// m r²/4 on each of the material directors e_x, e_y (see docs/model.md "Rotational inertia").
   double director_weight{};                ///< m r²/4 [kg·m²]
+  double youngs_modulus{};                 ///< E [Pa] as given in the robot file
+  double damping_eta{};                    ///< Kelvin–Voigt time η [s] (0 with explicit damping)
   Vector3 stiffness{Vector3::Zero()};      ///< diag K_i [N·m/rad, N·m/rad, N/m]
   Vector3 damping{Vector3::Zero()};        ///< diag D_i [N·m·s/rad, N·m·s/rad, N·s/m]
   std::array<int, 3> q_index{-1, -1, -1};  ///< index of (Δx, Δy, δL) in q; −1 when frozen
@@ -45,6 +48,49 @@ struct RigidBodyModel {
       Vector3::Zero()};  ///< second moments Σ m r_a² along each director [kg·m²]
 };
 
+/// Which of a segment's three coordinates a q index is.
+enum class CoordinateKind : std::uint8_t {
+  kBendX = 0,      ///< Δx [rad]
+  kBendY = 1,      ///< Δy [rad]
+  kElongation = 2  ///< δL [m]
+};
+/// True for the bending angles Δx, Δy [rad]; false for the elongation δL [m].
+[[nodiscard]] constexpr bool isAngle(CoordinateKind kind) noexcept {
+  return kind != CoordinateKind::kElongation;
+}
+
+/// A tendon parallel to the backbone of `segment`, ending at its tip; its tension F >= 0 gives
+/// τ = F·(d_x, d_y, −1) on that segment (docs/conventions.md "Tendons").
+struct TendonModel {
+  std::string name;
+  int segment{-1};
+  Eigen::Vector2d offset{Eigen::Vector2d::Zero()};  ///< (d_x, d_y) in the cross-section [m]
+  double min_tension{0.0};                          ///< pretension F_min [N], >= 0
+  int motor{-1};                                    ///< index into Model::motors, −1 = none
+};
+
+/// The motor that drives one tendon: the one motor model of softshape (current LSB ↔ A ↔ spool
+/// torque ↔ tendon tension, actuation/motor_current.hpp). `direction` is the only sign between
+/// device units and tendon pull anywhere in softshape.
+struct MotorModel {
+  std::string name;
+  int id{1};                     ///< bus ID 0..252
+  double spool_radius{};         ///< r_spool [m], > 0
+  double torque_constant{};      ///< k_t, output torque per current [N·m/A], > 0
+  double current_unit{2.69e-3};  ///< [A per LSB], > 0
+  int current_limit{648};        ///< |goal current| limit [LSB], > 0
+  double speed_limit{};          ///< output shaft speed limit [rad/s], >= 0 (0 = none)
+  int direction{1};              ///< +1 or −1: sign of the device current that winds the tendon
+  int tendon{-1};                ///< index into Model::tendons of the tendon it winds, −1 = none
+};
+
+/// An IMU fixed at a segment tip; `mount` rotates IMU axes into the tip frame (R_tip_imu).
+struct ImuSite {
+  std::string name;
+  int segment{-1};
+  Quaternion mount{Quaternion::Identity()};
+};
+
 /// The constant robot model.
 struct Model {
   std::string name;
@@ -61,16 +107,31 @@ struct Model {
   std::vector<int> actuated_indices;       ///< q indices of coordinates of actuated segments (q_a)
   std::vector<int> unactuated_indices;     ///< q indices of coordinates of passive segments (q_u)
   std::vector<int> coordinate_segment;     ///< segment of each q index
-  std::vector<int> coordinate_kind;        ///< 0 = Δx, 1 = Δy, 2 = δL for each q index
+  std::vector<CoordinateKind> coordinate_kind;  ///< Δx, Δy or δL for each q index
   /// Tendon Jacobian over q (nq × n_tendons): τ = J_T F with F ≥ 0 the tensions [N];
   /// column j = (d_xj, d_yj, −1) on tendon j's segment (DESIGN.md §3 "Tendons").
   MatrixX tendon_jacobian;
-  RobotDescription description;  ///< the validated source (tendons, motors, IMUs, limits)
+  std::vector<TendonModel> tendons;  ///< in robot-file order (columns of tendon_jacobian)
+  std::vector<MotorModel> motors;    ///< in robot-file order (validated, one tendon each)
+  std::vector<ImuSite> imus;         ///< in robot-file order
+  WorkspaceLimits limits;            ///< used by the reference solver and the safety supervisor
+  std::string source;                ///< the robot file it came from ("built-in" otherwise)
+  /// The parsed robot file this Model was built from. Read only by the model module (robot-file
+  /// export, identification of E per segment); every other module uses the typed fields above.
+  RobotDescription description;
 
   [[nodiscard]] int numActuated() const { return static_cast<int>(actuated_indices.size()); }
   [[nodiscard]] int numUnactuated() const { return static_cast<int>(unactuated_indices.size()); }
   /// Name of coordinate k, e.g. "S1.dx", "S2.dy", "S1.dL".
   [[nodiscard]] std::string coordinateName(int k) const;
+  [[nodiscard]] CoordinateKind coordinateKind(int k) const {
+    return coordinate_kind[static_cast<std::size_t>(k)];
+  }
+  /// True when coordinate k is a bending angle [rad], false for an elongation [m].
+  [[nodiscard]] bool isAngle(int k) const { return softshape::isAngle(coordinateKind(k)); }
+  [[nodiscard]] int numTendons() const { return static_cast<int>(tendons.size()); }
+  [[nodiscard]] int numMotors() const { return static_cast<int>(motors.size()); }
+  [[nodiscard]] int numImus() const { return static_cast<int>(imus.size()); }
 };
 
 /// Validates a description and builds the Model; the Error names the field, value and expectation.

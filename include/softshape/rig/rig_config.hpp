@@ -1,6 +1,6 @@
 #pragma once
 // rig.yaml: how one physical (or emulated) rig is wired — the Dynamixel bus port, baud rate, the
-// bus ID and wiring sign of every robot motor, the BNO055 ports and mounts, loop rate, real-time
+// bus ID of every robot motor, the BNO055 ports and mounts, loop rate, real-time
 // settings and safety limits (docs/rig.md). Setup tier: allocates, returns Expected with messages
 // naming the file, the field, the value found and what was expected.
 
@@ -17,9 +17,8 @@ namespace softshape::rig {
 
 /// One robot motor on the bus.
 struct RigMotor {
-  std::string name;    ///< robot-file motor name (model.description.motors[k].name)
+  std::string name;    ///< robot-file motor name (model.motors[k].name)
   std::uint8_t id{1};  ///< bus ID 0..252
-  int sign{+1};        ///< wiring sign: robot-motor value = sign × device value (±1)
 };
 
 /// One BNO055.
@@ -66,7 +65,7 @@ struct RigConfig {
 /// Reads and parses a rig file.
 [[nodiscard]] Expected<RigConfig> loadRigFile(const std::string& path, const Model& model);
 
-/// A rig config for given ports with the robot file's IDs, signs +1 and default settings (used by
+/// A rig config for given ports with the robot file's IDs and default settings (used by
 /// `softshape run --virtual`).
 [[nodiscard]] RigConfig defaultRigConfig(const Model& model,
                                          const std::string& bus_port,

@@ -4,7 +4,7 @@
 // Frames and symbols, per IMU k fixed at the tip of segment i:
 //   Q_k = R_world_k,imu     the fused orientation the IMU reports (its own world frame),
 //   M_k = R_imu,tip         constant mount: tip-frame axes in IMU axes (the robot file stores its
-//                           transpose, ImuDescription::mount = R_tip_imu),
+//                           transpose, ImuSite::mount = R_tip_imu),
 //   W_k = R_world_k,base    constant alignment of the robot base in IMU k's world frame.
 // The tip pose in the robot base is P_i = W_kᵀ Q_k M_k, and segment i's own rotation is
 //   R_i = T_iᵀ P_{i−1}ᵀ P_i     (P_{−1} = I, T_i = rotation of segment i's mount),
@@ -48,7 +48,7 @@ SegmentBending bendingFromRotation(const Matrix3& R) noexcept;
 /// Δy = (R12 − R21)/(2β(Δ²)), twist ≈ (R10 − R01)/(2β(Δ²)). Equal to the log map for PCC rotations.
 SegmentBending bendingFromRotationAtan2(const Matrix3& R) noexcept;
 
-/// Mount and world alignment of every IMU (ordered as model.description.imus).
+/// Mount and world alignment of every IMU (ordered as model.imus).
 struct ImuCalibration {
   std::vector<Matrix3> world_base;  ///< W_k = R_world_k,base
   std::vector<Matrix3> imu_tip;     ///< M_k = R_imu,tip

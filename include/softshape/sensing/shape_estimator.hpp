@@ -20,9 +20,9 @@ struct SensorMeasurement {
   SensorMeasurement() = default;
   explicit SensorMeasurement(const Model& model);
   double time{0.0};          ///< time of this tick [s]
-  Matrix4X imu_quaternions;  ///< (w, x, y, z) per IMU (model.description.imus order)
+  Matrix4X imu_quaternions;  ///< (w, x, y, z) per IMU (model.imus order)
   VectorX imu_time;          ///< time of each IMU's latest fused orientation [s]
-  VectorX motor_angles;      ///< output shaft angle per motor [rad] (model.description.motors)
+  VectorX motor_angles;      ///< output shaft angle per motor [rad] (model.motors)
 };
 
 struct EstimatorOptions {

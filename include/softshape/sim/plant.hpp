@@ -1,7 +1,8 @@
 #pragma once
 // The simulated plant: continuous robot dynamics driven by held tendon tensions (or motor currents)
-// and an optional generalised force, with a simple motor model (current quantisation and limit,
-// torque constant, spool radius, speed limit as a bound on tendon retraction speed).
+// and an optional generalised force. Currents become tensions through the one motor model
+// (actuation/motor_current.hpp: quantisation, limit, direction, torque constant, spool radius);
+// the motor speed limit bounds tendon retraction speed.
 // Sensor models live in sensors.hpp and are kept apart from the physics.
 //
 // State x = (q, q̇) of size 2·nq. ẋ = (q̇, q̈(q, q̇, τ)), τ = J_T F_eff + τ_ext.
@@ -20,49 +21,32 @@ using State = VectorX;
 /// How the tendon tensions are commanded in an Input.
 enum class TensionCommand {
   kTension,  ///< Input::tension is the tension [N] per tendon
-  kCurrent,  ///< Input::current_a is the motor current [A] per tendon (through the motor model)
+  /// Input::current_a is the device current [A] per motor (Model::motors order), turned into the
+  /// tension of the motor's tendon by the one motor model (tendonTensionFromDeviceCurrent).
+  kCurrent,
 };
 
 /// Input held over one control interval (zero-order hold).
 struct Input {
   TensionCommand mode{TensionCommand::kTension};
   VectorX tension;  ///< commanded tension per tendon [N]; negatives are clamped to 0 (tendons pull)
-  VectorX current_a;  ///< commanded motor current per tendon [A] (mode kCurrent)
+  VectorX current_a;  ///< commanded device current per motor [A] (mode kCurrent)
   VectorX tau;        ///< external generalised force over q (nq) [N·m, N]; empty = none
 
-  /// Zero input sized for a plant with `num_tendons` tendons and `nq` coordinates.
-  static Input zero(int num_tendons, int nq);
-};
-
-/// Motor parameters used by the plant for one tendon.
-struct MotorParams {
-  double spool_radius{0.01};     ///< [m]
-  double torque_constant{2.6};   ///< output torque per current [N·m/A]
-  double current_unit{2.69e-3};  ///< quantum of the current command [A per LSB]
-  int current_limit_lsb{648};    ///< |current| limit [LSB]
-  double speed_limit{3.1};       ///< output shaft speed limit [rad/s]
+  /// Zero input sized for `model` (tendons, motors, nq).
+  static Input zero(const Model& model);
 };
 
 /// Plant options.
 struct PlantOptions {
-  /// Motor per tendon; empty = taken from model.description.motors through each tendon's `motor`
-  /// index, and MotorParams{} defaults where a tendon has no motor.
-  std::vector<MotorParams> motors;
   /// Apply the motor speed limit: when tendon j retracts at speed s_j = J_T(:,j)ᵀ q̇ faster than
-  /// s_max = spool_radius · speed_limit, its tension is scaled by max(0, 1 − (s_j −
+  /// s_max = spool_radius · speed_limit of its motor, its tension is scaled by max(0, 1 − (s_j −
   /// s_max)/(w·s_max)) with w = speed_limit_band (a continuous ramp: the motor cannot keep pulling
-  /// faster than it turns). The integrators' Jacobians ignore this factor (it only affects Newton
-  /// convergence).
+  /// faster than it turns). Tendons without a motor, or motors with speed_limit 0, are not
+  /// limited. The integrators' Jacobians ignore this factor (it only affects Newton convergence).
   bool speed_limit{false};
   double speed_limit_band{0.1};  ///< relative width w of the ramp [-]
 };
-
-/// Tension [N] produced by a commanded current [A]: quantised to the current unit (round to
-/// nearest LSB), clamped to ±limit, times the torque constant, divided by the spool radius, and
-/// clamped to ≥ 0 (a negative current unwinds: the tendon goes slack).
-[[nodiscard]] double tensionFromCurrent(const MotorParams& motor, double current_a) noexcept;
-/// Commanded current [A] → current command in LSB (rounded, clamped to ±limit).
-[[nodiscard]] int currentToLsb(const MotorParams& motor, double current_a) noexcept;
 
 /// Continuous dynamics of one robot with its motors. Owns its Data; not thread-safe.
 class Plant {
@@ -74,12 +58,11 @@ class Plant {
   [[nodiscard]] int nq() const noexcept { return nq_; }
   [[nodiscard]] int stateSize() const noexcept { return 2 * nq_; }
   [[nodiscard]] int numTendons() const noexcept { return num_tendons_; }
-  [[nodiscard]] const std::vector<MotorParams>& motors() const noexcept { return motors_; }
   [[nodiscard]] const PlantOptions& options() const noexcept { return options_; }
 
-  /// Holds `u`: converts currents to tensions, clamps tensions to ≥ 0, stores τ_ext.
-  /// Sizes must match (tension/current: numTendons() or empty = 0; tau: nq or empty). No
-  /// allocation.
+  /// Holds `u`: converts device currents to tensions (motor model), clamps tensions to ≥ 0,
+  /// stores τ_ext. Sizes must match (tension: numTendons(), current: model.numMotors(), or empty =
+  /// 0; tau: nq or empty). No allocation.
   void setInput(const Input& u) noexcept;
   /// Held tensions after current conversion and clamping, before the speed limit [N].
   [[nodiscard]] const VectorX& heldTension() const noexcept { return held_tension_; }
@@ -110,7 +93,7 @@ class Plant {
   Data data_;
   int nq_;
   int num_tendons_;
-  std::vector<MotorParams> motors_;
+  VectorX max_retraction_speed_;  ///< per tendon [m/s]; 0 = not limited
   VectorX held_tension_;
   VectorX applied_tension_;
   VectorX tau_ext_;

@@ -2,7 +2,7 @@
 // SimulatedRobot: the simulated plant (sim::Plant) of a Model behind the hw::VirtualPlant seam, so
 // the device emulators (virtual Dynamixel bus, virtual BNO055) can be driven by the simulator
 // (DESIGN.md §1 "Virtual devices"). Current mode: each motor's held current [A] → winding current
-// (× direction) → tendon tension through the robot's motor model (sim::tensionFromCurrent).
+// → tendon tension through the one motor model (tendonTensionFromDeviceCurrent).
 
 #include <cstddef>
 #include <memory>
@@ -35,9 +35,9 @@ struct SimulatedRobotOptions {
 
 /// A thread-safe simulated robot with motors and IMUs (hw::VirtualPlant).
 ///
-/// Motor k is model.description.motors[k]; its shaft angle follows the tendon lengths
+/// Motor k is model.motors[k]; its shaft angle follows the tendon lengths
 /// (TendonEncoderMap::motorAnglesFromConfiguration), its velocity is dθ/dq · q̇, its current is the
-/// held commanded current. IMU k is model.description.imus[k]: world orientation of its segment's
+/// held commanded current. IMU k is model.imus[k]: world orientation of its segment's
 /// tip (sim::segmentTipOrientation) composed with its mount (R_world_imu = R_world_tip · mount).
 class SimulatedRobot final : public hw::VirtualPlant {
  public:
