@@ -26,7 +26,8 @@ find_package(yaml-cpp REQUIRED)
 # Where the built-in robot and experiment files live (used when the source tree is not installed).
 set(SOFTSHAPE_DATA_DIR "${PROJECT_SOURCE_DIR}" CACHE PATH "Folder holding robots/ and experiments/")
 
-# Modules, in dependency order (DESIGN.md §2). A module exists once its folder has a CMakeLists.txt.
+# Modules, in dependency order (docs/architecture.md). A module exists once its folder has a
+# CMakeLists.txt.
 set(SOFTSHAPE_MODULES core math model kinematics dynamics actuation sensing control sim hw rt twin rig experiment ident vision)
 # Developers can leave out modules under construction: -DSOFTSHAPE_SKIP_MODULES="hw;rt".
 set(SOFTSHAPE_SKIP_MODULES "" CACHE STRING "Modules to leave out of this build tree")

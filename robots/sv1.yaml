@@ -9,14 +9,14 @@
 #   I = m r^2/4 about the in-plane axes and m r^2/2 about z. The BNO055 IMU (about 3 g) is taken as
 #   not included in the measured 0.543 kg and is a separate point mass at the tip.
 # - Damping. Table II gives a "damping coefficient [Ns/m]" of 0.854; a Kelvin-Voigt model needs a time
-#   constant eta [s] with D = eta K (model-notes 3.2 and 4 #12: Ns/m does not fit a (rad, rad, m)
+#   constant eta [s] with D = eta K (docs/model.md §7: Ns/m does not fit a (rad, rad, m)
 #   diagonal). The identified number is taken as eta = 0.854 s.
 # - Stiffness. K = diag(E I/L0, E I/L0, E A/L0) from E and r (I = pi r^4/4, A = pi r^2):
 #   3.385 N*m/rad, 3.385 N*m/rad, 1.282e4 N/m. No identified stiffness override. nu = 0.3 (Table II,
 #   manufacturer) is data only: the Delta model has no shear or torsion coordinate.
 # - Tendons. The quadrant layout (+-d, +-d) with d = 20 mm: ASSUMED, the thesis gives no offset.
 #   Pretension 0.5 N. One XH430-W350 per tendon, IDs 1..4.
-# - Motors. Torque constant 2.6 N*m/A (stall torque / stall current at 12 V, hardware-notes 2.5-2.6;
+# - Motors. Torque constant 2.6 N*m/A (stall torque / stall current at 12 V, XH430-W350 data;
 #   calibrate on hardware), current unit 2.69 mA/LSB, Current Limit 648 LSB (1.74 A), speed limit
 #   32 rpm (thesis VI-A), spool radius 10 mm (ASSUMED), direction +1 (positive current winds).
 # - The robot stands upright (base = world, gravity -z). Workspace |Delta| <= 1.2 rad,

@@ -15,14 +15,14 @@
 #   The two BNO055 IMUs (about 3 g each) are point masses at each segment's tip, taken as not included
 #   in the measured masses.
 # - Damping. Table II gives "damping coefficient [Ns/m]" 0.854 (S1) and 0.191 (S2); a Kelvin-Voigt
-#   model needs a time constant eta [s] with D = eta K (model-notes 3.2 and 4 #12: Ns/m does not fit a
+#   model needs a time constant eta [s] with D = eta K (docs/model.md §7: Ns/m does not fit a
 #   (rad, rad, m) diagonal). The identified numbers are taken as eta = 0.854 s and 0.191 s.
 # - Stiffness. K = diag(E I/L0, E I/L0, E A/L0) from E and r (I = pi r^4/4, A = pi r^2):
 #   S1 3.385 N*m/rad, 3.385 N*m/rad, 1.282e4 N/m; S2 0.587 N*m/rad, 0.587 N*m/rad (its 2.223e3 N/m
 #   does not enter: dL is frozen). No identified override. nu = 0.3 (Table II) is data only.
 # - Tendons. The quadrant layout (+-d, +-d) with d = 20 mm: ASSUMED, the thesis gives no offset.
 #   Pretension 0.5 N. They end at S1's tip (the central platform): S2 is passive.
-# - Motors. Torque constant 2.6 N*m/A (stall torque / stall current at 12 V, hardware-notes 2.5-2.6;
+# - Motors. Torque constant 2.6 N*m/A (stall torque / stall current at 12 V, XH430-W350 data;
 #   calibrate on hardware), current unit 2.69 mA/LSB, Current Limit 648 LSB (1.74 A), speed limit
 #   32 rpm (thesis VI-A), spool radius 10 mm (ASSUMED), direction +1 (positive current winds).
 # - The robot stands upright (base = world, gravity -z). Workspace |Delta| <= 1.2 rad,

@@ -9,7 +9,7 @@ packages=(
   nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev libceres-dev
   python3 python3-numpy python3-matplotlib
 )
-# Optional parts, built when found (DESIGN.md §2): OpenCV for tip tracking, pybind11 bindings.
+# Optional parts, installed when available: OpenCV for tip tracking, pybind11 bindings.
 optional=(libopencv-dev pybind11-dev)
 
 missing=()

@@ -1,4 +1,4 @@
-// softshape: one binary, subcommands (DESIGN.md §5). Thin: parse, call the library, print.
+// softshape: one binary, subcommands (docs/architecture.md). Thin: parse, call the library, print.
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdio>

@@ -1,5 +1,6 @@
-// Per-tick costs of the actuation and sensing stages for SV2 (DESIGN.md §6: the whole control tick
-// ≤ 5 µs): tendon allocation, tension → current conversion, and the ShapeEstimator tick.
+// Per-tick costs of the actuation and sensing stages for SV2 (target for the whole control tick:
+// ≤ 5 µs, docs/performance.md): tendon allocation, tension → current conversion, and the
+// ShapeEstimator tick.
 #include <benchmark/benchmark.h>
 #include <random>
 

@@ -1,6 +1,6 @@
 // Per-tick bus I/O time: one Sync Write of Goal Current plus one Sync Read (or Fast Sync Read) of
 // the 10-byte state block for 4 motors, through a real pseudo-terminal against VirtualDynamixelBus
-// with wire time modelled at the given baud rate (hardware-notes §5.4). Wall-clock time per tick.
+// with wire time modelled at the given baud rate (docs/performance.md). Wall-clock time per tick.
 //
 // Arguments: baud rate [bit/s], fast sync read (0/1), Return Delay Time [2 µs].
 

@@ -103,8 +103,8 @@ TEST(TendonAllocator, RejectsBadSetups) {
 }
 
 // Property sweep of the closed form: residual, positivity, saturation exactly when predicted by
-// the model-notes bound, and optimality against a brute-force search over the null-space
-// parameter λ (F = F_p + λ n with F_p from an SVD pseudo-inverse).
+// the bound on τ_δL (tendon_allocator.hpp), and optimality against a brute-force search over the
+// null-space parameter λ (F = F_p + λ n with F_p from an SVD pseudo-inverse).
 void sweepSquareLayout(const std::vector<Eigen::Vector2d>& offsets,
                        const std::function<double(double, double)>& tl_max,
                        std::uint64_t seed) {

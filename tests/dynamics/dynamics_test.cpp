@@ -204,7 +204,7 @@ TEST(Gravity, IsGradientOfGravityPotential) {
   }
 }
 
-// Closed forms of a single segment: CoM p = L(Δx γ, Δy γ, α) (model-notes §2.1).
+// Closed forms of a single segment: CoM p = L(Δx γ, Δy γ, α) (docs/model.md §4).
 TEST(Gravity, SingleSegmentPotentialMatchesCentreOfMassClosedForm) {
   RobotDescription d;
   d.segments.push_back(testing::tableTwoSegment(false));
@@ -220,7 +220,7 @@ TEST(Gravity, SingleSegmentPotentialMatchesCentreOfMassClosedForm) {
   EXPECT_NEAR(data.gravity_energy, -0.340 * d.gravity.dot(com), 1e-15);
 }
 
-// ∂²U_g/∂Δx² at the straight configuration is −m g L/12 (model-notes §3.1).
+// ∂²U_g/∂Δx² at the straight configuration is −m g L/12 (docs/model.md §4).
 TEST(Gravity, StraightSegmentGravityStiffnessIsMinusMgLOver12) {
   RobotDescription d;
   d.segments.push_back(testing::tableTwoSegment(true));  // S2 alone: 0.639 kg, 0.3 m

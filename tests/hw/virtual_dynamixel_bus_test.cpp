@@ -1,4 +1,4 @@
-// Driver ↔ emulator over a real pseudo-terminal (hardware-notes §8).
+// Driver ↔ emulator over a real pseudo-terminal.
 
 #include "softshape/hw/virtual_dynamixel_bus.hpp"
 

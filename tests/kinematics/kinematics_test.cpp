@@ -21,7 +21,7 @@ Model singleSegment(double length) {
   return buildModel(d).value();
 }
 
-// Golden vectors of model-notes §2.1 (seed convention, σ = 1).
+// Golden tip frames (σ = 1) in the sign convention of docs/conventions.md.
 TEST(ForwardKinematics, MatchesGoldenVectors) {
   struct Case {
     double L0;
@@ -83,7 +83,7 @@ TEST(ForwardKinematics, RotationIsOrthonormalEverywhere) {
   }
 }
 
-// The rotation is exp of ω = σ·(−Δy, Δx, 0) (model-notes §2.1) and the position is ∫ R e_z L dσ.
+// The rotation is exp of ω = σ·(−Δy, Δx, 0) (docs/conventions.md) and the position is ∫ R e_z L dσ.
 TEST(ForwardKinematics, AgreesWithRodriguesAndArcIntegral) {
   const Model model = singleSegment(0.2);
   Data data(model);

@@ -72,7 +72,7 @@ TEST(PccFunctions, ContinuousAcrossSeriesSwitches) {
   }
 }
 
-// The closed forms lose digits near 0 (model-notes §2.1 table): the series must be used there.
+// The closed forms lose digits near 0 (docs/model.md §1): the series must be used there.
 TEST(PccFunctions, SeriesAvoidsCancellationOfClosedForm) {
   const double u = 1e-8;  // Δ = 1e-4
   EXPECT_NEAR(alpha(u).d1, -1.0 / 24.0 + u / 360.0, 1e-16);

@@ -171,7 +171,7 @@ void expectS1(const RobotDescription& r) {
   EXPECT_FALSE(s.stiffness_diagonal.has_value());
   EXPECT_TRUE(s.actuated);
   EXPECT_EQ(s.frozen, (std::array<bool, 3>{false, false, false}));
-  // model-notes §3.1: S1 K = diag(3.385, 3.385, 1.282e4).
+  // docs/model.md §4: S1 K = diag(3.385, 3.385, 1.282e4).
   EXPECT_NEAR(bendingStiffness(s), 3.385, 5e-4);
   EXPECT_NEAR(axialStiffness(s), 1.282e4, 1.0);
   // Mass split: silicone = ρ_DS30 π r² L0, the platform carries the rest of Table II's 0.543 kg.
@@ -250,7 +250,7 @@ TEST(RobotFileBuiltins, Sv2AddsPassiveS2WithFrozenElongation) {
   EXPECT_FALSE(s2.actuated);
   EXPECT_EQ(s2.frozen, (std::array<bool, 3>{false, false, true}));
   EXPECT_TRUE(s2.mount.isometry().isApprox(Isometry3::Identity()));
-  // model-notes §3.1: S2 K = diag(0.587, 0.587, 2.223e3).
+  // docs/model.md §4: S2 K = diag(0.587, 0.587, 2.223e3).
   EXPECT_NEAR(bendingStiffness(s2), 0.587, 5e-4);
   EXPECT_NEAR(axialStiffness(s2), 2.223e3, 1.0);
   ASSERT_EQ(r->rigid_bodies.size(), 3U);

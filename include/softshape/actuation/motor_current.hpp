@@ -1,6 +1,6 @@
 #pragma once
-// Tendon tension ↔ spool torque ↔ motor current ↔ device current units (model-notes §3.5, DESIGN.md
-// §3 "Motors"):  τ_motor = F·r_spool [N·m],  I = τ_motor / k_t [A],
+// Tendon tension ↔ spool torque ↔ motor current ↔ device current units (docs/conventions.md
+// "Tendons and actuation"):  τ_motor = F·r_spool [N·m],  I = τ_motor / k_t [A],
 //   current_lsb = direction · round(I / current_unit), clamped to ±current_limit,
 // and back: I = direction · current_lsb · current_unit, F = I·k_t / r_spool.
 

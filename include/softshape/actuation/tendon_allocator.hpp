@@ -1,5 +1,5 @@
 #pragma once
-// Non-negative tendon tension allocation (model-notes §3.5, DESIGN.md §3 "Tendons").
+// Non-negative tendon tension allocation (tendon geometry and signs: docs/conventions.md).
 //
 // Given the generalised force τ_a over the actuated coordinates (ordered as
 // Model::actuated_indices), find tensions F (one per tendon, ordered as Model::description.tendons)
@@ -9,7 +9,7 @@
 // j's segment). Segments are independent (a tendon acts only on its own segment), so the problem
 // splits into one small problem per actuated segment:
 // - "square" layouts (four tendons at equal radius r, 90° apart, equal F_min: the thesis's
-//   quadrant layout (±d, ±d) and the cardinal layout) use the closed form of model-notes §3.5:
+//   quadrant layout (±d, ±d) and the cardinal layout) use a closed form:
 //   the elongation demand τ_δL is first saturated to τ_δL,max = −(4F_min + (|τx′| + |τy′|)/r)
 //   (τ′ = bending demand in the layout's frame), so bending has priority and is always met;
 // - any other layout uses a bounded QP, solved exactly as a least-distance problem on the null

@@ -1,6 +1,6 @@
 #pragma once
-// ControlStack: the whole per-tick control path of DESIGN.md §1, shared by the simulator, the
-// virtual devices and the real rig — sensing → reference → controller → tendon allocation →
+// ControlStack: the whole per-tick control path (docs/architecture.md), shared by the simulator,
+// the virtual devices and the real rig — sensing → reference → controller → tendon allocation →
 // motor currents. Built once (validated, allocates); tick() is noexcept and allocation-free.
 
 #include <Eigen/Core>

@@ -1,6 +1,6 @@
 #pragma once
 // Shape-regulation laws of the thesis §IV (eqs. 18–20) in the corrected notation of
-// model-notes §3.4, acting on the actuated coordinates only:
+// docs/model.md §7, acting on the actuated coordinates only:
 //   ẽ = q̄_a − q_a  (n_a, ordered as model.actuated_indices), τ_a over the same coordinates.
 //
 //   PD        τ = K_P ẽ − K_D q̇_a

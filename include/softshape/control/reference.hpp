@@ -2,7 +2,7 @@
 // Set-point sequences as references for the shape regulators: a list of targets with hold
 // times → q̄_a(t). Targets are given either on the actuated coordinates (q̄_a directly) or, for a
 // robot with passive segments, on the passive coordinates (q̄_u): then every target is converted
-// once at setup by solveUnderactuatedReference (model-notes §3.3) and the resulting q̄_a cached, so
+// once at setup by solveUnderactuatedReference (docs/model.md §6) and the resulting q̄_a cached, so
 // the per-tick lookup never solves anything.
 
 #include <vector>

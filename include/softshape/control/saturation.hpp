@@ -1,5 +1,5 @@
 #pragma once
-// Saturation functions of the P-SatI-D law (thesis eq. 20, model-notes §3.4):
+// Saturation functions of the P-SatI-D law (thesis eq. 20, docs/model.md §7):
 //   s_t(y) = tanh y,   s_p(y) = y / (1 + |y|^p)^{1/p}  (p ∈ ℤ⁺),
 // both odd, s(0) = 0, 0 < s'(y) ≤ s'(0) = 1, |s(y)| < 1; s_p → clamp(y, ±1) as p → ∞.
 // Unit-aware form per coordinate: s_γ(y) = s(γ y)/γ, so |s_γ| < 1/γ and s_γ'(0) = 1

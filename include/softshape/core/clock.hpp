@@ -1,5 +1,5 @@
 #pragma once
-// Monotonic time behind an interface so tests can run on a fake clock (DESIGN.md §3 "Time").
+// Monotonic time behind an interface so tests can run on a fake clock (docs/conventions.md "Time").
 
 #include <atomic>
 #include <chrono>

@@ -1,5 +1,5 @@
 #pragma once
-// Basic numeric types shared by every module. SI units everywhere (DESIGN.md §3).
+// Basic numeric types shared by every module. SI units everywhere (docs/conventions.md).
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>

@@ -1,6 +1,5 @@
 #pragma once
-// Static equilibria and the underactuated reference (model-notes §3.3, DESIGN.md §3
-// "Underactuation").
+// Static equilibria and the underactuated reference (docs/model.md §6).
 
 #include <string>
 #include <vector>

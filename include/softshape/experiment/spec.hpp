@@ -16,7 +16,7 @@
 namespace softshape::experiment {
 
 /// One controller of an experiment. Gains are scalars (broadcast to every actuated coordinate) or
-/// one value per actuated coordinate, in the controller's units (model-notes §3.4).
+/// one value per actuated coordinate, in the controller's units (controller.hpp).
 struct ControllerSpec {
   std::string label;  ///< table label, e.g. "PD", "P-SatI-D s_p"
   std::string law;  ///< control::parseControlLaw name: pd, pid, pdplus, pidplus, psatid-tanh, -poly

@@ -1,6 +1,7 @@
 #pragma once
-// BNO055 driver over the data-sheet UART protocol (hardware-notes §4): setup into a fusion mode,
-// calibration status and the per-tick quaternion read with over-run retry and stale detection.
+// BNO055 driver over the data-sheet UART protocol (BST-BNO055-DS000-14 §4.7): setup into a fusion
+// mode, calibration status and the per-tick quaternion read with over-run retry and stale
+// detection.
 
 #include <Eigen/Geometry>
 #include <array>

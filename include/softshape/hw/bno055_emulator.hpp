@@ -1,6 +1,6 @@
 #pragma once
 // VirtualBno055: a BNO055 speaking the data-sheet UART protocol on the master side of a
-// pseudo-terminal, with its own thread (hardware-notes §4.1, §4.2, §8).
+// pseudo-terminal, with its own thread.
 
 #include <Eigen/Geometry>
 #include <array>

@@ -1,5 +1,5 @@
 #pragma once
-// BNO055 UART protocol codec (data sheet BST-BNO055-DS000-14 §4.7; hardware-notes §4.1, §4.2).
+// BNO055 UART protocol codec (data sheet BST-BNO055-DS000-14 §4.7).
 // Pure functions over fixed buffers: no allocation, no I/O, no exceptions.
 //
 //   write:  AA 00 <reg> <len> <data x len>   ->  EE <status>          (EE 01 = success)

@@ -1,6 +1,6 @@
 #pragma once
-// Dynamixel Protocol 2.0 bus driver for XH430-W350 motors in current mode (hardware-notes §1–§3,
-// §5.4): start-up checks, per-tick sync write of Goal Current and sync read of the state block.
+// Dynamixel Protocol 2.0 bus driver for XH430-W350 motors in current mode (docs/rig.md): start-up
+// checks, per-tick sync write of Goal Current and sync read of the state block.
 
 #include <chrono>
 #include <cstddef>

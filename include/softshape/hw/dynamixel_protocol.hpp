@@ -1,5 +1,5 @@
 #pragma once
-// Dynamixel Protocol 2.0 codec (hardware-notes §1): CRC-16/BUYPASS, instruction packet encoding
+// Dynamixel Protocol 2.0 codec: CRC-16/BUYPASS, instruction packet encoding
 // with byte stuffing, packet decoding with un-stuffing into caller buffers. No allocation, no
 // exceptions: every function is noexcept and works on std::span.
 

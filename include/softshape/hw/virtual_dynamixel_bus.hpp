@@ -1,6 +1,6 @@
 #pragma once
 // A virtual Dynamixel bus: N virtual XH430-W350 on the master side of a pseudo-terminal, serviced
-// by their own thread and driven by a VirtualPlant (hardware-notes §1, §2, §3.4, §8).
+// by their own thread and driven by a VirtualPlant.
 
 #include <atomic>
 #include <chrono>

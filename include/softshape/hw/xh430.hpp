@@ -1,5 +1,5 @@
 #pragma once
-// Dynamixel XH430-W350 control table, values and unit conversions (hardware-notes §2).
+// Dynamixel XH430-W350 control table, values and unit conversions.
 
 #include <array>
 #include <cstddef>

@@ -1,6 +1,6 @@
 #pragma once
 // The entire functions of u = Δ² that make the Δ-parameterised PCC maps analytic at Δ = 0
-// (model-notes §2.1, docs/model.md):
+// (docs/model.md §1):
 //   α(u) = (1 − cos√u)/u,   β(u) = sin√u/√u,   γ(u) = (√u − sin√u)/u^{3/2}.
 // Values and first derivatives use the Taylor series below Δ = √u = 0.1 and the closed forms above;
 // second derivatives use the series below Δ = 1 (their closed forms cancel catastrophically near 0:

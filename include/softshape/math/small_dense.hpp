@@ -2,8 +2,8 @@
 // Dense factorisations of the small matrices of the hot path (the mass matrix, nq × nq, and the
 // Rosenbrock iteration matrix, 2nq × 2nq; nq ≲ 60): plain loops, no allocation. At these sizes the
 // blocking and dispatch of Eigen's general-size LLT and PartialPivLU cost more than the arithmetic
-// (docs/performance.md, session 3: about a sixth of a simulated hold went to them). Storage is
-// column-major with leading dimension n, as Eigen's MatrixX; tests/math/small_dense_test.cpp
+// (docs/performance.md: in earlier builds about a sixth of a simulated hold went to them). Storage
+// is column-major with leading dimension n, as Eigen's MatrixX; tests/math/small_dense_test.cpp
 // checks every routine against Eigen's.
 
 #include <cmath>

@@ -1,6 +1,7 @@
 #pragma once
 // Data: every mutable buffer the algorithms use for one Model, sized at construction
-// (DESIGN.md §4). One Data per thread; algorithms write their results here and never allocate.
+// (docs/architecture.md). One Data per thread; algorithms write their results here and never
+// allocate.
 
 #include <Eigen/Core>
 #include <vector>

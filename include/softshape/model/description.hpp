@@ -55,7 +55,7 @@ struct RigidBodyDescription {
   Matrix3 inertia{Matrix3::Zero()};  ///< inertia about the CoM in tip-frame axes [kg·m²]
 };
 
-/// A tendon parallel to the backbone of `segment`, ending at its tip (DESIGN.md §3 "Tendons").
+/// A tendon parallel to the backbone of `segment`, ending at its tip (docs/conventions.md).
 struct TendonDescription {
   std::string name;
   int segment{-1};

@@ -1,6 +1,7 @@
 #pragma once
 // Model: the constant, validated description of a PCC robot that every algorithm reads
-// (DESIGN.md §4). Built once from a RobotDescription by buildModel(); never changes afterwards.
+// (docs/architecture.md). Built once from a RobotDescription by buildModel(); never changes
+// afterwards.
 //
 // Coordinates: q = (q_1, …, q_N), q_i = (Δx_i [rad], Δy_i [rad], δL_i [m]) base to tip, frozen
 // coordinates left out (docs/conventions.md).
@@ -63,7 +64,7 @@ struct Model {
   std::vector<int> coordinate_segment;     ///< segment of each q index
   std::vector<int> coordinate_kind;        ///< 0 = Δx, 1 = Δy, 2 = δL for each q index
   /// Tendon Jacobian over q (nq × n_tendons): τ = J_T F with F ≥ 0 the tensions [N];
-  /// column j = (d_xj, d_yj, −1) on tendon j's segment (DESIGN.md §3 "Tendons").
+  /// column j = (d_xj, d_yj, −1) on tendon j's segment (docs/conventions.md).
   MatrixX tendon_jacobian;
   RobotDescription description;  ///< the validated source (tendons, motors, IMUs, limits)
 

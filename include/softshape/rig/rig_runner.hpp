@@ -1,6 +1,6 @@
 #pragma once
-// The rig runner: setup of a (real or emulated) rig and the real-time control loop of DESIGN.md
-// §1 — per tick: BNO055 quaternions + one sync read of the motors → SensorMeasurement →
+// The rig runner: setup of a (real or emulated) rig and the real-time control loop (docs/rig.md)
+// — per tick: BNO055 quaternions + one sync read of the motors → SensorMeasurement →
 // ControlStack::tick → SafetySupervisor → one sync write of goal currents, and one log record to a
 // LogWriter thread. Any fault, a stop request, SIGINT/SIGTERM and the end of the run lead to zero
 // current and torque off (docs/rig.md "Safety policy").

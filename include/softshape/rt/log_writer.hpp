@@ -1,7 +1,7 @@
 #pragma once
 // A non-real-time thread that drains an SpscQueue of log records and hands each record to a sink
 // (e.g. one CSV line into a std::FILE*). The real-time side only calls push(): wait-free, no
-// allocation, never blocks on disk (DESIGN.md §1 "every tick: a log record to a lock-free queue").
+// allocation, never blocks on disk (every rig tick: one log record to the queue, docs/rig.md).
 
 #include <atomic>
 #include <chrono>

@@ -1,5 +1,5 @@
 #pragma once
-// The periodic control loop (hardware-notes.md §6.2 and §6.4, style-notes.md §3.10): a tick
+// The periodic control loop: a tick
 // function on absolute deadlines of a monotonic Clock, overruns skipped like ros2_control (whole
 // missed periods are counted, never caught up in a burst), stopped by the tick, a stop request or
 // SIGINT/SIGTERM.

@@ -1,5 +1,5 @@
 #pragma once
-// Best-effort real-time setup (hardware-notes.md §6.3 realtime_tools, §6.4 the RT-wiki pattern):
+// Best-effort real-time setup (mlockall, SCHED_FIFO, the pattern of realtime_tools):
 // each helper reports success and a message instead of throwing or aborting, since in containers
 // and CI the privileges (CAP_IPC_LOCK, CAP_SYS_NICE) are usually missing. Call them at setup,
 // before the loop, from the thread that will run the loop.

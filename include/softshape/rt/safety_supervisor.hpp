@@ -1,5 +1,5 @@
 #pragma once
-// A generic per-tick safety supervisor (issue 5 "safety supervisor"): limits on commanded motor
+// A generic per-tick safety supervisor (docs/rig.md "Safety policy"): limits on commanded motor
 // currents, tendon tensions, a workspace made of bound boxes on q, a watchdog on sensor age and on
 // consecutive bus errors. It knows nothing about the robot beyond vectors. Faults that ramp down or
 // disable torque latch until reset(); clamping is a per-tick correction and does not latch.

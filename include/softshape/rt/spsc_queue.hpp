@@ -1,6 +1,6 @@
 #pragma once
 // Lock-free single-producer single-consumer ring buffer: the hand-off from the real-time loop to
-// non-real-time consumers (the log writer). hardware-notes.md §6.3, style-notes.md §3.10.
+// non-real-time consumers (the log writer).
 
 #include <atomic>
 #include <cstddef>

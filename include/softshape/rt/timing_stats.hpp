@@ -1,5 +1,5 @@
 #pragma once
-// Timing statistics of the periodic loop (hardware-notes.md §6.2, §6.4): wake-up latency, period,
+// Timing statistics of the periodic loop: wake-up latency, period,
 // execution time and I/O time per tick, overruns and missed periods, and a cyclictest-like summary.
 
 #include <cstddef>

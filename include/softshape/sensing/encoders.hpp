@@ -1,5 +1,5 @@
 #pragma once
-// Motor encoders → tendon lengths → segment configuration (model-notes §2.2).
+// Motor encoders → tendon lengths → segment configuration (tendon geometry: docs/conventions.md).
 //   ℓ_j = ℓ_j⁰ − direction_j · r_spool,j · (θ_j − θ_j⁰)   (positive current winds and shortens),
 //   ℓ_j = L0 + δL − (d_xj Δx + d_yj Δy)                     (PCC, parallel routing).
 // (Δx, Δy, δL) of a segment follow by least squares over its tendons; with Σd = 0 (the symmetric

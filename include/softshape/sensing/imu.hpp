@@ -1,5 +1,5 @@
 #pragma once
-// IMU orientation → segment bending (model-notes §2.3, DESIGN.md §3 "Frames").
+// IMU orientation → segment bending (frames and signs: docs/conventions.md).
 //
 // Frames and symbols, per IMU k fixed at the tip of segment i:
 //   Q_k = R_world_k,imu     the fused orientation the IMU reports (its own world frame),
@@ -112,7 +112,7 @@ struct ImuCalibrationOptions {
 /// zero.
 std::vector<Vector3> bendingAxesForDirection(const Model& model, int segment, double psi);
 
-/// Calibration of model-notes §2.3: from the straight pose (q = 0) and bent poses with known axes,
+/// Calibration: from the straight pose (q = 0) and bent poses with known axes,
 /// M_k by Wahba's problem (SVD) on the axis pairs a_imu = M_k a_tip, then W_k = Q_k⁰ M_k C_kᵀ with
 /// C_k the product of the mount rotations up to IMU k. The Error names the IMU lacking information.
 [[nodiscard]] Expected<ImuCalibration> calibrateImus(const Model& model,

@@ -1,7 +1,8 @@
 #pragma once
-// ShapeEstimator: the sensing stage of the control tick (DESIGN.md §1): IMU quaternions → Δx, Δy of
-// every segment (imu.hpp), motor encoders → δL of actuated segments (encoders.hpp), packed into the
-// model's q (frozen coordinates left out), and a filtered-difference q̇ (velocity_filter.hpp).
+// ShapeEstimator: the sensing stage of the control tick (docs/architecture.md): IMU quaternions →
+// Δx, Δy of every segment (imu.hpp), motor encoders → δL of actuated segments (encoders.hpp),
+// packed into the model's q (frozen coordinates left out), and a filtered-difference q̇
+// (velocity_filter.hpp).
 
 #include <cstdint>
 #include <vector>

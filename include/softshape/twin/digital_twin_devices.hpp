@@ -1,5 +1,5 @@
 #pragma once
-// DigitalTwinDevices: the emulated rig of DESIGN.md §1 — one VirtualDynamixelBus (an XH430-W350
+// DigitalTwinDevices: the emulated rig (docs/rig.md) — one VirtualDynamixelBus (an XH430-W350
 // per robot motor) and one VirtualBno055 per robot IMU on pseudo-terminals, all driven by one
 // SimulatedRobot, so the real drivers and wire protocols run end to end without hardware.
 

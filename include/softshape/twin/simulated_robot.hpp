@@ -1,7 +1,7 @@
 #pragma once
 // SimulatedRobot: the simulated plant (sim::Plant) of a Model behind the hw::VirtualPlant seam, so
 // the device emulators (virtual Dynamixel bus, virtual BNO055) can be driven by the simulator
-// (DESIGN.md §1 "Virtual devices"). Current mode: each motor's held current [A] → winding current
+// (docs/architecture.md, backends). Current mode: each motor's held current [A] → winding current
 // (× direction) → tendon tension through the robot's motor model (sim::tensionFromCurrent).
 
 #include <cstddef>
