@@ -1,5 +1,5 @@
 // termios2 / BOTHER custom baud rates. Kept alone in this translation unit because <asm/termbits.h>
-// clashes with glibc's <termios.h> (notes §5.2).
+// clashes with glibc's <termios.h>.
 
 #include <asm/termbits.h>
 #include <cerrno>

@@ -21,7 +21,7 @@ Bytes hex(const std::string& text) {
   return out;
 }
 
-/// Bitwise reference form of notes §1.6 (independent of the table).
+/// Bitwise reference form of the CRC-16 (independent of the table).
 std::uint16_t bitwiseCrc(std::span<const std::uint8_t> bytes) {
   unsigned crc = 0;
   for (const std::uint8_t b : bytes) {
@@ -89,7 +89,7 @@ TEST(DynamixelCrcTest, TableMatchesBitwiseOnRandomInput) {
   }
 }
 
-// ------------------------------------------------------------------- golden vectors §1.7
+// ------------------------------------------------------------------------ golden vectors
 
 TEST(DynamixelGoldenTest, Ping) {
   const Bytes want = hex("FF FF FD 00 01 03 00 01 19 4E");

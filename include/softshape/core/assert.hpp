@@ -1,5 +1,5 @@
 #pragma once
-// Error tier 1: broken invariants abort with file, line and condition (docs/error_handling.md).
+// Error tier 1: broken invariants abort with file, line and condition (docs/conventions.md).
 
 #include <stdexcept>
 

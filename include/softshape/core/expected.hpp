@@ -1,5 +1,5 @@
 #pragma once
-// Setup-time results (error tier 2 of docs/error_handling.md): a value or an Error naming what was
+// Setup-time results (error tier 2 of docs/conventions.md): a value or an Error naming what was
 // wrong.
 
 #include <string>

@@ -27,7 +27,7 @@ inline constexpr std::size_t kMaxLength = 1024;
 /// Largest packet on the wire.
 inline constexpr std::size_t kMaxPacketSize = kMaxLength + kPrefixSize;
 
-/// Instruction byte values (notes §1.3).
+/// Instruction byte values (Protocol 2.0).
 enum class Instruction : std::uint8_t {
   kPing = 0x01,
   kRead = 0x02,
@@ -46,12 +46,12 @@ enum class Instruction : std::uint8_t {
   kFastBulkRead = 0x9A,
 };
 
-/// True for the instruction codes of notes §1.3 (0x55 Status included).
+/// True for the Protocol 2.0 instruction codes (0x55 Status included).
 [[nodiscard]] bool isKnownInstruction(std::uint8_t code) noexcept;
 /// Name of an instruction ("ping", "sync read", ...; "unknown" otherwise).
 [[nodiscard]] const char* toString(Instruction instruction) noexcept;
 
-/// Error number in bits 6..0 of a status packet's ERR byte (notes §1.4).
+/// Error number in bits 6..0 of a status packet's ERR byte.
 enum class DeviceError : std::uint8_t {
   kNone = 0x00,
   kResultFail = 0x01,
@@ -93,7 +93,7 @@ struct StatusError {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Byte stuffing (notes §1.8).
+// Byte stuffing.
 
 /// Worst-case stuffed size of `n` payload bytes (one FD per non-overlapping FF FF FD).
 [[nodiscard]] constexpr std::size_t maxStuffedSize(std::size_t n) noexcept {
@@ -214,7 +214,7 @@ struct FastSyncBlock {
   std::uint8_t id;
   std::span<const std::uint8_t> data;  ///< `length` bytes
 };
-/// Fast Sync Read reply (notes §1.5): one status packet from 0xFE; per device ERR, ID, data and 2
+/// Fast Sync Read reply: one status packet from 0xFE; per device ERR, ID, data and 2
 /// CRC bytes, the last CRC being the packet CRC. The intermediate CRCs are the running CRC of the
 /// unstuffed packet so far (identical to the stuffed form when nothing needs stuffing); the
 /// DynamixelSDK and decodeFastSyncBlock() do not check them. All blocks must have the same size.

@@ -1,6 +1,5 @@
 #pragma once
-// A POSIX serial port (termios raw mode, O_NONBLOCK, poll() with monotonic deadlines), notes
-// §5.1–§5.3.
+// A POSIX serial port (termios raw mode, O_NONBLOCK, poll() with monotonic deadlines).
 
 #include <chrono>
 #include <cstddef>

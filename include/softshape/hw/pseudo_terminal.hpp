@@ -1,5 +1,5 @@
 #pragma once
-// A pseudo-terminal pair for device emulators (notes §3.4): the master side is a SerialPort, the
+// A pseudo-terminal pair for device emulators: the master side is a SerialPort, the
 // slave path is what a client (a PosixSerialPort, the DynamixelSDK, ...) opens.
 
 #include <cstdint>

@@ -61,7 +61,7 @@ struct VirtualDynamixelBusOptions {
   std::uint8_t initial_return_delay{250};
   /// Initial Baud Rate(8) value; empty = the value matching wire_baud (factory would be 1).
   std::optional<std::uint8_t> initial_baud_value;
-  /// Answer Fast Sync Read (0x8A) with the combined reply of notes §1.5; otherwise Instruction
+  /// Answer Fast Sync Read (0x8A) with one combined reply; otherwise Instruction
   /// Error.
   bool fast_sync_read{true};
   VirtualBusFaultOptions faults;
@@ -78,7 +78,7 @@ struct VirtualBusStats {
   std::uint64_t rejected_writes{0};  ///< writes refused with an error (range, limit, access, ...)
 };
 
-/// The emulator. Semantics (notes §2, §8): model number, defaults, EEPROM (0..63) writable only
+/// The emulator. Semantics: model number, defaults, EEPROM (0..63) writable only
 /// with Torque Enable = 0 (else Access Error), whole items only (Data Length Error), ranges (Data
 /// Range Error), Goal Current beyond ±Current Limit refused with Data Limit Error (value kept),
 /// Operating Mode switch resets Goal Current to Current Limit, Status Return Level, broadcast

@@ -73,7 +73,7 @@ extern const std::array<Item, 58> kItems;
 /// The item containing byte `address`, or nullptr (undefined address).
 [[nodiscard]] const Item* itemContaining(std::uint16_t address) noexcept;
 
-/// Operating Mode(11) values (§2.2).
+/// Operating Mode(11) values.
 enum class OperatingMode : std::uint8_t {
   kCurrent = 0,
   kVelocity = 1,
@@ -84,12 +84,12 @@ enum class OperatingMode : std::uint8_t {
 };
 [[nodiscard]] const char* toString(OperatingMode mode) noexcept;
 
-/// Line rate [bit/s] of a Baud Rate(8) value (§2.3); empty for values outside 0..7.
+/// Line rate [bit/s] of a Baud Rate(8) value; empty for values outside 0..7.
 [[nodiscard]] std::optional<std::uint32_t> baudRateFromValue(std::uint8_t value) noexcept;
 /// Baud Rate(8) value of a line rate; empty when the rate is not one of the table.
 [[nodiscard]] std::optional<std::uint8_t> baudRateValue(std::uint32_t baud) noexcept;
 
-/// Hardware Error Status(70) / Shutdown(63) bits (§2.4).
+/// Hardware Error Status(70) / Shutdown(63) bits.
 enum class HardwareErrorBit : std::uint8_t {
   kInputVoltage = 0,
   kOverheating = 2,
