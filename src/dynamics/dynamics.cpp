@@ -110,7 +110,7 @@ void localTranslation(
   dT.col(2) = Vector3(A * x, A * y, B);
 }
 
-// Gauss-point sums of one segment in its own base frame (docs/model.md §4.3). The mass elements at
+// Gauss-point sums of one segment in its own base frame (docs/model.md §3). The mass elements at
 // a Gauss point are the point t(σ) (weight dm) and the two cross-section directors r_e = R_l(σ) e_e
 // (e = x, y; weight wd). For each of these vectors p, with gradient columns a_k = ∂p/∂c_k in the
 // own coordinates c = (Δx, Δy, δL) and rates (˙), the sums below are kept in the layout of the

@@ -1,6 +1,6 @@
 #pragma once
 // Local PCC map of one segment at material coordinate σ, with first derivatives in its own three
-// coordinates (Δx, Δy, δL) and the time derivatives along a local velocity (docs/model.md §2):
+// coordinates (Δx, Δy, δL) and the time derivatives along a local velocity (docs/model.md §1):
 //   R(σ) = I − A·P + B·Q,  t(σ) = (L0 + δL)(A Δx, A Δy, B),  A = σ²α(σ²u), B = σβ(σ²u), u = Δx² +
 //   Δy².
 // Every quantity is a Jet: value, gradient in (Δx, Δy, δL), time derivative, and the gradient of

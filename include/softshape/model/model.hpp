@@ -23,7 +23,7 @@ struct SegmentModel {
   double radius{};       ///< r [m]
   double mass{};         ///< silicone mass [kg], uniform in σ = s/L0
   /// Cross-section rotational inertia per unit mass expressed as two director weights:
-  /// m r²/4 on each of the material directors e_x, e_y (see docs/model.md "Rotational inertia").
+  /// m r²/4 on each of the material directors e_x, e_y (docs/model.md §2).
   double director_weight{};                ///< m r²/4 [kg·m²]
   Vector3 stiffness{Vector3::Zero()};      ///< diag K_i [N·m/rad, N·m/rad, N/m]
   Vector3 damping{Vector3::Zero()};        ///< diag D_i [N·m·s/rad, N·m·s/rad, N·s/m]
