@@ -1,6 +1,7 @@
 #pragma once
 // Model: the constant, validated description of a PCC robot that every algorithm reads
-// (DESIGN.md §4). Built once from a RobotDescription by buildModel(); never changes afterwards.
+// (docs/architecture.md). Built once from a RobotDescription by buildModel(); never changes
+// afterwards.
 //
 // Coordinates: q = (q_1, …, q_N), q_i = (Δx_i [rad], Δy_i [rad], δL_i [m]) base to tip, frozen
 // coordinates left out (docs/conventions.md).
@@ -23,7 +24,7 @@ struct SegmentModel {
   double radius{};       ///< r [m]
   double mass{};         ///< silicone mass [kg], uniform in σ = s/L0
   /// Cross-section rotational inertia per unit mass expressed as two director weights:
-  /// m r²/4 on each of the material directors e_x, e_y (see docs/model.md "Rotational inertia").
+  /// m r²/4 on each of the material directors e_x, e_y (docs/model.md §2).
   double director_weight{};                ///< m r²/4 [kg·m²]
   double youngs_modulus{};                 ///< E [Pa] as given in the robot file
   double damping_eta{};                    ///< Kelvin–Voigt time η [s] (0 with explicit damping)
@@ -109,7 +110,7 @@ struct Model {
   std::vector<int> coordinate_segment;     ///< segment of each q index
   std::vector<CoordinateKind> coordinate_kind;  ///< Δx, Δy or δL for each q index
   /// Tendon Jacobian over q (nq × n_tendons): τ = J_T F with F ≥ 0 the tensions [N];
-  /// column j = (d_xj, d_yj, −1) on tendon j's segment (DESIGN.md §3 "Tendons").
+  /// column j = (d_xj, d_yj, −1) on tendon j's segment (docs/conventions.md).
   MatrixX tendon_jacobian;
   std::vector<TendonModel> tendons;  ///< in robot-file order (columns of tendon_jacobian)
   std::vector<MotorModel> motors;    ///< in robot-file order (validated, one tendon each)

@@ -1,8 +1,8 @@
 #pragma once
 // SimulatedRobot: the simulated plant (sim::Plant) of a Model behind the hw::VirtualPlant seam, so
 // the device emulators (virtual Dynamixel bus, virtual BNO055) can be driven by the simulator
-// (DESIGN.md §1 "Virtual devices"). Current mode: each motor's held current [A] → winding current
-// → tendon tension through the one motor model (tendonTensionFromDeviceCurrent).
+// (docs/architecture.md, backends). Current mode: each motor's held device current [A] → tendon
+// tension through the one motor model (tendonTensionFromDeviceCurrent).
 
 #include <cstddef>
 #include <memory>
