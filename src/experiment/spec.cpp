@@ -25,8 +25,9 @@ using yaml_reader::join;
 using yaml_reader::MapView;
 using yaml_reader::Reader;
 
-/// Experiment specs: scalars shown in quotes, every problem listed, keys checked without hints.
-constexpr yaml_reader::ReaderStyle kSpecStyle{.render = yaml_reader::renderBrief};
+/// Experiment specs: scalars shown in quotes, every problem listed, key typos get a suggestion.
+constexpr yaml_reader::ReaderStyle kSpecStyle{.render = yaml_reader::renderBrief,
+                                              .suggest_keys = true};
 
 /// The scalar converted by yaml-cpp (its YAML 1.2 spellings: 0x10, .inf, yes/no, ...), or empty.
 template <class T>

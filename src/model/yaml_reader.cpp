@@ -5,6 +5,8 @@
 #include <fmt/format.h>
 #include <utility>
 
+#include "softshape/core/suggest.hpp"
+
 namespace softshape::yaml_reader {
 namespace {
 
@@ -43,33 +45,10 @@ std::string renderAt(const YAML::Node& node, int depth) {
   return out;
 }
 
-std::size_t editDistance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0U : 1U)});
-      diagonal = up;
-    }
-  }
-  return row[b.size()];
-}
-
-/// " (did you mean '<allowed key>'?)" for the closest allowed key within edit distance 2, or "".
+/// " (did you mean '<allowed key>'?)" for the closest allowed key (softshape::closestMatch), or "".
 std::string suggestion(std::string_view key, std::span<const std::string_view> allowed) {
-  std::string_view best;
-  std::size_t best_distance = 3;
-  for (const auto& a : allowed) {
-    const std::size_t d = editDistance(key, a);
-    if (d < best_distance) {
-      best_distance = d;
-      best = a;
-    }
-  }
-  return best.empty() ? std::string() : fmt::format(" (did you mean '{}'?)", best);
+  const auto best = closestMatch(key, allowed);
+  return best ? fmt::format(" (did you mean '{}'?)", *best) : std::string();
 }
 
 }  // namespace

@@ -4,8 +4,11 @@
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <vector>
 
 #include <yaml-cpp/yaml.h>
+
+#include "softshape/core/suggest.hpp"
 
 namespace softshape::rig {
 
@@ -75,7 +78,11 @@ Status checkKeys(const Ctx& c,
     if (!allowed.contains(key)) {
       std::string list;
       for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      return c.err(where + key, "unknown key: expected one of " + list);
+      const std::vector<std::string> candidates(allowed.begin(), allowed.end());
+      const auto best = closestMatch(key, candidates);
+      return c.err(where + key,
+                   "unknown key: expected one of " + list +
+                       (best ? " (did you mean '" + *best + "'?)" : std::string()));
     }
   }
   return Status::ok();

@@ -97,6 +97,7 @@ TEST(ExperimentSpec, UnknownKeyNamesFileLineAndField) {
   const std::string e = errorOf(text);
   EXPECT_THAT(e, HasSubstr("bad.yaml:8:1: field 'durration': unknown key 'durration'"));
   EXPECT_THAT(e, HasSubstr("expected one of"));
+  EXPECT_THAT(e, HasSubstr("(did you mean 'duration'?)"));
 }
 
 TEST(ExperimentSpec, BadGainNamesFieldValueAndExpectation) {

@@ -82,6 +82,10 @@ TEST(RigConfig, RejectsBadFieldsWithTheirNames) {
               "imus[0].mount");
   expectError("bus: {port: /x}\n" + motors + imus + "loop: {rate: 5000}\n", "loop.rate");
   expectError("bus: {port: /x}\n" + motors + imus + "safety: {max_sensr_age: 1}\n", "unknown key");
+  expectError("bus: {port: /x}\n" + motors + imus + "safety: {max_sensr_age: 1}\n",
+              "safety.max_sensr_age: unknown key: expected one of");
+  expectError("bus: {port: /x}\n" + motors + imus + "safety: {max_sensr_age: 1}\n",
+              "(did you mean 'max_sensor_age'?)");
   expectError("bus: [\n", "YAML syntax");
 }
 

@@ -34,7 +34,7 @@ struct ReaderStyle {
   NodeRenderer render{renderInline};
   /// Problems listed by error(); the others are counted in a last line "... and N more problems".
   std::size_t max_reported{std::numeric_limits<std::size_t>::max()};
-  /// An unknown key gets " (did you mean '<key>'?)" when an allowed key is within edit distance 2.
+  /// An unknown key gets " (did you mean '<key>'?)" when an allowed key is close (closestMatch).
   bool suggest_keys{false};
   /// "duplicate key '<key>'" rather than "duplicate key".
   bool name_duplicate_keys{false};
