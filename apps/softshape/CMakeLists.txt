@@ -24,7 +24,7 @@ foreach(extra actuation sensing hw rt twin rig ident vision)
     list(APPEND app_libs softshape::${extra})
   endif()
 endforeach()
-target_link_libraries(softshape PRIVATE ${app_libs}
+target_link_libraries(softshape PRIVATE ${app_libs} softshape::buildinfo
                       CLI11::CLI11 yaml-cpp
                       nlohmann_json::nlohmann_json fmt::fmt)
 softshape_target_warnings(softshape)

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "softshape/core/version.hpp"
 #include "softshape/sim/integrator.hpp"
 #include "softshape/sim/plant.hpp"
 
@@ -104,7 +105,7 @@ struct LogMetadata {
   std::string robot;
   std::string integrator;
   std::uint64_t seed{0};
-  std::string version{"0.1.0"};
+  std::string version{softshape::version()};  ///< the project version (core/version.hpp)
   std::string extra_json;  ///< optional JSON object whose members are merged in (e.g. gains)
 };
 
