@@ -1,6 +1,8 @@
 #pragma once
 // Shared helpers of the softshape command-line tool (thin: parsing and printing only).
 
+#include <CLI/CLI.hpp>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -14,6 +16,22 @@ namespace softshape::cli {
 Expected<VectorX> parseVector(const std::string& flag,
                               const std::string& text,
                               Index expected_size);
+
+/// Range checks of numeric flags (CLI11 validators, so a bad value fails the parse with exit code 2
+/// and "option --flag: value '<text>': expected <range>"; a non-number fails the same way).
+/// An integer in lo..hi, e.g. integerIn(1) → "expected an integer ≥ 1".
+CLI::Validator integerIn(long long lo,
+                         long long hi = std::numeric_limits<long long>::max(),
+                         const std::string& unit = "");
+/// A finite number > lo (lo_open) or ≥ lo, and ≤ hi, e.g. numberIn(0, inf, "s", true) →
+/// "expected a finite number > 0 s".
+CLI::Validator numberIn(double lo,
+                        double hi = std::numeric_limits<double>::infinity(),
+                        const std::string& unit = "",
+                        bool lo_open = false);
+
+/// One of `names`: "value '<text>': expected a or b" (three or more: "expected one of a, b, c").
+CLI::Validator oneOf(std::vector<std::string> names);
 
 /// Loads a built-in robot by name or a robot file by path and builds its Model.
 Expected<Model> loadModel(const std::string& name_or_path);

@@ -68,6 +68,14 @@ Status applyFault(const std::string& item, twin::DigitalTwinOptions& o) {
   } catch (const std::exception&) {
     return Error{"option --faults: item '" + item + "': value is not a number"};
   }
+  const auto& f = o.bus.faults;
+  for (const double p : {f.corrupt_crc_probability,
+                         f.drop_reply_probability,
+                         f.late_reply_probability,
+                         o.imu.faults.over_run_probability}) {
+    if (!(p >= 0.0 && p <= 1.0))
+      return Error{"option --faults: item '" + item + "': expected a probability in 0..1"};
+  }
   return Status::ok();
 }
 
@@ -77,8 +85,6 @@ int runEmulate(const EmulateArgs& a) {
   twin::DigitalTwinOptions o;
   o.bus.wire_baud = a.baud;
   o.bus.usb_latency = std::chrono::microseconds(static_cast<std::int64_t>(a.usb_latency_ms * 1e3));
-  if (a.return_delay < 0 || a.return_delay > 254)
-    return failEmulate("option --return-delay: expected 0..254");
   o.bus.initial_return_delay = static_cast<std::uint8_t>(a.return_delay);
   for (const auto& item : a.faults)
     if (Status s = applyFault(item, o); !s) return failEmulate(s.message());
@@ -120,14 +126,18 @@ void addEmulateCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<EmulateArgs>();
   auto* cmd =
       app.add_subcommand("emulate", "Emulated rig (Dynamixel bus + BNO055s on pseudo-terminals)");
-  cmd->add_option("--robot", args->robot, "built-in robot or robot YAML file")
+  cmd->add_option("--robot", args->robot, "built-in robot (sv1, sv2) or robot YAML file")
       ->capture_default_str();
   cmd->add_option("--dir", args->dir, "directory for symlinks dxl_bus, imu_0, ...");
-  cmd->add_option("--baud", args->baud, "bus line rate [bit/s]")->capture_default_str();
-  cmd->add_option("--return-delay", args->return_delay, "initial Return Delay Time [2 us]")
-      ->capture_default_str();
-  cmd->add_option("--usb-latency-ms", args->usb_latency_ms, "extra delay per reply [ms]")
-      ->capture_default_str();
+  cmd->add_option("--baud", args->baud, "bus line rate [bit/s]")
+      ->capture_default_str()
+      ->check(integerIn(9600, 4'500'000, "bit/s"));
+  cmd->add_option("--return-delay", args->return_delay, "initial Return Delay Time [2 µs], 0..254")
+      ->capture_default_str()
+      ->check(integerIn(0, 254, "[2 µs]"));
+  cmd->add_option("--usb-latency-ms", args->usb_latency_ms, "extra delay per reply [ms], 0..1000")
+      ->capture_default_str()
+      ->check(numberIn(0.0, 1000.0, "ms"));
   cmd->add_option("--faults",
                   args->faults,
                   "crc=P drop=P late=P seed=N silent=ID@T overload=ID@T imu-overrun=P");

@@ -1,6 +1,7 @@
 // `softshape identify`: stiffness (equilibrium) then damping (equation of motion) from a log.
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <limits>
 #include <memory>
 
 #include "softshape/ident/identification.hpp"
@@ -37,6 +38,9 @@ int runIdentify(const IdentifyArgs& a) {
   else
     return fail("option --parametrization: value '" + a.parametrization +
                 "': expected segment or diagonal");
+  if (a.smooth % 2 == 0)
+    return fail("option --smooth: value '" + std::to_string(a.smooth) +
+                "': expected an odd integer ≥ 1");
   o.smoothing_window = a.smooth;
   o.steady_velocity_tolerance = a.v_tol;
   o.steady_elongation_velocity_tolerance = a.v_tol_elongation;
@@ -95,6 +99,8 @@ int runIdentify(const IdentifyArgs& a) {
   return 0;
 }
 
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
 void addIdentifyCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<IdentifyArgs>();
   auto* cmd = app.add_subcommand(
@@ -107,12 +113,16 @@ void addIdentifyCommand(CLI::App& app, int& exit_code) {
                   "segment (E [Pa], eta [s] per segment) or diagonal (K, D per coordinate)")
       ->capture_default_str();
   cmd->add_option("--smooth", args->smooth, "centred moving-average window (odd, 1 = none)")
-      ->capture_default_str();
-  cmd->add_option("--steady-velocity", args->v_tol, "steady-state |q̇| of angles [rad/s]")
-      ->capture_default_str();
-  cmd->add_option(
-         "--steady-velocity-dl", args->v_tol_elongation, "steady-state |q̇| of elongations [m/s]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(integerIn(1));
+  cmd->add_option("--steady-velocity", args->v_tol, "steady-state |q̇| of angles [rad/s], > 0")
+      ->capture_default_str()
+      ->check(numberIn(0.0, kInf, "rad/s", true));
+  cmd->add_option("--steady-velocity-dl",
+                  args->v_tol_elongation,
+                  "steady-state |q̇| of elongations [m/s], > 0")
+      ->capture_default_str()
+      ->check(numberIn(0.0, kInf, "m/s", true));
   cmd->callback([args, &exit_code]() { exit_code = runIdentify(*args); });
 }
 

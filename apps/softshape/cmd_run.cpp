@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -31,7 +32,7 @@ struct RunArgs {
   double duration{20.0};
   std::string devices;
   bool virtual_rig{false};
-  double rate{0.0};
+  double rate{0.0};  ///< 0 when --rate is absent: rig.yaml's loop.rate
   std::uint32_t virtual_baud{4'000'000};
   std::string out{"run_log.csv"};
 };
@@ -47,8 +48,6 @@ int runRun(const RunArgs& a) {
   const Model& model = *model_or;
   if (a.virtual_rig == !a.devices.empty())
     return failRun("give exactly one of --devices rig.yaml or --virtual");
-  if (!(a.duration > 0.0) || !std::isfinite(a.duration))
-    return failRun("option --duration: expected > 0 s");
   auto params = control::makeController(model, a.controller, a.gains);
   if (!params) return failRun(params.error().message);
   std::vector<control::Setpoint> setpoints(1);
@@ -133,11 +132,13 @@ int runRun(const RunArgs& a) {
   return report.torque_off_confirmed ? 0 : 1;
 }
 
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
 void addRunCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<RunArgs>();
   auto* cmd = app.add_subcommand(
       "run", "Closed loop on the rig (--devices rig.yaml) or the emulated rig (--virtual)");
-  cmd->add_option("--robot", args->robot, "built-in robot or robot YAML file")
+  cmd->add_option("--robot", args->robot, "built-in robot (sv1, sv2) or robot YAML file")
       ->capture_default_str();
   cmd->add_option(
          "--controller", args->controller, "pd, pid, pdplus, pidplus, psatid-tanh, psatid-poly")
@@ -145,12 +146,16 @@ void addRunCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--gains", args->gains, "kp=..,kd=..,ki=..[,p=2]")->capture_default_str();
   cmd->add_option("--target", args->target, "actuated target q̄_a (rad, rad, m), comma separated");
   cmd->add_option("--passive-target", args->passive_target, "passive target q̄_u (rad)");
-  cmd->add_option("--duration", args->duration, "run time [s]")->capture_default_str();
+  cmd->add_option("--duration", args->duration, "run time [s], > 0")
+      ->capture_default_str()
+      ->check(numberIn(0.0, kInf, "s", true));
   cmd->add_option("--devices", args->devices, "rig.yaml (ports, IDs, signs, IMU mounts, limits)");
   cmd->add_flag("--virtual", args->virtual_rig, "start the emulated rig in-process");
-  cmd->add_option("--rate", args->rate, "control rate [Hz] (overrides rig.yaml; 1..1000)");
+  cmd->add_option("--rate", args->rate, "control rate [Hz] (overrides rig.yaml; 1..1000)")
+      ->check(numberIn(1.0, 1000.0, "Hz"));
   cmd->add_option("--virtual-baud", args->virtual_baud, "bus line rate of the emulated rig [bit/s]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(integerIn(9600, 4'500'000, "bit/s"));
   cmd->add_option("--out", args->out, "CSV log, one record per tick")->capture_default_str();
   cmd->callback([args, &exit_code]() { exit_code = runRun(*args); });
 }

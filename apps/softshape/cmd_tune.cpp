@@ -17,7 +17,7 @@ namespace softshape::cli {
 namespace {
 
 struct TuneArgs {
-  std::string robot{"sv1"};
+  std::string robot{"sv2"};
   std::string controller{"pidplus"};
   std::string target;
   std::string passive_target;
@@ -93,10 +93,6 @@ int runTune(const TuneArgs& a) {
     return fail("option --method: value '" + a.method + "': expected alg1, nlopt or both");
   auto algorithm = ident::parseOptimizerAlgorithm(a.optimizer);
   if (!algorithm) return fail("option --optimizer: " + algorithm.error().message);
-  if (!(a.duration > 0.0) || !std::isfinite(a.duration))
-    return fail(fmt::format("option --duration: value {} s: expected > 0 s", a.duration));
-  if (a.max_evaluations < 1)
-    return fail(fmt::format("option --max-evals: value {}: expected >= 1", a.max_evaluations));
 
   std::vector<control::Setpoint> setpoints(1);
   control::TargetSpace space = control::TargetSpace::kActuated;
@@ -204,6 +200,8 @@ int runTune(const TuneArgs& a) {
   return 0;
 }
 
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
 void addTuneCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<TuneArgs>();
   auto* cmd = app.add_subcommand(
@@ -226,14 +224,21 @@ void addTuneCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--start-gains",
                   args->start_gains,
                   "NLopt start kp=..,kd=..[,ki=..] (default: Algorithm 1's result)");
-  cmd->add_option("--duration", args->duration, "simulated time per evaluation [s]")
-      ->capture_default_str();
-  cmd->add_option("--max-evals", args->max_evaluations, "NLopt evaluation budget")
-      ->capture_default_str();
-  cmd->add_option("--w-ss", args->w_ss, "cost weight per % steady-state error")
-      ->capture_default_str();
-  cmd->add_option("--w-ts", args->w_ts, "cost weight per s settling time")->capture_default_str();
-  cmd->add_option("--w-os", args->w_os, "cost weight per % overshoot")->capture_default_str();
+  cmd->add_option("--duration", args->duration, "simulated time per evaluation [s], > 0")
+      ->capture_default_str()
+      ->check(numberIn(0.0, kInf, "s", true));
+  cmd->add_option("--max-evals", args->max_evaluations, "NLopt evaluation budget, ≥ 1")
+      ->capture_default_str()
+      ->check(integerIn(1));
+  cmd->add_option("--w-ss", args->w_ss, "cost weight per % steady-state error, ≥ 0")
+      ->capture_default_str()
+      ->check(numberIn(0.0));
+  cmd->add_option("--w-ts", args->w_ts, "cost weight per s settling time, ≥ 0")
+      ->capture_default_str()
+      ->check(numberIn(0.0));
+  cmd->add_option("--w-os", args->w_os, "cost weight per % overshoot, ≥ 0")
+      ->capture_default_str()
+      ->check(numberIn(0.0));
   cmd->add_flag("--verbose,-v", args->verbose, "print every tuning step");
   cmd->callback([args, &exit_code]() { exit_code = runTune(*args); });
 }
