@@ -1,6 +1,7 @@
 // `softshape experiment`: the thesis's experiments (Table III) on the simulated robot as one
 // command → results tables (terminal, CSV, Markdown), logs, plots.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -23,15 +24,19 @@ namespace {
 
 struct ExperimentArgs {
   std::string experiment{"SI"};
-  std::string robot{"sv1"};
+  std::string robot{"sv2"};
   std::string out{"experiment-results"};
-  int jobs{0};
+  int jobs{0};  ///< 0 when --jobs is absent: all cores
   bool no_plots{false};
   bool no_logs{false};
   bool print_spec{false};
   std::string python{"/usr/bin/python3"};
   std::string path;
   std::string plot_script;
+  std::vector<std::string> given;  ///< the flags given explicitly on the command line
+  [[nodiscard]] bool isGiven(const std::string& flag) const {
+    return std::find(given.begin(), given.end(), flag) != given.end();
+  }
 };
 
 int fail(const std::string& message) {
@@ -77,20 +82,52 @@ int runExperiment(const ExperimentArgs& a) {
   // Which specs: built-in ids (with the M1/M2 variant from --robot) or a file.
   std::vector<ex::ExperimentSpec> specs;
   std::vector<std::string> ids;
+  const bool spec_file = a.experiment.size() > 5 &&
+                         (a.experiment.ends_with(".yaml") || a.experiment.ends_with(".yml"));
+  // A flag that would have no effect is an error rather than silently dropped.
+  if (a.print_spec) {
+    if (spec_file)
+      return fail("option --print-spec: prints built-in specs only (not " + a.experiment + ")");
+    for (const char* flag :
+         {"--out", "--jobs", "--no-plots", "--no-logs", "--python", "--plot-script", "--path"})
+      if (a.isGiven(flag))
+        return fail(std::string("option ") + flag + ": has no effect with --print-spec");
+  }
+  if (a.no_plots)
+    for (const char* flag : {"--python", "--plot-script"})
+      if (a.isGiven(flag))
+        return fail(std::string("option ") + flag + ": has no effect with --no-plots");
   if (a.experiment == "all") {
     ids = ex::builtinExperimentIds();
-  } else if (a.experiment.size() > 5 &&
-             (a.experiment.ends_with(".yaml") || a.experiment.ends_with(".yml"))) {
+  } else if (spec_file) {
     auto spec = ex::parseExperimentFile(a.experiment);
     if (!spec) return fail(spec.error().message);
+    // A spec file names its robot and control path; an explicit flag overrides them, saying so.
+    if (a.isGiven("--robot") && a.robot != spec->robot) {
+      std::printf(
+          "--robot %s overrides the spec's robot %s\n", a.robot.c_str(), spec->robot.c_str());
+      spec->robot = a.robot;
+    }
+    if (a.isGiven("--path")) {
+      const auto name = [](ex::ControlPath p) {
+        return p == ex::ControlPath::kStack ? "stack" : "torque";
+      };
+      const auto path = a.path == "stack" ? ex::ControlPath::kStack : ex::ControlPath::kTorque;
+      if (path != spec->control_path)
+        std::printf("--path %s overrides the spec's control path %s\n",
+                    a.path.c_str(),
+                    name(spec->control_path));
+      spec->control_path = path;
+    }
     specs.push_back(std::move(*spec));
   } else {
     ids.push_back(a.experiment);
   }
-  if (!a.path.empty() && a.path != "torque" && a.path != "stack")
-    return fail("option --path: value '" + a.path + "': expected torque or stack");
-  auto model_or = loadModel(a.robot);
-  if (!model_or) return fail(model_or.error().message);
+  const std::string robot = specs.empty() ? a.robot : specs.front().robot;
+  auto model_or = loadModel(robot);
+  if (!model_or)
+    return fail((specs.empty() ? "" : specs.front().source + ": robot: ") +
+                model_or.error().message);
   const Model& model = *model_or;
   const int variant = model.numUnactuated() > 0 ? 2 : 1;
   for (const auto& id : ids) {
@@ -112,9 +149,8 @@ int runExperiment(const ExperimentArgs& a) {
   int worst = 0;
   const auto campaign_start = std::chrono::steady_clock::now();
   for (auto& spec : specs) {
-    // A spec file names its own robot; --robot overrides only built-in specs.
     Expected<Model> spec_model =
-        spec.robot == a.robot ? Expected<Model>(model) : loadModel(spec.robot);
+        spec.robot == robot ? Expected<Model>(model) : loadModel(spec.robot);
     if (!spec_model) return fail(spec.source + ": robot: " + spec_model.error().message);
     ex::CampaignOptions options;
     options.jobs = a.jobs;
@@ -181,22 +217,33 @@ void addExperimentCommand(CLI::App& app, int& exit_code) {
                   args->experiment,
                   "SI, M2D, M3D, MG, VP, VI, Vp, all, or an experiment YAML file")
       ->required();
-  cmd->add_option("--robot", args->robot, "sv1 (M1 variant), sv2 (M2 variant) or robot YAML file")
+  cmd->add_option("--robot",
+                  args->robot,
+                  "built-in robot (sv1: M1 variant, sv2: M2 variant) or robot YAML file; "
+                  "overrides a spec file's")
       ->capture_default_str();
   cmd->add_option("--out", args->out, "output folder (<out>/<robot>/<experiment>/)")
       ->capture_default_str();
-  cmd->add_option("--jobs,-j", args->jobs, "worker threads (0 = all cores)")->capture_default_str();
+  cmd->add_option("--jobs,-j", args->jobs, "worker threads, ≥ 1 (default: all cores)")
+      ->check(integerIn(1));
   cmd->add_option("--path",
                   args->path,
-                  "control path of built-in specs: torque (ideal τ_a, default) or stack "
-                  "(ControlStack: sensors, allocation, motor currents)");
+                  "control path: torque (ideal τ_a, default of built-in specs) or stack "
+                  "(ControlStack: sensors, allocation, motor currents); overrides a spec file's")
+      ->check(oneOf({"torque", "stack"}));
   cmd->add_flag("--no-plots", args->no_plots, "do not run the plot script");
   cmd->add_flag("--no-logs", args->no_logs, "do not write the per-run logs");
   cmd->add_flag("--print-spec", args->print_spec, "print the built-in spec YAML and exit");
   cmd->add_option("--python", args->python, "Python interpreter for the plots")
       ->capture_default_str();
   cmd->add_option("--plot-script", args->plot_script, "path of python/plot_experiment.py");
-  cmd->callback([args, &exit_code]() { exit_code = runExperiment(*args); });
+  cmd->callback([args, cmd, &exit_code]() {
+    args->given.clear();
+    for (const auto* opt : cmd->get_options())
+      if (opt->count() > 0 && !opt->get_lnames().empty())
+        args->given.push_back("--" + opt->get_lnames().front());
+    exit_code = runExperiment(*args);
+  });
 }
 
 const SubcommandRegistrar kRegistrar{30, addExperimentCommand};
