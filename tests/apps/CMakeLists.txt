@@ -39,3 +39,60 @@ add_test(NAME cli.simulate_rejects_infeasible_passive_target
   COMMAND ${cli} simulate --robot sv2 --controller pidplus --gains kp=10,kd=1,ki=5 --passive-target 3,0)
 set_tests_properties(cli.simulate_rejects_infeasible_passive_target PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "infeasible")
+
+# One vocabulary (README "The command-line tool"): bad usage exits 2 with one line naming the flag,
+# the value and the expectation. expect_exit.sh checks the exit code exactly and the output.
+set(expect sh ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.sh)
+function(softshape_cli_test name code regex)
+  add_test(NAME cli.${name} COMMAND ${expect} ${code} ${regex} ${cli} ${ARGN})
+  set_tests_properties(cli.${name} PROPERTIES LABELS integration)
+endfunction()
+softshape_cli_test(usage_mistyped_subcommand 2
+  "^softshape: unknown subcommand 'simulat': did you mean 'simulate'\\?$" simulat --robot sv1)
+softshape_cli_test(usage_unknown_subcommand_lists_commands 2
+  "^softshape: unknown subcommand 'frobnicate': expected one of model, simulate, experiment" frobnicate)
+softshape_cli_test(usage_no_subcommand 2 "^softshape: a subcommand is required")
+softshape_cli_test(usage_unknown_option 2
+  "^softshape simulate: unknown option '--durration': did you mean '--duration'\\?$"
+  simulate --robot sv1 --durration 3 --target 0,0,0)
+softshape_cli_test(usage_unknown_option_with_value 2
+  "^softshape experiment: unknown option '--job': did you mean '--jobs'\\?$" experiment SI --job=2)
+softshape_cli_test(usage_jobs_zero 2
+  "^softshape experiment: option --jobs: value '0': expected an integer ≥ 1$" experiment SI --jobs 0)
+softshape_cli_test(usage_jobs_negative 2
+  "^softshape experiment: option --jobs: value '-3': expected an integer ≥ 1$" experiment SI -j -3)
+softshape_cli_test(usage_non_numeric_duration 2
+  "^softshape tune: option --duration: value 'abc': expected a finite number > 0 s$"
+  tune --duration abc)
+softshape_cli_test(usage_non_numeric_seed 2
+  "^softshape simulate: option --seed: value 'x1': expected a non-negative integer$"
+  simulate --target 0,0,0 --seed x1)
+softshape_cli_test(usage_rate_out_of_range 2
+  "^softshape run: option --rate: value '0': expected a number in 1..1000 Hz$"
+  run --virtual --target 0,0,0 --rate 0)
+softshape_cli_test(usage_bad_path 2
+  "^softshape experiment: option --path: value 'direct': expected torque or stack$"
+  experiment SI --path direct)
+softshape_cli_test(usage_flag_without_effect 2
+  "^softshape experiment: option --python: has no effect with --no-plots$"
+  experiment SI --no-plots --python /usr/bin/python3)
+softshape_cli_test(help_exits_0 0 "--duration" simulate --help)
+find_package(Git QUIET)
+if(GIT_FOUND AND EXISTS ${PROJECT_SOURCE_DIR}/.git)
+  set(hash_regex "[0-9a-f]{12}")
+else()
+  set(hash_regex "unknown")
+endif()
+softshape_cli_test(version 0
+  "^softshape ${PROJECT_VERSION} \\(git ${hash_regex}\\)$" --version)
+softshape_cli_test(experiment_spec_robot_override 0
+  "^--robot sv2 overrides the spec's robot sv1$"
+  experiment ${CMAKE_CURRENT_SOURCE_DIR}/tiny_sv1_spec.yaml --robot sv2 --no-plots --no-logs
+  --out ${CMAKE_CURRENT_BINARY_DIR}/cli_spec_overrides)
+softshape_cli_test(experiment_spec_path_override 0
+  "^--path stack overrides the spec's control path torque$"
+  experiment ${CMAKE_CURRENT_SOURCE_DIR}/tiny_sv1_spec.yaml --path stack --no-plots --no-logs
+  --out ${CMAKE_CURRENT_BINARY_DIR}/cli_spec_overrides)
+softshape_cli_test(experiment_print_spec_with_file 2
+  "^softshape experiment: option --print-spec: prints built-in specs only"
+  experiment ${CMAKE_CURRENT_SOURCE_DIR}/tiny_sv1_spec.yaml --print-spec)
