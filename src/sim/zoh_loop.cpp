@@ -6,15 +6,10 @@
 #include <ostream>
 
 #include "softshape/core/assert.hpp"
+#include "softshape/runlog/columns.hpp"
+#include "softshape/runlog/log.hpp"
 
 namespace softshape::sim {
-
-int TickLog::column(const std::string& name) const noexcept {
-  for (std::size_t i = 0; i < columns.size(); ++i) {
-    if (columns[i] == name) return static_cast<int>(i);
-  }
-  return -1;
-}
 
 ZeroOrderHoldLoop::ZeroOrderHoldLoop(Plant& plant, Integrator& integrator, LoopOptions options)
     : plant_(&plant), integrator_(&integrator), options_(options), x_(plant.stateSize()) {
@@ -95,7 +90,10 @@ void ZeroOrderHoldLoop::record(int row, double t, const Input& u, const TickHand
   handler.extraColumns(std::span<double>(r + c, static_cast<std::size_t>(num_extra_)));
 }
 
-void writeLogCsv(std::ostream& out, const TickLog& log, const LogMetadata& meta) {
+namespace {
+
+/// The metadata object of a LogMetadata.
+nlohmann::json metadataJson(const LogMetadata& meta) {
   nlohmann::json j;
   j["robot"] = meta.robot;
   j["integrator"] = meta.integrator;
@@ -107,19 +105,94 @@ void writeLogCsv(std::ostream& out, const TickLog& log, const LogMetadata& meta)
       for (const auto& [key, value] : extra.items()) j[key] = value;
     }
   }
-  out << "# " << j.dump() << '\n';
-  for (int c = 0; c < log.numColumns(); ++c) {
-    out << (c ? "," : "") << log.columns[static_cast<std::size_t>(c)];
+  return j;
+}
+
+}  // namespace
+
+Expected<TickLog> standardLog(const Model& model, const TickLog& log) {
+  auto layout_or = runlog::standardLayout(model);
+  if (!layout_or) return layout_or.error();
+  const runlog::ColumnLayout& layout = *layout_or;
+  TickLog out;
+  out.columns = runlog::columnNames(model);
+  const int nq = model.nq;
+  const int nt = static_cast<int>(layout.f.size());
+  const auto& tendons = model.description.tendons;
+
+  // Source column of every destination column (−1: NaN).
+  std::vector<int> source(out.columns.size(), -1);
+  std::vector<bool> used(log.columns.size(), false);
+  const auto take = [&](int dst, const std::string& name) {
+    const int c = log.column(name);
+    if (c < 0 || dst < 0) return false;
+    source[static_cast<std::size_t>(dst)] = c;
+    used[static_cast<std::size_t>(c)] = true;
+    return true;
+  };
+  (void)take(layout.t, "t");
+  for (int k = 0; k < nq; ++k) {
+    const auto kk = static_cast<std::size_t>(k);
+    const std::string name = model.coordinateName(k);
+    (void)take(layout.q[kk], name);
+    (void)take(layout.qd[kk], "d_" + name);
+    (void)take(layout.q_est[kk], "est." + name);
+    (void)take(layout.ref[kk], "ref." + name);
+    if (!take(layout.tau[kk], "tau_a." + name)) (void)take(layout.tau[kk], "tau_" + name);
   }
-  out << '\n';
-  char buf[32];
+  for (int j = 0; j < nt; ++j) {
+    const auto jj = static_cast<std::size_t>(j);
+    (void)take(layout.f_cmd[jj], "F_cmd" + std::to_string(j + 1));
+    (void)take(layout.f[jj], "F" + std::to_string(j + 1));
+    const int motor = jj < tendons.size() ? tendons[jj].motor : -1;
+    if (motor >= 0 && static_cast<std::size_t>(motor) < layout.i_cmd.size())
+      (void)take(layout.i_cmd[static_cast<std::size_t>(motor)], "i" + std::to_string(j + 1));
+  }
+  // The commanded generalised force is 0 on unactuated coordinates (when the τ input is absent).
+  std::vector<bool> zero_tau(out.columns.size(), false);
+  for (int k = 0; k < nq; ++k) {
+    const int dst = layout.tau[static_cast<std::size_t>(k)];
+    if (source[static_cast<std::size_t>(dst)] < 0) zero_tau[static_cast<std::size_t>(dst)] = true;
+  }
+  // The loop's unused columns (e.g. "tau_" of a stack run that logged τ_a, the handler's extras).
+  for (std::size_t c = 0; c < log.columns.size(); ++c) {
+    if (used[c]) continue;
+    std::string name = runlog::sanitizeName(log.columns[c]);
+    while (out.column(name) >= 0) name = "x_" + name;
+    out.columns.push_back(name);
+    source.push_back(static_cast<int>(c));
+    zero_tau.push_back(false);
+  }
+
+  out.reserve(log.rows);
   for (int r = 0; r < log.rows; ++r) {
-    for (int c = 0; c < log.numColumns(); ++c) {
-      std::snprintf(buf, sizeof buf, "%.17g", log.at(r, c));
-      out << (c ? "," : "") << buf;
+    const std::span<double> row = out.appendRow();
+    for (std::size_t c = 0; c < source.size(); ++c) {
+      if (source[c] >= 0)
+        row[c] = log.at(r, source[c]);
+      else if (zero_tau[c])
+        row[c] = 0.0;
     }
-    out << '\n';
   }
+  return out;
+}
+
+Status writeLogCsv(const std::string& path,
+                   const Model& model,
+                   const TickLog& log,
+                   const LogMetadata& meta) {
+  auto table = standardLog(model, log);
+  if (!table) return Error{path + ": " + table.error().message};
+  nlohmann::json j = metadataJson(meta);
+  if (!j.contains("backend")) j["backend"] = "sim";
+  if (!j.contains("robot_source") && !model.description.source.empty())
+    j["robot_source"] = model.description.source;
+  return runlog::writeLog(path, *table, j);
+}
+
+void writeLogCsv(std::ostream& out, const TickLog& log, const LogMetadata& meta) {
+  out << "# " << metadataJson(meta).dump() << '\n';
+  runlog::writeCsv(out, log);
 }
 
 }  // namespace softshape::sim

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "softshape/core/expected.hpp"
+#include "softshape/runlog/table.hpp"
 #include "softshape/sim/integrator.hpp"
 #include "softshape/sim/plant.hpp"
 
@@ -41,24 +43,8 @@ class FunctionTickHandler final : public TickHandler {
   Fn fn_;
 };
 
-/// Row-major table of ticks, preallocated for the whole run.
-struct TickLog {
-  std::vector<std::string> columns;
-  std::vector<double> values;  ///< rows × columns.size()
-  int rows{0};
-
-  [[nodiscard]] int numColumns() const noexcept { return static_cast<int>(columns.size()); }
-  [[nodiscard]] std::span<const double> row(int i) const noexcept {
-    const auto nc = columns.size();
-    return {values.data() + static_cast<std::size_t>(i) * nc, nc};
-  }
-  /// Index of a named column, −1 if absent.
-  [[nodiscard]] int column(const std::string& name) const noexcept;
-  /// Value at (row, column).
-  [[nodiscard]] double at(int r, int c) const noexcept {
-    return values[static_cast<std::size_t>(r) * columns.size() + static_cast<std::size_t>(c)];
-  }
-};
+/// Row-major table of ticks, preallocated for the whole run (the run-log table).
+using TickLog = runlog::Table;
 
 struct LoopOptions {
   double duration{10.0};        ///< T [s]
@@ -99,17 +85,33 @@ class ZeroOrderHoldLoop {
   int num_extra_{0};
 };
 
-/// Metadata written as the CSV's first line: # {"robot":…,"integrator":…,"seed":…,"version":…}.
+/// Run metadata of a simulation log (docs/log-format.md lists the standard keys).
 struct LogMetadata {
   std::string robot;
   std::string integrator;
-  std::uint64_t seed{0};
+  std::uint64_t seed{0};  ///< must be <= 2^53 - 1 (runlog::kMaxSeed) for the path writer
   std::string version{"0.1.0"};
   std::string extra_json;  ///< optional JSON object whose members are merged in (e.g. gains)
 };
 
-/// Writes the JSON header line, a header row of column names and one row per tick (%.17g, so
-/// values round-trip exactly).
+/// The loop's log in the standard run-log vocabulary (runlog/columns.hpp): t, q_, qd_ from the
+/// true state, q_est_ from "est.<coord>" and ref_ from "ref.<coord>" columns when the handler
+/// logged them, tau_ the commanded generalised force ("tau_a.<coord>" when logged, else the
+/// τ input), F_cmd_ and F_ per tendon, i_cmd_ per motor (current mode); NaN where the simulation
+/// has no value. The handler's other extra columns follow, sanitised.
+[[nodiscard]] Expected<TickLog> standardLog(const Model& model, const TickLog& log);
+
+/// Writes `path` + `path`.json with runlog::writeLog (atomic, checked): the columns of
+/// standardLog(model, log) and the metadata (robot, integrator, seed, version, then the members
+/// of extra_json; "backend": "sim" unless extra_json says otherwise).
+[[nodiscard]] Status writeLogCsv(const std::string& path,
+                                 const Model& model,
+                                 const TickLog& log,
+                                 const LogMetadata& meta);
+
+/// Old format, kept for callers that still write to a stream: a "# {json}" first line, then the
+/// log's columns as they are (runlog::writeCsv). runlog::readLog reads it; new code should use
+/// the path overload above, which writes the standard format.
 void writeLogCsv(std::ostream& out, const TickLog& log, const LogMetadata& meta);
 
 }  // namespace softshape::sim
