@@ -247,7 +247,13 @@ Status writeCsv(std::FILE* out, const Table& table, const std::string& name) {
       line.clear();
     }
   }
-  return writeText(out, line, name);
+  if (auto s = writeText(out, line, name); !s) return s;
+  errno = 0;
+  if (std::fflush(out) != 0 || std::ferror(out) != 0) {
+    const int err = errno != 0 ? errno : EIO;
+    return Error{fmt::format("{}: write failed: {}", name, osError(err))};
+  }
+  return {};
 }
 
 Status writeLog(const std::string& csv_path, const Table& table, const nlohmann::json& metadata) {

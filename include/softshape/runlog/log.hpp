@@ -53,7 +53,8 @@ inline constexpr std::uint64_t kMaxSeed = (std::uint64_t{1} << 53U) - 1U;
 /// Writes the CSV text (header row, rows with %.17g, NaN as "nan") of `table` to `out`. No checks:
 /// writeLog() is the checked, atomic writer.
 void writeCsv(std::ostream& out, const Table& table);
-/// Same into a C stream; every write is checked. Error "<name>: <strerror>" on the first failure.
+/// Same into a C stream, flushed at the end; every write and the flush are checked. Error
+/// "<name>: write failed: <strerror>" on the first failure.
 [[nodiscard]] Status writeCsv(std::FILE* out, const Table& table, const std::string& name);
 
 /// Writes `csv_path` and `sidecarPath(csv_path)` completely or not at all. The metadata is
