@@ -4,12 +4,12 @@
 #include <ceres/ceres.h>
 #include <cmath>
 #include <fmt/format.h>
-#include <fstream>
 #include <memory>
-#include <sstream>
 
 #include "softshape/dynamics/dynamics.hpp"
 #include "softshape/model/data.hpp"
+#include "softshape/runlog/columns.hpp"
+#include "softshape/runlog/log.hpp"
 
 namespace softshape::ident {
 namespace {
@@ -85,24 +85,53 @@ std::string coordinateUnit(const Model& model, int k, bool damping) {
 
 }  // namespace
 
-Expected<IdentificationData> dataFromLog(const Model& model, const sim::TickLog& log) {
+Expected<IdentificationData> dataFromLog(const Model& model,
+                                         const sim::TickLog& log,
+                                         std::string_view actuation_path) {
   const int nq = model.nq;
   const int nt = static_cast<int>(model.tendon_jacobian.cols());
   const int tc = log.column("t");
   if (tc < 0) return Error{"log: no column 't'"};
+  // Standard names (q_S1_dx, qd_S1_dx, tau_S1_dx, F_<tendon>) or the old simulator's (S1.dx,
+  // d_S1.dx, tau_S1.dx, F1…).
+  const auto coords = runlog::coordinateIds(model);
+  const bool standard = nq > 0 && log.column("q_" + coords[0]) >= 0;
   std::vector<int> qc(static_cast<std::size_t>(nq)), vc(qc.size()), tauc(qc.size());
-  for (int k = 0; k < nq; ++k) {
-    const std::string name = model.coordinateName(k);
-    qc[static_cast<std::size_t>(k)] = log.column(name);
-    vc[static_cast<std::size_t>(k)] = log.column("d_" + name);
-    tauc[static_cast<std::size_t>(k)] = log.column("tau_" + name);
-    if (qc[static_cast<std::size_t>(k)] < 0 || vc[static_cast<std::size_t>(k)] < 0)
-      return Error{fmt::format(
-          "log: columns '{}' and 'd_{}' are required (robot {})", name, name, model.name)};
+  std::vector<int> fc(static_cast<std::size_t>(nt), -1);
+  if (standard) {
+    auto layout = runlog::findColumns(log, model, runlog::kTime | runlog::kState, "log");
+    if (!layout) return layout.error();
+    qc = layout->q;
+    vc = layout->qd;
+    tauc = layout->tau;
+    for (int j = 0; j < nt && static_cast<std::size_t>(j) < layout->f.size(); ++j)
+      fc[static_cast<std::size_t>(j)] = layout->f[static_cast<std::size_t>(j)];
+  } else {
+    for (int k = 0; k < nq; ++k) {
+      const std::string name = model.coordinateName(k);
+      qc[static_cast<std::size_t>(k)] = log.column(name);
+      vc[static_cast<std::size_t>(k)] = log.column("d_" + name);
+      tauc[static_cast<std::size_t>(k)] = log.column("tau_" + name);
+      if (qc[static_cast<std::size_t>(k)] < 0 || vc[static_cast<std::size_t>(k)] < 0)
+        return Error{
+            fmt::format("log: columns 'q_{}' and 'qd_{}' (or the old '{}' and 'd_{}') are "
+                        "required (robot {})",
+                        coords[static_cast<std::size_t>(k)],
+                        coords[static_cast<std::size_t>(k)],
+                        name,
+                        name,
+                        model.name)};
+    }
+    for (int j = 0; j < nt; ++j)
+      fc[static_cast<std::size_t>(j)] = log.column("F" + std::to_string(j + 1));
   }
-  std::vector<int> fc(static_cast<std::size_t>(nt));
-  for (int j = 0; j < nt; ++j)
-    fc[static_cast<std::size_t>(j)] = log.column("F" + std::to_string(j + 1));
+  // On the stack path tau_ is the controller's command, realised through the tensions F_: only
+  // J_T F counts. Otherwise (torque path, unknown) τ = tau_ + J_T F.
+  const bool use_tau = actuation_path != "stack";
+  const auto value = [&](int r, int c) {
+    const double v = c >= 0 ? log.at(r, c) : 0.0;
+    return std::isfinite(v) ? v : 0.0;  // nan: not available on this backend
+  };
   IdentificationData d;
   const int n = log.rows;
   d.t.resize(static_cast<std::size_t>(n));
@@ -112,70 +141,35 @@ Expected<IdentificationData> dataFromLog(const Model& model, const sim::TickLog&
   VectorX force(nt);
   for (int r = 0; r < n; ++r) {
     d.t[static_cast<std::size_t>(r)] = log.at(r, tc);
-    if (r > 0 && !(d.t[static_cast<std::size_t>(r)] > d.t[static_cast<std::size_t>(r - 1)]))
+    if (!std::isfinite(d.t[static_cast<std::size_t>(r)]) ||
+        (r > 0 && !(d.t[static_cast<std::size_t>(r)] > d.t[static_cast<std::size_t>(r - 1)])))
       return Error{fmt::format("log: row {}: t = {} is not after the previous row",
                                r,
                                d.t[static_cast<std::size_t>(r)])};
     for (int k = 0; k < nq; ++k) {
       d.q(r, k) = log.at(r, qc[static_cast<std::size_t>(k)]);
       d.qdot(r, k) = log.at(r, vc[static_cast<std::size_t>(k)]);
-      if (tauc[static_cast<std::size_t>(k)] >= 0)
-        d.tau(r, k) = log.at(r, tauc[static_cast<std::size_t>(k)]);
+      if (!std::isfinite(d.q(r, k)) || !std::isfinite(d.qdot(r, k)))
+        return Error{fmt::format(
+            "log: row {}: the state of coordinate {} is not finite", r, model.coordinateName(k))};
+      if (use_tau) d.tau(r, k) = value(r, tauc[static_cast<std::size_t>(k)]);
     }
-    for (int j = 0; j < nt; ++j)
-      force[j] =
-          fc[static_cast<std::size_t>(j)] >= 0 ? log.at(r, fc[static_cast<std::size_t>(j)]) : 0.0;
+    for (int j = 0; j < nt; ++j) force[j] = value(r, fc[static_cast<std::size_t>(j)]);
     if (nt > 0) d.tau.row(r) += (model.tendon_jacobian * force).transpose();
   }
   return d;
 }
 
 Expected<IdentificationData> readLogCsv(const Model& model, const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return Error{"log file '" + path + "': cannot open"};
-  std::string line;
-  sim::TickLog log;
-  int line_no = 0;
-  bool have_header = false;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (line.empty() || line[0] == '#') continue;
-    std::stringstream ss(line);
-    std::string cell;
-    if (!have_header) {
-      while (std::getline(ss, cell, ',')) log.columns.push_back(cell);
-      have_header = true;
-      continue;
-    }
-    int col = 0;
-    while (std::getline(ss, cell, ',')) {
-      char* end = nullptr;
-      const double v = std::strtod(cell.c_str(), &end);
-      if (end == cell.c_str() || !std::isfinite(v))
-        return Error{fmt::format(
-            "log file '{}': line {}, column {} ('{}'): value '{}': expected a "
-            "finite number",
-            path,
-            line_no,
-            col + 1,
-            col < log.numColumns() ? log.columns[static_cast<std::size_t>(col)] : std::string("?"),
-            cell)};
-      log.values.push_back(v);
-      ++col;
-    }
-    if (col != log.numColumns())
-      return Error{
-          fmt::format("log file '{}': line {}: {} values, expected {} (one per header "
-                      "column)",
-                      path,
-                      line_no,
-                      col,
-                      log.numColumns())};
-    ++log.rows;
-  }
-  if (!have_header || log.rows < 3)
-    return Error{"log file '" + path + "': expected a header row and at least 3 data rows"};
-  auto d = dataFromLog(model, log);
+  auto file = runlog::readLog(path);
+  if (!file) return file.error();
+  const sim::TickLog& log = file->table;
+  if (log.rows < 3) return Error{"log file '" + path + "': expected at least 3 data rows"};
+  const auto& meta = file->metadata;
+  std::string actuation_path;
+  if (meta.is_object() && meta.contains("path") && meta["path"].is_string())
+    actuation_path = meta["path"].get<std::string>();
+  auto d = dataFromLog(model, log, actuation_path);
   if (!d) return Error{"log file '" + path + "': " + d.error().message};
   return d;
 }

@@ -10,6 +10,7 @@
 #include "softshape/control/controller.hpp"
 #include "softshape/control/reference.hpp"
 #include "softshape/model/robot_file.hpp"
+#include "softshape/runlog/log.hpp"
 #include "softshape/sim/integrator.hpp"
 #include "softshape/sim/plant.hpp"
 #include "softshape/sim/zoh_loop.hpp"
@@ -224,7 +225,8 @@ TEST(IdentificationTest, CsvRoundTripAndErrors) {
   }
   auto broken = readLogCsv(nominal, path);
   ASSERT_FALSE(broken);
-  EXPECT_NE(broken.error().message.find("line 3"), std::string::npos) << broken.error().message;
+  EXPECT_NE(broken.error().message.find(path + ":3:6:"), std::string::npos)
+      << broken.error().message;
   {
     std::ofstream out(path);
     out << "t,S1.dx,d_S1.dx\n0,0,0\n0.01,0,0\n0.02,0,0\n";
@@ -234,6 +236,36 @@ TEST(IdentificationTest, CsvRoundTripAndErrors) {
   EXPECT_NE(missing.error().message.find("S1.dy"), std::string::npos) << missing.error().message;
   std::filesystem::remove(path);
   EXPECT_FALSE(readLogCsv(nominal, path));
+}
+
+TEST(IdentificationTest, ReadsTheStandardLogFormat) {
+  const Model nominal = buildModel(loadRobot("sv1").value()).value();
+  const sim::TickLog log =
+      simulate(nominal, nominal, {{(VectorX(3) << 0.1, 0.05, 0.0).finished(), 0.5}});
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "softshape_ident_standard.csv").string();
+  ASSERT_TRUE(sim::writeLogCsv(path, nominal, log, {"sv1", "sdirk", 7, "0.1.0", ""}));
+  auto from_file = readLogCsv(nominal, path);
+  auto direct = dataFromLog(nominal, log);
+  ASSERT_TRUE(from_file) << from_file.error().message;
+  ASSERT_TRUE(direct);
+  EXPECT_EQ(from_file->t, direct->t);
+  EXPECT_EQ(from_file->q, direct->q);
+  EXPECT_EQ(from_file->qdot, direct->qdot);
+  EXPECT_EQ(from_file->tau, direct->tau);
+
+  // A standard log without a state column: the error names the column and the file.
+  auto standard = sim::standardLog(nominal, log);
+  ASSERT_TRUE(standard) << standard.error().message;
+  sim::TickLog broken = *standard;
+  broken.columns[static_cast<std::size_t>(broken.column("qd_S1_dy"))] = "qd_renamed";
+  ASSERT_TRUE(runlog::writeLog(path, broken, {}));
+  auto missing = readLogCsv(nominal, path);
+  ASSERT_FALSE(missing);
+  EXPECT_NE(missing.error().message.find("qd_S1_dy"), std::string::npos) << missing.error().message;
+  EXPECT_NE(missing.error().message.find(path), std::string::npos) << missing.error().message;
+  std::filesystem::remove(path);
+  std::filesystem::remove(runlog::sidecarPath(path));
 }
 
 }  // namespace

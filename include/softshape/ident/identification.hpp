@@ -20,6 +20,7 @@
 // RSS/(m − p) on the weighted rows.
 
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "softshape/core/expected.hpp"
@@ -37,10 +38,15 @@ struct IdentificationData {
   MatrixX tau;            ///< samples × nq [N·m, N]
 };
 
-/// From a simulation log: τ = J_T F (held tensions F1…Fn, when present) + τ_ext (tau_<coord>).
-[[nodiscard]] Expected<IdentificationData> dataFromLog(const Model& model, const sim::TickLog& log);
-/// Reads a CSV written by sim::writeLogCsv (optional '#' metadata line, header row, numbers) and
-/// converts it with dataFromLog. The error names the file, line and column.
+/// From a run log (runlog::Table). Reads the standard columns (t, q_<c>, qd_<c>, tau_<c>,
+/// F_<tendon>, docs/log-format.md) or the old simulator's (S1.dx, d_S1.dx, tau_S1.dx, F1…).
+/// τ = tau_ + J_T F (NaN read as 0); on the stack path (`actuation_path` "stack", the metadata's
+/// "path") tau_ is the controller's command realised through the tensions, so τ = J_T F only.
+[[nodiscard]] Expected<IdentificationData> dataFromLog(const Model& model,
+                                                       const sim::TickLog& log,
+                                                       std::string_view actuation_path = {});
+/// Reads a log with runlog::readLog (either format; the sidecar's "path" selects the τ rule) and
+/// converts it with dataFromLog. Errors name the file (and line:column for parse errors).
 [[nodiscard]] Expected<IdentificationData> readLogCsv(const Model& model, const std::string& path);
 
 enum class Parametrization {
