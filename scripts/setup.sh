@@ -7,7 +7,7 @@ packages=(
   build-essential cmake ninja-build ccache pkg-config git
   libeigen3-dev libsundials-dev libyaml-cpp-dev libcli11-dev libfmt-dev libspdlog-dev libnlopt-cxx-dev
   nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev libceres-dev
-  python3 python3-numpy python3-matplotlib
+  python3 python3-numpy python3-matplotlib python3-pytest python3-pandas
 )
 # Optional parts, built when found (DESIGN.md §2): OpenCV for tip tracking, pybind11 bindings.
 optional=(libopencv-dev pybind11-dev)
