@@ -125,9 +125,10 @@ Expected<IdentificationData> dataFromLog(const Model& model,
     for (int j = 0; j < nt; ++j)
       fc[static_cast<std::size_t>(j)] = log.column("F" + std::to_string(j + 1));
   }
-  // On the stack path tau_ is the controller's command, realised through the tensions F_: only
-  // J_T F counts. Otherwise (torque path, unknown) τ = tau_ + J_T F.
-  const bool use_tau = actuation_path != "stack";
+  // In a standard log of the stack path tau_ is the controller's command, realised through the
+  // tensions F_: only J_T F counts. Otherwise (torque path, unknown, old logs whose tau_ column is
+  // the plant's generalised-force input) τ = tau_ + J_T F.
+  const bool use_tau = !standard || actuation_path != "stack";
   const auto value = [&](int r, int c) {
     const double v = c >= 0 ? log.at(r, c) : 0.0;
     return std::isfinite(v) ? v : 0.0;  // nan: not available on this backend

@@ -40,8 +40,9 @@ struct IdentificationData {
 
 /// From a run log (runlog::Table). Reads the standard columns (t, q_<c>, qd_<c>, tau_<c>,
 /// F_<tendon>, docs/log-format.md) or the old simulator's (S1.dx, d_S1.dx, tau_S1.dx, F1…).
-/// τ = tau_ + J_T F (NaN read as 0); on the stack path (`actuation_path` "stack", the metadata's
-/// "path") tau_ is the controller's command realised through the tensions, so τ = J_T F only.
+/// τ = tau_ + J_T F (NaN read as 0); in a standard log of the stack path (`actuation_path`
+/// "stack", the metadata's "path") tau_ is the controller's command realised through the
+/// tensions, so τ = J_T F only.
 [[nodiscard]] Expected<IdentificationData> dataFromLog(const Model& model,
                                                        const sim::TickLog& log,
                                                        std::string_view actuation_path = {});
