@@ -2,6 +2,8 @@
 // log and recover them; rank and error cases; the CSV round trip.
 #include "softshape/ident/identification.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -10,6 +12,7 @@
 #include "softshape/control/controller.hpp"
 #include "softshape/control/reference.hpp"
 #include "softshape/model/robot_file.hpp"
+#include "softshape/runlog/columns.hpp"
 #include "softshape/runlog/log.hpp"
 #include "softshape/sim/integrator.hpp"
 #include "softshape/sim/plant.hpp"
@@ -253,6 +256,23 @@ TEST(IdentificationTest, ReadsTheStandardLogFormat) {
   EXPECT_EQ(from_file->q, direct->q);
   EXPECT_EQ(from_file->qdot, direct->qdot);
   EXPECT_EQ(from_file->tau, direct->tau);
+
+  // The file holds the standard columns first, the loop's values under the new names, NaN where
+  // the simulation has no value.
+  auto file = runlog::readLog(path);
+  ASSERT_TRUE(file) << file.error().message;
+  const auto names = runlog::columnNames(nominal);
+  ASSERT_GE(file->table.columns.size(), names.size());
+  EXPECT_TRUE(std::equal(names.begin(), names.end(), file->table.columns.begin()));
+  EXPECT_EQ(file->table.rows, log.rows);
+  EXPECT_EQ(file->metadata["backend"], "sim");
+  EXPECT_EQ(file->metadata["seed"], 7);
+  const int r = log.rows / 2;
+  EXPECT_EQ(file->table.at(r, file->table.column("q_S1_dy")), log.at(r, log.column("S1.dy")));
+  EXPECT_EQ(file->table.at(r, file->table.column("qd_S1_dL")), log.at(r, log.column("d_S1.dL")));
+  EXPECT_EQ(file->table.at(r, file->table.column("F_T3")), log.at(r, log.column("F3")));
+  EXPECT_TRUE(std::isnan(file->table.at(r, file->table.column("i_M1"))));
+  EXPECT_TRUE(std::isnan(file->table.at(r, file->table.column("tick_io_s"))));
 
   // A standard log without a state column: the error names the column and the file.
   auto standard = sim::standardLog(nominal, log);

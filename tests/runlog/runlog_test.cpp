@@ -395,6 +395,9 @@ TEST(RunlogWriteFailure, UnwritableFolder) {
     EXPECT_NE(s.message().find(path), std::string::npos) << s.message();
     EXPECT_FALSE(fs::exists(path));
   }
+}
+
+TEST(RunlogWriteFailure, ReadOnlyFolder) {
   TempDir dir;
   fs::permissions(dir.path(), fs::perms::owner_read | fs::perms::owner_exec);
   if (::access(dir.path().c_str(), W_OK) == 0) {
