@@ -2,6 +2,8 @@
 // log and recover them; rank and error cases; the CSV round trip.
 #include "softshape/ident/identification.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -10,6 +12,8 @@
 #include "softshape/control/controller.hpp"
 #include "softshape/control/reference.hpp"
 #include "softshape/model/robot_file.hpp"
+#include "softshape/runlog/columns.hpp"
+#include "softshape/runlog/log.hpp"
 #include "softshape/sim/integrator.hpp"
 #include "softshape/sim/plant.hpp"
 #include "softshape/sim/zoh_loop.hpp"
@@ -224,7 +228,8 @@ TEST(IdentificationTest, CsvRoundTripAndErrors) {
   }
   auto broken = readLogCsv(nominal, path);
   ASSERT_FALSE(broken);
-  EXPECT_NE(broken.error().message.find("line 3"), std::string::npos) << broken.error().message;
+  EXPECT_NE(broken.error().message.find(path + ":3:6:"), std::string::npos)
+      << broken.error().message;
   {
     std::ofstream out(path);
     out << "t,S1.dx,d_S1.dx\n0,0,0\n0.01,0,0\n0.02,0,0\n";
@@ -234,6 +239,53 @@ TEST(IdentificationTest, CsvRoundTripAndErrors) {
   EXPECT_NE(missing.error().message.find("S1.dy"), std::string::npos) << missing.error().message;
   std::filesystem::remove(path);
   EXPECT_FALSE(readLogCsv(nominal, path));
+}
+
+TEST(IdentificationTest, ReadsTheStandardLogFormat) {
+  const Model nominal = buildModel(loadRobot("sv1").value()).value();
+  const sim::TickLog log =
+      simulate(nominal, nominal, {{(VectorX(3) << 0.1, 0.05, 0.0).finished(), 0.5}});
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "softshape_ident_standard.csv").string();
+  ASSERT_TRUE(sim::writeLogCsv(path, nominal, log, {"sv1", "sdirk", 7, "0.1.0", ""}));
+  auto from_file = readLogCsv(nominal, path);
+  auto direct = dataFromLog(nominal, log);
+  ASSERT_TRUE(from_file) << from_file.error().message;
+  ASSERT_TRUE(direct);
+  EXPECT_EQ(from_file->t, direct->t);
+  EXPECT_EQ(from_file->q, direct->q);
+  EXPECT_EQ(from_file->qdot, direct->qdot);
+  EXPECT_EQ(from_file->tau, direct->tau);
+
+  // The file holds the standard columns first, the loop's values under the new names, NaN where
+  // the simulation has no value.
+  auto file = runlog::readLog(path);
+  ASSERT_TRUE(file) << file.error().message;
+  const auto names = runlog::columnNames(nominal);
+  ASSERT_GE(file->table.columns.size(), names.size());
+  EXPECT_TRUE(std::equal(names.begin(), names.end(), file->table.columns.begin()));
+  EXPECT_EQ(file->table.rows, log.rows);
+  EXPECT_EQ(file->metadata["backend"], "sim");
+  EXPECT_EQ(file->metadata["seed"], 7);
+  const int r = log.rows / 2;
+  EXPECT_EQ(file->table.at(r, file->table.column("q_S1_dy")), log.at(r, log.column("S1.dy")));
+  EXPECT_EQ(file->table.at(r, file->table.column("qd_S1_dL")), log.at(r, log.column("d_S1.dL")));
+  EXPECT_EQ(file->table.at(r, file->table.column("F_T3")), log.at(r, log.column("F3")));
+  EXPECT_TRUE(std::isnan(file->table.at(r, file->table.column("i_M1"))));
+  EXPECT_TRUE(std::isnan(file->table.at(r, file->table.column("tick_io_s"))));
+
+  // A standard log without a state column: the error names the column and the file.
+  auto standard = sim::standardLog(nominal, log);
+  ASSERT_TRUE(standard) << standard.error().message;
+  sim::TickLog broken = *standard;
+  broken.columns[static_cast<std::size_t>(broken.column("qd_S1_dy"))] = "qd_renamed";
+  ASSERT_TRUE(runlog::writeLog(path, broken, {}));
+  auto missing = readLogCsv(nominal, path);
+  ASSERT_FALSE(missing);
+  EXPECT_NE(missing.error().message.find("qd_S1_dy"), std::string::npos) << missing.error().message;
+  EXPECT_NE(missing.error().message.find(path), std::string::npos) << missing.error().message;
+  std::filesystem::remove(path);
+  std::filesystem::remove(runlog::sidecarPath(path));
 }
 
 }  // namespace
