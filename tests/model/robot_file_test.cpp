@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <fmt/format.h>
 #include <fstream>
@@ -24,8 +25,12 @@ using ::testing::StartsWith;
 constexpr double kPi = std::numbers::pi;
 
 std::filesystem::path sourceRoot() {
-  // tests/model/robot_file_test.cpp -> repository root
-  return std::filesystem::path(__FILE__).parent_path().parent_path().parent_path();
+  // CTest sets SOFTSHAPE_DATA_DIR to the repository root; otherwise derive it from this file's
+  // path (tests/model/robot_file_test.cpp), which is relative when ccache rewrites paths.
+  if (const char* dir = std::getenv("SOFTSHAPE_DATA_DIR"); dir != nullptr && *dir != '\0')
+    return std::filesystem::path(dir);
+  return std::filesystem::absolute(
+      std::filesystem::path(__FILE__).parent_path().parent_path().parent_path());
 }
 
 std::string readText(const std::filesystem::path& path) {
