@@ -14,6 +14,7 @@ import csv
 import json
 import math
 import os
+import re
 import sys
 
 try:
@@ -32,9 +33,12 @@ METRICS = [("steady_state_error", "Steady-state error (%)"),
 
 
 def read_log(path):
+    """A softshape run log (docs/log-format.md): plain CSV, metadata in the <log>.json sidecar."""
+    meta = {}
+    if os.path.exists(path + ".json"):
+        with open(path + ".json") as f:
+            meta = json.load(f)
     with open(path, newline="") as f:
-        first = f.readline()
-        meta = json.loads(first[1:].strip()) if first.startswith("#") else {}
         reader = csv.reader(f)
         header = next(reader)
         cols = {name: [] for name in header}
@@ -42,6 +46,11 @@ def read_log(path):
             for name, value in zip(header, row):
                 cols[name].append(float(value))
     return meta, cols
+
+
+def column(prefix, coordinate):
+    """Log column of a coordinate, e.g. column("q", "S1.dx") = "q_S1_dx"."""
+    return prefix + "_" + re.sub(r"[^A-Za-z0-9_]", "_", coordinate)
 
 
 def moving_coordinates(summary):
@@ -74,9 +83,9 @@ def plot_responses(folder, summary, plots):
         for ax, (name, members) in zip(axes[0], groups.items()):
             for c in members:
                 _, log = read_log(os.path.join(folder, c["log"]))
-                ax.plot(log["t"], log[coords[main]], label=c["variation"], lw=1.0)
+                ax.plot(log["t"], log[column("q", coords[main])], label=c["variation"], lw=1.0)
             _, log = read_log(os.path.join(folder, members[0]["log"]))
-            ax.plot(log["t"], log["ref." + coords[main]], "k--", lw=0.8, label="reference")
+            ax.plot(log["t"], log[column("ref", coords[main])], "k--", lw=0.8, label="reference")
             ax.set_title(name)
             ax.set_xlabel("t (s)")
             ax.set_ylabel(coords[main] + " (rad)")
@@ -88,9 +97,9 @@ def plot_responses(folder, summary, plots):
             ax = axes[row][0]
             for c in cases:
                 _, log = read_log(os.path.join(folder, c["log"]))
-                ax.plot(log["t"], log[coords[k]], label=c["controller"], lw=1.0)
+                ax.plot(log["t"], log[column("q", coords[k])], label=c["controller"], lw=1.0)
             _, log = read_log(os.path.join(folder, cases[0]["log"]))
-            ax.plot(log["t"], log["ref." + coords[k]], "k--", lw=0.8, label="reference")
+            ax.plot(log["t"], log[column("ref", coords[k])], "k--", lw=0.8, label="reference")
             ax.set_ylabel(coords[k] + " (rad)")
             ax.grid(alpha=0.3)
         axes[-1][0].set_xlabel("t (s)")

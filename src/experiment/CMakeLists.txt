@@ -20,6 +20,6 @@ file(WRITE ${spec_generated}.tmp
 configure_file(${spec_generated}.tmp ${spec_generated} COPYONLY)
 find_package(nlohmann_json REQUIRED)
 softshape_add_module(experiment SOURCES ${experiment_sources} ${spec_generated}
-  DEPS softshape::core softshape::control softshape::sim softshape::kinematics
+  DEPS softshape::core softshape::control softshape::sim softshape::kinematics softshape::loop
   PRIVATE_DEPS fmt::fmt yaml-cpp nlohmann_json::nlohmann_json)
 target_include_directories(softshape_experiment PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

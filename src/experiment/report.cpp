@@ -8,6 +8,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "softshape/runlog/log.hpp"
 #include "softshape/sim/zoh_loop.hpp"
 
 namespace softshape::experiment {
@@ -187,12 +188,7 @@ Status writeExperimentReport(const std::string& dir,
     c["wall_time"] = r.wall_time;
     if (files.logs && r.log.rows > 0) {
       const std::string name = logName(r);
-      std::ofstream out(fs::path(dir) / name);
-      sim::LogMetadata meta;
-      meta.robot = model.name;
-      meta.integrator = spec.integrator;
-      meta.seed = r.spec.seed;
-      nlohmann::json extra;
+      nlohmann::json extra = caseMetadata(model, spec, r.spec);
       extra["experiment"] = spec.id;
       extra["controller"] = r.spec.controller.label;
       extra["law"] = r.spec.controller.law;
@@ -202,9 +198,8 @@ Status writeExperimentReport(const std::string& dir,
       extra["ki"] = first(r.spec.controller.ki);
       extra["p"] = r.spec.controller.p;
       extra["status"] = toString(r.status);
-      meta.extra_json = extra.dump();
-      sim::writeLogCsv(out, r.log, meta);
-      if (!out) return Error{fmt::format("{}/{}: cannot write", dir, name)};
+      if (Status st = runlog::writeLog((fs::path(dir) / name).string(), r.log, extra); !st)
+        return Error{st.message()};
       c["log"] = name;
     }
     nlohmann::json setpoints = nlohmann::json::array();

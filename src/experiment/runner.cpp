@@ -16,7 +16,11 @@
 #include "softshape/control/controller.hpp"
 #include "softshape/control/reference.hpp"
 #include "softshape/kinematics/kinematics.hpp"
+#include "softshape/loop/closed_loop.hpp"
+#include "softshape/loop/sim_backend.hpp"
 #include "softshape/model/data.hpp"
+#include "softshape/runlog/columns.hpp"
+#include "softshape/runlog/log.hpp"
 #include "softshape/sim/integrator.hpp"
 #include "softshape/sim/plant.hpp"
 #include "softshape/sim/sensors.hpp"
@@ -33,223 +37,18 @@ std::string formatGoal(const VectorX& goal) {
   return s + ")";
 }
 
-/// What both control paths share: the divergence watch over the true state, the count of ticks
-/// with an unusable controller output, and the reference and τ_a log columns.
-class WatchedHandler : public sim::TickHandler {
- public:
-  /// How the run went, as far as the handler saw it.
-  struct Outcome {
-    bool diverged{false};
-    double diverged_time{0.0};
-    int diverged_coordinate{0};
-    double diverged_value{0.0};
-    long unusable_ticks{0};
-  };
-  [[nodiscard]] const Outcome& outcome() const { return outcome_; }
-
- protected:
-  WatchedHandler(const Model& model, const ExperimentSpec& spec) : model_(model), spec_(spec) {}
-
-  [[nodiscard]] bool isAngle(int k) const { return model_.isAngle(k); }
-
-  /// Takes the tick time; false (and the divergence recorded) when a coordinate or rate of `x` is
-  /// not finite or a coordinate leaves its bound: divergence_angle for angles, half the segment's
-  /// rest length for elongations.
-  bool startTick(double t, const sim::State& x) {
-    const int nq = model_.nq;
-    t_ = t;
-    for (int k = 0; k < nq; ++k) {
-      const double bound =
-          isAngle(k) ? spec_.divergence_angle
-                     : 0.5 * model_
-                                 .segments[static_cast<std::size_t>(
-                                     model_.coordinate_segment[static_cast<std::size_t>(k)])]
-                                 .rest_length;
-      if (!std::isfinite(x[k]) || !std::isfinite(x[nq + k]) || std::abs(x[k]) > bound) {
-        outcome_.diverged = true;
-        outcome_.diverged_time = t;
-        outcome_.diverged_coordinate = k;
-        outcome_.diverged_value = x[k];
-        return false;
-      }
-    }
-    return true;
-  }
-
-  void countUnusableTick() { ++outcome_.unusable_ticks; }
-
-  /// "ref.<q_k>" for every coordinate, then "tau_a.<q_a>" for every actuated one.
-  [[nodiscard]] std::vector<std::string> referenceColumnNames() const {
-    std::vector<std::string> names;
-    for (int k = 0; k < model_.nq; ++k) names.push_back("ref." + model_.coordinateName(k));
-    for (int i = 0; i < model_.numActuated(); ++i)
-      names.push_back("tau_a." +
-                      model_.coordinateName(model_.actuated_indices[static_cast<std::size_t>(i)]));
-    return names;
-  }
-  /// The values of referenceColumnNames() at the last tick; returns how many were written.
-  std::size_t referenceColumns(std::span<double> out,
-                               const control::SetpointReference& reference,
-                               const VectorX& tau_a) const {
-    const VectorX& q_bar = reference.full(reference.indexAt(t_));
-    std::size_t c = 0;
-    for (int k = 0; k < model_.nq; ++k) out[c++] = q_bar[k];
-    for (int i = 0; i < model_.numActuated(); ++i) out[c++] = tau_a[i];
-    return c;
-  }
-
-  const Model& model_;
-  const ExperimentSpec& spec_;
-
- private:
-  Outcome outcome_;
-  double t_{0.0};
-};
-
-/// The controller side of a case: noisy measurement → control law → generalised force on q_a.
-class CaseHandler final : public WatchedHandler {
- public:
-  CaseHandler(const Model& model,
-              const ExperimentSpec& spec,
-              const control::ControllerParams& params,
-              const control::SetpointReference& reference,
-              std::uint64_t seed)
-      : WatchedHandler(model, spec),
-        params_(params),
-        reference_(reference),
-        data_(model),
-        state_(model),
-        rng_(seed),
-        q_(model.nq),
-        v_(model.nq),
-        tau_a_(VectorX::Zero(model.numActuated())),
-        dt_(1.0 / spec.control_rate) {}
-
-  bool onTick(double t, const sim::State& x, sim::Input& u) override {
-    if (!startTick(t, x)) return false;
-    const int nq = model_.nq;
-    for (int k = 0; k < nq; ++k) {
-      const bool angle = isAngle(k);
-      const double s_q = angle ? spec_.noise.angle_std : spec_.noise.length_std;
-      const double s_v = angle ? spec_.noise.angle_rate_std : spec_.noise.length_rate_std;
-      q_[k] = x[k] + (s_q > 0.0 ? s_q * normal_(rng_) : 0.0);
-      v_[k] = x[nq + k] + (s_v > 0.0 ? s_v * normal_(rng_) : 0.0);
-    }
-    const auto status = control::compute(
-        model_, data_, params_, state_, q_, v_, reference_.actuatedAt(t), dt_, tau_a_);
-    if (!control::isUsable(status)) {
-      countUnusableTick();
-      tau_a_.setZero();
-    }
-    if (u.tau.size() != nq) u.tau = VectorX::Zero(nq);
-    control::scatterActuated(model_, tau_a_, u.tau);
-    return true;
-  }
-
-  [[nodiscard]] std::vector<std::string> extraColumnNames() const override {
-    return referenceColumnNames();
-  }
-  void extraColumns(std::span<double> out) const override {
-    (void)referenceColumns(out, reference_, tau_a_);
-  }
-
- private:
-  const control::ControllerParams& params_;
-  const control::SetpointReference& reference_;
-  Data data_;
-  control::ControllerState state_;
-  std::mt19937_64 rng_;
-  std::normal_distribution<double> normal_{0.0, 1.0};
-  VectorX q_, v_, tau_a_;
-  double dt_;
-};
-
-/// The ControlStack path: simulated sensors → ControlStack::tick → motor currents.
-class StackHandler final : public WatchedHandler {
- public:
-  StackHandler(const Model& model,
-               const ExperimentSpec& spec,
-               control::ControlStack& stack,
-               std::uint64_t seed)
-      : WatchedHandler(model, spec),
-        stack_(stack),
-        data_(model),
-        measurement_(stack.makeMeasurement()),
-        out_(stack.makeOutput()) {
-    for (std::size_t i = 0; i < model.imus.size(); ++i) {
-      sim::ImuModelOptions o;
-      o.noise_std = spec.noise.angle_std;
-      o.bias_std = 0.0;
-      o.drift_std = 0.0;
-      o.rate = spec.control_rate;
-      imus_.emplace_back(o, seed + 0x632BE59BD9B4E019ull * (i + 1));
-    }
-  }
-
-  bool onTick(double t, const sim::State& x, sim::Input& u) override {
-    if (!startTick(t, x)) return false;
-    const auto q = x.head(model_.nq);
-    forwardKinematics(model_, data_, q);
-    for (std::size_t i = 0; i < imus_.size(); ++i) {
-      const auto& imu = model_.imus[i];
-      const Quaternion truth(data_.segment_tip[static_cast<std::size_t>(imu.segment)].linear() *
-                             imu.mount.toRotationMatrix());
-      const Quaternion& m = imus_[i].measure(t, truth);
-      measurement_.imu_quaternions.col(static_cast<Index>(i)) << m.w(), m.x(), m.y(), m.z();
-      measurement_.imu_time[static_cast<Index>(i)] = t;
-    }
-    stack_.estimator().encoders().motorAnglesFromConfiguration(q, measurement_.motor_angles);
-    for (Index j = 0; j < measurement_.motor_angles.size(); ++j)
-      measurement_.motor_angles[j] = encoder_.measure(measurement_.motor_angles[j]);
-    measurement_.time = t;
-    if (stack_.tick(measurement_, out_) == control::TickStatus::kUnusable) countUnusableTick();
-    u.mode = sim::TensionCommand::kCurrent;
-    if (u.current_a.size() != model_.numMotors()) u.current_a = VectorX::Zero(model_.numMotors());
-    for (int k = 0; k < model_.numMotors(); ++k)
-      u.current_a[k] = currentLsbToDeviceCurrent(model_.motors[static_cast<std::size_t>(k)],
-                                                 out_.current_lsb[k]);
-    return true;
-  }
-
-  /// referenceColumnNames(), then "est.<q_k>" (the estimator's configuration).
-  [[nodiscard]] std::vector<std::string> extraColumnNames() const override {
-    std::vector<std::string> names = referenceColumnNames();
-    for (int k = 0; k < model_.nq; ++k) names.push_back("est." + model_.coordinateName(k));
-    return names;
-  }
-  void extraColumns(std::span<double> out) const override {
-    std::size_t c = referenceColumns(out, stack_.reference(), out_.tau_a);
-    for (int k = 0; k < model_.nq; ++k) out[c++] = out_.q[k];
-  }
-
- private:
-  control::ControlStack& stack_;
-  Data data_;
-  SensorMeasurement measurement_;
-  control::ControlOutput out_;
-  std::vector<sim::ImuModel> imus_;
-  sim::EncoderModel encoder_{};
-};
+/// Absolute tolerance per unit of relative tolerance of the error-controlled integrators (q of
+/// order 1e-3 rad or m near the straight pose keeps a relative test).
+constexpr double kAtolPerRtol = 1e-3;
 
 Expected<sim::IntegratorKind> integratorKind(const std::string& name) {
   if (const auto kind = sim::integratorFromName(name)) return *kind;
   return Error{"integrator '" + name + "': expected " + std::string(sim::integratorNameList())};
 }
 
-const char* advanceName(sim::AdvanceStatus s) {
-  switch (s) {
-    case sim::AdvanceStatus::kOk:
-      return "ok";
-    case sim::AdvanceStatus::kTooManySteps:
-      return "too many steps";
-    case sim::AdvanceStatus::kStepTooSmall:
-      return "step too small";
-    case sim::AdvanceStatus::kNonFinite:
-      return "non-finite state";
-    case sim::AdvanceStatus::kSolverFailure:
-      return "solver failure";
-  }
-  return "?";
+/// Column of coordinate k's state in a run log (runlog's standard names).
+int stateColumn(const Model& model, const sim::TickLog& log, int k) {
+  return log.column("q_" + runlog::sanitizeName(model.coordinateName(k)));
 }
 
 void computeMetrics(const Model& model, const ExperimentSpec& spec, CaseResult& r) {
@@ -263,8 +62,8 @@ void computeMetrics(const Model& model, const ExperimentSpec& spec, CaseResult& 
   MatrixX values(log.rows, model.nq);
   for (int i = 0; i < log.rows; ++i) times[static_cast<std::size_t>(i)] = log.at(i, 0);
   for (int k = 0; k < model.nq; ++k) {
-    const int col = log.column(model.coordinateName(k));
-    for (int i = 0; i < log.rows; ++i) values(i, k) = log.at(i, col >= 0 ? col : 1 + k);
+    const int col = stateColumn(model, log, k);
+    for (int i = 0; i < log.rows; ++i) values(i, k) = log.at(i, col);
   }
   std::vector<StepResponseOptions> options(static_cast<std::size_t>(model.nq));
   for (int k = 0; k < model.nq; ++k) {
@@ -317,8 +116,7 @@ void sampleSnapshots(const Model& model, const ExperimentSpec& spec, CaseResult&
     for (int i = 0; i < r.log.rows; ++i)
       if (std::abs(r.log.at(i, 0) - t) < std::abs(r.log.at(best, 0) - t)) best = i;
     for (int k = 0; k < model.nq; ++k) {
-      const int col = r.log.column(model.coordinateName(k));
-      q[k] = r.log.at(best, col >= 0 ? col : 1 + k);
+      q[k] = r.log.at(best, stateColumn(model, r.log, k));
     }
     forwardKinematics(model, data, q);
     r.backbones.push_back({r.log.at(best, 0), sampleBackbone(model, data, q, 20)});
@@ -331,7 +129,7 @@ std::uint64_t caseSeed(std::uint64_t campaign_seed, std::size_t index) noexcept 
   std::uint64_t z = campaign_seed + 0x9E3779B97F4A7C15ull * (static_cast<std::uint64_t>(index) + 1);
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
+  return (z ^ (z >> 31)) & runlog::kMaxSeed;
 }
 
 const char* toString(CaseStatus status) noexcept {
@@ -389,6 +187,61 @@ std::vector<CaseSpec> expandCases(const ExperimentSpec& spec) {
     }
   }
   return cases;
+}
+
+loop::SimBackendOptions simBackendOptions(const ExperimentSpec& spec,
+                                          sim::IntegratorKind integrator,
+                                          std::uint64_t seed) {
+  loop::SimBackendOptions o;
+  o.integrator = integrator;
+  o.integrator_options.rtol = spec.rtol;
+  o.integrator_options.atol = kAtolPerRtol * spec.rtol;
+  o.plant.speed_limit = spec.control_path == ControlPath::kStack && spec.motor_speed_limit;
+  o.state_noise = {spec.noise.angle_std,
+                   spec.noise.length_std,
+                   spec.noise.angle_rate_std,
+                   spec.noise.length_rate_std};
+  o.imu.noise_std = spec.noise.angle_std;
+  o.imu.bias_std = 0.0;
+  o.imu.drift_std = 0.0;
+  o.imu.rate = spec.control_rate;
+  o.seed = seed;
+  return o;
+}
+
+nlohmann::json caseMetadata(const Model& model, const ExperimentSpec& spec, const CaseSpec& c) {
+  const auto values = [](const VectorX& v) {
+    return std::vector<double>(v.data(), v.data() + v.size());
+  };
+  nlohmann::json j = nlohmann::json::object();
+  j["robot"] = model.name;
+  j["robot_source"] = model.source;
+  j["spec"] = spec.source;
+  j["experiment"] = spec.id;
+  j["path"] = loop::toString(spec.control_path);
+  j["backend"] = "sim";
+  j["integrator"] = spec.integrator;
+  j["rtol"] = spec.rtol;
+  j["atol"] = kAtolPerRtol * spec.rtol;
+  j["seed"] = c.seed;
+  j["rate_hz"] = spec.control_rate;
+  j["duration_s"] = spec.duration;
+  j["controller"] = c.controller.label;
+  j["law"] = c.controller.law;
+  j["gains"] = {{"kp", values(c.controller.kp)},
+                {"kd", values(c.controller.kd)},
+                {"ki", values(c.controller.ki)},
+                {"p", c.controller.p}};
+  j["variation"] = c.variation;
+  j["mismatch"] = {{"stiffness_scale", spec.mismatch.stiffness_scale},
+                   {"damping_scale", spec.mismatch.damping_scale},
+                   {"mass_scale", spec.mismatch.mass_scale}};
+  j["noise"] = {{"angle_std", spec.noise.angle_std},
+                {"length_std", spec.noise.length_std},
+                {"angle_rate_std", spec.noise.angle_rate_std},
+                {"length_rate_std", spec.noise.length_rate_std}};
+  j["motor_speed_limit"] = spec.motor_speed_limit;
+  return j;
 }
 
 Model applyMismatch(const Model& model, const MismatchSpec& m) {
@@ -453,49 +306,32 @@ CaseResult runCase(const Model& model, const ExperimentSpec& spec, const CaseSpe
     for (int i = 0; i < reference->size(); ++i)
       r.setpoints.push_back({c.reference[static_cast<std::size_t>(i)].time, reference->full(i)});
 
-    // Plant, integrator, loop.
+    // Loop and simulated robot (the plant gets the spec's mismatch).
     auto kind = integratorKind(spec.integrator);
     if (!kind) return setupError(kind.error().message);
+    loop::LoopOptions loop_options;
+    loop_options.path = spec.control_path;
+    loop_options.period = 1.0 / spec.control_rate;
+    loop_options.duration = spec.duration;
+    loop_options.divergence_angle = spec.divergence_angle;
+    auto closed_loop = loop::ClosedLoop::create(model, *params, *reference, loop_options);
+    if (!closed_loop) return setupError(closed_loop.error().message);
     const Model plant_model = applyMismatch(model, spec.mismatch);
-    sim::PlantOptions plant_options;
-    plant_options.speed_limit = spec.control_path == ControlPath::kStack && spec.motor_speed_limit;
-    sim::Plant plant(plant_model, plant_options);
-    auto integrator = sim::makeIntegrator(*kind, plant.stateSize());
-    sim::ZeroOrderHoldLoop loop(plant, *integrator, {spec.duration, 1.0 / spec.control_rate});
-    sim::LoopResult result;
-    WatchedHandler::Outcome outcome;
-    if (spec.control_path == ControlPath::kStack) {
-      control::ControlStackOptions stack_options;
-      stack_options.period = 1.0 / spec.control_rate;
-      auto stack = control::ControlStack::create(model, *params, *reference, stack_options);
-      if (!stack) return setupError("control stack: " + stack.error().message);
-      const int num_motors = stack->estimator().encoders().numMotors();
-      if (auto s = stack->estimator().encoders().calibrate(VectorX::Zero(num_motors)); !s)
-        return setupError("encoder calibration: " + s.message());
-      StackHandler handler(model, spec, *stack, c.seed);
-      result = loop.run(sim::State::Zero(2 * model.nq), handler);
-      outcome = handler.outcome();
-    } else {
-      CaseHandler handler(model, spec, *params, *reference, c.seed);
-      result = loop.run(sim::State::Zero(2 * model.nq), handler);
-      outcome = handler.outcome();
-    }
-    r.log = loop.log();
-    if (result.status == sim::LoopStatus::kIntegratorFailure) {
-      r.status = CaseStatus::kIntegratorFailure;
-      r.message = fmt::format("integrator failure ({}) at t = {:.3f} s",
-                              advanceName(result.advance_status),
-                              result.end_time);
-    } else if (outcome.diverged) {
+    auto backend = loop::SimBackend::create(plant_model, simBackendOptions(spec, *kind, c.seed));
+    if (!backend) return setupError("simulated robot: " + backend.error().message);
+    const loop::LoopResult result = closed_loop->run(**backend);
+    r.log = closed_loop->log();
+    r.loop = result;
+    if (result.status == loop::LoopStatus::kBackendFailure) {
+      r.status = result.ticks == 0 ? CaseStatus::kSetupError : CaseStatus::kIntegratorFailure;
+      r.message = result.message;
+    } else if (result.status == loop::LoopStatus::kDiverged) {
       r.status = CaseStatus::kDiverged;
-      r.message = fmt::format("diverged at t = {:.3f} s: {} = {:.4g} out of bounds (unstable)",
-                              outcome.diverged_time,
-                              model.coordinateName(outcome.diverged_coordinate),
-                              outcome.diverged_value);
+      r.message = result.message;
     } else {
       computeMetrics(model, spec, r);
-      if (r.ok() && outcome.unusable_ticks > 0)
-        r.message = fmt::format("{} ticks with unusable controller output", outcome.unusable_ticks);
+      if (r.ok() && result.unusable_ticks > 0)
+        r.message = fmt::format("{} ticks with unusable controller output", result.unusable_ticks);
     }
     sampleSnapshots(model, spec, r);
   } catch (const std::exception& e) {

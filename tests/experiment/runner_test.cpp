@@ -3,6 +3,7 @@
 #include "softshape/experiment/runner.hpp"
 
 #include <cmath>
+#include <cstring>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <set>
@@ -12,6 +13,11 @@
 
 namespace softshape::experiment {
 namespace {
+
+/// Bit for bit (NaN columns included: NaN != NaN, so compare the representations).
+bool sameBits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
+}
 
 using ::testing::HasSubstr;
 
@@ -92,8 +98,8 @@ TEST(ExperimentRunner, ShortSiCaseReachesItsTarget) {
   EXPECT_LT(std::abs(dx.steady_state_error), 0.5);  // % of the step: PD+ cancels K and G
   EXPECT_LT(dx.settling_time, 1.5);
   // The logged reference column is the target, the final Δx is at it.
-  const int ref = r.log.column("ref.S1.dx");
-  const int q = r.log.column("S1.dx");
+  const int ref = r.log.column("ref_S1_dx");
+  const int q = r.log.column("q_S1_dx");
   ASSERT_GE(ref, 0);
   ASSERT_GE(q, 0);
   EXPECT_DOUBLE_EQ(r.log.at(r.log.rows - 1, ref), 0.2);
@@ -119,7 +125,7 @@ TEST(ExperimentRunner, DeterministicForASeedIndependentOfJobs) {
   ASSERT_EQ(b.size(), a.size());
   for (std::size_t i = 0; i < a.size(); ++i) {
     ASSERT_TRUE(a[i].ok()) << a[i].message;
-    EXPECT_EQ(a[i].log.values, b[i].log.values) << "case " << i;
+    EXPECT_TRUE(sameBits(a[i].log.values, b[i].log.values)) << "case " << i;
   }
   auto ta = makeExperimentTable(model, spec, a);
   auto tb = makeExperimentTable(model, spec, b);
@@ -131,7 +137,7 @@ TEST(ExperimentRunner, DeterministicForASeedIndependentOfJobs) {
   // The noise matters (so the test would see a seed-dependent difference) ...
   spec.seed = 8;
   const auto c = runCampaign(model, spec, two);
-  EXPECT_NE(c[0].log.values, a[0].log.values);
+  EXPECT_FALSE(sameBits(c[0].log.values, a[0].log.values));
   // ... and the ControlStack path (simulated IMU noise) is deterministic as well.
   spec.control_path = ControlPath::kStack;
   spec.duration = 0.5;
@@ -140,7 +146,7 @@ TEST(ExperimentRunner, DeterministicForASeedIndependentOfJobs) {
   ASSERT_EQ(s1.size(), s2.size());
   for (std::size_t i = 0; i < s1.size(); ++i) {
     ASSERT_TRUE(s1[i].ok()) << s1[i].message;
-    EXPECT_EQ(s1[i].log.values, s2[i].log.values) << "stack case " << i;
+    EXPECT_TRUE(sameBits(s1[i].log.values, s2[i].log.values)) << "stack case " << i;
   }
 }
 
@@ -198,7 +204,7 @@ TEST(ExperimentRunner, ControlStackPathReachesTheTargetThroughCurrents) {
   const CaseResult r = runCase(model, spec, cases[0]);
   ASSERT_TRUE(r.ok()) << r.message;
   // Commands went through the motor model: the logged currents are multiples of the LSB quantum.
-  const int i1 = r.log.column("i1");
+  const int i1 = r.log.column("i_cmd_M1");
   ASSERT_GE(i1, 0);
   const double unit = model.motors[0].current_unit;
   bool any_current = false;
@@ -209,12 +215,13 @@ TEST(ExperimentRunner, ControlStackPathReachesTheTargetThroughCurrents) {
   }
   EXPECT_TRUE(any_current);
   // The estimator's q follows the plant, and Δx reaches the target within the current quantum.
-  const int est = r.log.column("est.S1.dx");
+  const int est = r.log.column("q_est_S1_dx");
   ASSERT_GE(est, 0);
   const StepMetrics& dx = r.steps[0].coordinates[0];
   EXPECT_TRUE(dx.settled);
   EXPECT_LT(std::abs(dx.steady_state_error), 2.0);
-  EXPECT_NEAR(r.log.at(r.log.rows - 1, est), r.log.at(r.log.rows - 1, r.log.column("S1.dx")), 2e-3);
+  EXPECT_NEAR(
+      r.log.at(r.log.rows - 1, est), r.log.at(r.log.rows - 1, r.log.column("q_S1_dx")), 2e-3);
 }
 
 TEST(ExperimentRunner, PassiveTargetsOnSv2GiveOneColumnPerSegment) {

@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -19,6 +20,8 @@
 #include "softshape/core/types.hpp"
 #include "softshape/experiment/metrics.hpp"
 #include "softshape/experiment/spec.hpp"
+#include "softshape/loop/closed_loop.hpp"
+#include "softshape/loop/sim_backend.hpp"
 #include "softshape/model/model.hpp"
 #include "softshape/sim/zoh_loop.hpp"
 
@@ -36,7 +39,8 @@ struct CaseSpec {
   std::uint64_t seed{0};        ///< this case's seed
 };
 
-/// Per-case seed: a SplitMix64 mix of the campaign seed and the case index.
+/// Per-case seed: a SplitMix64 mix of the campaign seed and the case index, kept to 53 bits
+/// (runlog::kMaxSeed) so that JSON readers (MATLAB, JavaScript) keep it exact.
 [[nodiscard]] std::uint64_t caseSeed(std::uint64_t campaign_seed, std::size_t index) noexcept;
 
 /// The cases of an experiment: for each controller, for each sweep level.
@@ -69,6 +73,7 @@ struct CaseResult {
   std::vector<std::vector<StepMetrics>> segments;
   std::vector<BackboneSnapshot> backbones;
   double wall_time{0.0};  ///< [s], informative only (never used in tables)
+  loop::LoopResult loop;  ///< how the closed loop ended (ticks, unusable ticks, workspace exit)
   [[nodiscard]] bool ok() const { return status == CaseStatus::kOk; }
 };
 
@@ -89,6 +94,20 @@ struct CampaignOptions {
 [[nodiscard]] std::vector<CaseResult> runCampaign(const Model& model,
                                                   const ExperimentSpec& spec,
                                                   const CampaignOptions& options = {});
+
+/// Options of the simulated robot of a case: the spec's integrator and tolerance, motor speed
+/// limit (stack path), sensor noise (state noise on the torque path, IMU noise on the stack path)
+/// and the case's seed.
+[[nodiscard]] loop::SimBackendOptions simBackendOptions(const ExperimentSpec& spec,
+                                                        sim::IntegratorKind integrator,
+                                                        std::uint64_t seed);
+
+/// The run-log metadata of one case (docs/log-format.md): robot and its source, spec source and
+/// id, control path, backend "sim", integrator and tolerance, seed, rate, duration, controller
+/// label, law and gains (per actuated coordinate), mismatch and noise.
+[[nodiscard]] nlohmann::json caseMetadata(const Model& model,
+                                          const ExperimentSpec& spec,
+                                          const CaseSpec& case_spec);
 
 /// The plant model with the spec's mismatch applied (stiffness, damping, masses scaled).
 [[nodiscard]] Model applyMismatch(const Model& model, const MismatchSpec& mismatch);

@@ -12,6 +12,7 @@
 
 #include "softshape/core/expected.hpp"
 #include "softshape/core/types.hpp"
+#include "softshape/loop/backend.hpp"
 
 namespace softshape::experiment {
 
@@ -96,17 +97,12 @@ struct MetricSpec {
   MetricCoordinates coordinates{MetricCoordinates::kBending};
 };
 
-/// Which control path a case runs on the digital twin.
-enum class ControlPath {
-  /// The controller sees q, q̇ (+ NoiseSpec noise) and its τ_a is applied as a generalised force on
-  /// the actuated coordinates (ideal actuation, as `softshape simulate`). Default.
-  kTorque,
-  /// The whole control::ControlStack: simulated IMU quaternions (sim::ImuModel, white noise of
-  /// NoiseSpec::angle_std, no bias/drift) and quantised motor encoders (4096 counts/rev) → shape
-  /// estimator → controller → tendon allocation → motor currents [LSB] → plant motor model
-  /// (current quantum and limit, optional speed limit).
-  kStack,
-};
+/// Which control path a case runs (loop/backend.hpp): kTorque, the controller sees q, q̇ (+
+/// NoiseSpec noise) and its τ_a is applied as a generalised force; kStack, the whole
+/// control::ControlStack on simulated IMU quaternions (sim::ImuModel, white noise of
+/// NoiseSpec::angle_std, no bias/drift) and quantised motor encoders (4096 counts/rev) → motor
+/// currents [LSB] → the plant's motor model (current quantum and limit, optional speed limit).
+using ControlPath = loop::ControlPath;
 
 /// A complete experiment.
 struct ExperimentSpec {
@@ -119,6 +115,7 @@ struct ExperimentSpec {
   double duration{5.0};                  ///< simulated time [s], > last set-point time
   double control_rate{100.0};            ///< [Hz]
   std::string integrator{"rosenbrock"};  ///< rosenbrock, sdirk, cvode, rk4, implicit-euler
+  double rtol{1e-5};  ///< relative tolerance of the error-controlled integrators; atol = 1e-3 rtol
   std::vector<ControllerSpec> controllers;
   SweepSpec sweep;
   NoiseSpec noise;

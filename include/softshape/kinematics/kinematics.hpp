@@ -19,7 +19,7 @@ void forwardKinematics(const Model& model,
                        Data& data,
                        const ConstVectorRef& q,
                        const ConstVectorRef& v);
-/// Same with q̇ = 0.
+/// Same with q̇ = 0 (allocates the zero q̇: in a per-tick path use the four-argument form).
 void forwardKinematics(const Model& model, Data& data, const ConstVectorRef& q);
 
 /// World pose of the backbone frame of `segment` at σ ∈ [0, 1] (after forwardKinematics with the

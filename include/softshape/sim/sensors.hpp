@@ -31,6 +31,8 @@ class ImuModel {
   [[nodiscard]] const Vector3& bias() const noexcept { return bias_; }
   [[nodiscard]] const Vector3& drift() const noexcept { return drift_; }
   [[nodiscard]] long numSamples() const noexcept { return samples_; }
+  /// Time [s] of the held reading (the last sample instant).
+  [[nodiscard]] double lastSampleTime() const noexcept { return last_sample_time_; }
 
  private:
   ImuModelOptions options_;

@@ -1,0 +1,98 @@
+#pragma once
+// What the closed loop talks to (docs/architecture.md "The closed loop and its backends"): a
+// backend reads a measurement at the tick time, takes a command that it holds until the next
+// tick, and lets time pass to the next tick. Three implementations exist: the in-process
+// simulated plant (SimBackend, sim_backend.hpp), and the Dynamixel/BNO055 drivers on the virtual
+// devices or on the hardware (rig module).
+//
+// Tiers: start() is set-up (allocates, returns Status with a message); read(), write() and
+// advance() run every tick, are noexcept, never allocate and return a StageStatus.
+
+#include <Eigen/Core>
+#include <string>
+#include <string_view>
+
+#include "softshape/core/expected.hpp"
+#include "softshape/core/types.hpp"
+#include "softshape/model/model.hpp"
+#include "softshape/sensing/shape_estimator.hpp"
+
+namespace softshape::loop {
+
+/// The two control paths of softshape, named the same in every command ("--path torque|stack").
+enum class ControlPath {
+  /// The controller sees the state (q, q̇, plus the backend's sensor noise) and its τ_a is applied
+  /// as a generalised force on the actuated coordinates (ideal actuation; simulation only).
+  kTorque,
+  /// The whole control::ControlStack: IMU quaternions and motor encoders → shape estimator →
+  /// controller → tendon allocation → goal currents [LSB] → motors (the rig's path).
+  kStack,
+};
+/// "torque" or "stack".
+[[nodiscard]] const char* toString(ControlPath path) noexcept;
+/// Parses "torque" or "stack"; the Error names the value and the expected names.
+[[nodiscard]] Expected<ControlPath> controlPathFromName(std::string_view name);
+
+/// Outcome of one stage of one tick.
+enum class [[nodiscard]] StageStatus{
+    kOk,
+    kDegraded,  ///< a stale or partial reading, a clamped command: the tick goes on
+    kFailed,    ///< the backend cannot go on (integrator failure, lost device): the run stops
+};
+
+/// What a backend measured at a tick; buffers sized once by ClosedLoop (makeReading()).
+struct Reading {
+  /// Stack path: IMU quaternions and sample times, motor shaft angles [rad], reading time [s].
+  SensorMeasurement sensors;
+  /// The backend's best knowledge of the state (nq each): the true state in simulation; NaN on
+  /// devices, where the estimate is all there is. Used for the divergence watch and the log.
+  VectorX q, qdot;
+  /// Torque path: the state the controller is given (the true state plus sensor noise).
+  VectorX q_measured, qdot_measured;
+  /// Measured device current per motor [A] (NaN where not measured).
+  VectorX current_a;
+};
+
+/// What the loop commands; held by the backend until the next tick.
+struct Command {
+  ControlPath path{ControlPath::kStack};
+  Eigen::VectorXi current_lsb;  ///< goal current per motor [LSB] (stack path)
+  VectorX tau;                  ///< generalised force over q (nq) [N·m, N] (torque path)
+};
+
+/// What the backend applies while it holds a command (after write()).
+struct Applied {
+  VectorX tension;    ///< tendon tension per tendon [N] (NaN where unknown)
+  VectorX current_a;  ///< device current per motor as applied [A] (NaN where unknown)
+};
+
+/// A device set the closed loop can drive.
+class Backend {
+ public:
+  virtual ~Backend() = default;
+  Backend() = default;
+  Backend(const Backend&) = delete;
+  Backend& operator=(const Backend&) = delete;
+  Backend(Backend&&) = delete;
+  Backend& operator=(Backend&&) = delete;
+
+  /// "sim", "virtual" or "devices" (written into the log metadata).
+  [[nodiscard]] virtual std::string_view name() const noexcept = 0;
+  /// True when advance() waits for real time (timing columns are then measured).
+  [[nodiscard]] virtual bool realTime() const noexcept = 0;
+  /// Set-up before the first tick: checks the path is possible (e.g. a device rig cannot apply
+  /// generalised forces), sizes buffers. The loop calls it once per run.
+  [[nodiscard]] virtual Status start(const Model& controller_model, ControlPath path) = 0;
+  /// The measurement at tick time t [s]; fills `reading` (sized by the loop).
+  virtual StageStatus read(double t, Reading& reading) noexcept = 0;
+  /// Holds `command` from t [s] until the next tick; reports what it applies in `applied`.
+  virtual StageStatus write(double t, const Command& command, Applied& applied) noexcept = 0;
+  /// Lets time pass from t to t_next [s] (integrates, or waits for the deadline).
+  virtual StageStatus advance(double t, double t_next) noexcept = 0;
+  /// After the last tick or a stop: zero current, torque off (devices); nothing in simulation.
+  virtual void stop() noexcept {}
+  /// Why the last kFailed happened (empty when it did not).
+  [[nodiscard]] virtual std::string failureMessage() const { return {}; }
+};
+
+}  // namespace softshape::loop

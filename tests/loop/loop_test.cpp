@@ -1,0 +1,317 @@
+// The one closed loop: its stages one by one, what every log column holds on both paths, the
+// divergence and workspace watches, a scripted backend (the order of the calls, failures), and no
+// allocation per tick.
+#include <cmath>
+#include <gtest/gtest.h>
+#include <memory>
+#include <vector>
+
+#include "softshape/actuation/motor_current.hpp"
+#include "softshape/loop/closed_loop.hpp"
+#include "softshape/loop/sim_backend.hpp"
+#include "softshape/model/robot_file.hpp"
+#include "softshape/runlog/columns.hpp"
+
+#include "softshape_testing.hpp"
+
+namespace softshape::loop {
+namespace {
+
+Model builtin(const char* name) {
+  return buildModel(loadRobot(name).value()).value();
+}
+
+struct Fixture {
+  explicit Fixture(const char* robot,
+                   ControlPath path,
+                   std::vector<double> target,
+                   const char* law = "pidplus",
+                   const char* gains = "kp=10,kd=1,ki=5")
+      : model(builtin(robot)) {
+    params = control::makeController(model, law, gains).value();
+    VectorX t = Eigen::Map<const VectorX>(target.data(), static_cast<Index>(target.size()));
+    const bool passive = t.size() == model.numUnactuated() && model.numUnactuated() > 0;
+    reference.emplace(control::SetpointReference::create(model,
+                                                         {control::Setpoint{t, 1e9}},
+                                                         passive ? control::TargetSpace::kPassive
+                                                                 : control::TargetSpace::kActuated)
+                          .value());
+    options.path = path;
+    options.duration = 1.0;
+  }
+  ClosedLoop makeLoop() const {
+    auto l = ClosedLoop::create(model, params, *reference, options);
+    EXPECT_TRUE(l) << (l ? "" : l.error().message);
+    return std::move(*l);
+  }
+  std::unique_ptr<SimBackend> makeBackend(const SimBackendOptions& o = {}) const {
+    auto b = SimBackend::create(model, o);
+    EXPECT_TRUE(b) << (b ? "" : b.error().message);
+    return std::move(*b);
+  }
+  Model model;
+  control::ControllerParams params;
+  std::optional<control::SetpointReference> reference;
+  LoopOptions options;
+};
+
+double cell(const runlog::Table& log, int row, const std::string& column) {
+  const int c = log.column(column);
+  EXPECT_GE(c, 0) << column;
+  return c >= 0 ? log.at(row, c) : std::nan("");
+}
+
+TEST(ClosedLoop, StackPathLogColumnsHoldWhatEachStageProduced) {
+  Fixture f("sv2", ControlPath::kStack, {0.3, 0.0});
+  ClosedLoop loop = f.makeLoop();
+  auto backend = f.makeBackend();
+  const LoopResult r = loop.run(*backend);
+  ASSERT_EQ(r.status, LoopStatus::kCompleted) << r.message;
+  const runlog::Table& log = loop.log();
+  ASSERT_EQ(log.rows, 101);
+  EXPECT_EQ(log.columns, runlog::columnNames(f.model));
+  const auto ids = runlog::coordinateIds(f.model);
+  const auto tendons = runlog::tendonIds(f.model);
+  const auto motors = runlog::motorIds(f.model);
+  bool any_tension = false;
+  for (int row = 1; row < log.rows; ++row) {
+    // Commanded currents are the stack's goal currents: whole LSB, the motor model of F_cmd.
+    for (int j = 0; j < f.model.numTendons(); ++j) {
+      const double f_cmd = cell(log, row, "F_cmd_" + tendons[static_cast<std::size_t>(j)]);
+      const int k = f.model.tendons[static_cast<std::size_t>(j)].motor;
+      const MotorModel& motor = f.model.motors[static_cast<std::size_t>(k)];
+      std::int32_t lsb = 0;
+      (void)tensionToCurrentLsb(motor, f_cmd, lsb);
+      const double i_cmd = cell(log, row, "i_cmd_" + motors[static_cast<std::size_t>(k)]);
+      EXPECT_DOUBLE_EQ(i_cmd, currentLsbToDeviceCurrent(motor, lsb)) << row;
+      // The plant applies the tension of that current (half an LSB from the allocation).
+      const double applied = cell(log, row, "F_" + tendons[static_cast<std::size_t>(j)]);
+      EXPECT_NEAR(applied, f_cmd, 0.5 * tensionPerLsb(motor) + 1e-12) << row;
+      any_tension = any_tension || f_cmd > 1.0;
+    }
+    // The reference column is the full q̄; the estimate follows the true state.
+    for (int k = 0; k < f.model.nq; ++k) {
+      const auto& id = ids[static_cast<std::size_t>(k)];
+      EXPECT_EQ(cell(log, row, "ref_" + id), f.reference->full(0)[k]);
+      EXPECT_NEAR(cell(log, row, "q_est_" + id), cell(log, row, "q_" + id), 0.02) << id;
+    }
+    EXPECT_TRUE(std::isnan(cell(log, row, "tick_io_s")));  // no timing in simulation
+  }
+  EXPECT_TRUE(any_tension);
+  // τ over the actuated coordinates is J_T F_cmd where the allocation is exact (last tick).
+  const int last = log.rows - 1;
+  VectorX f_cmd(f.model.numTendons());
+  for (int j = 0; j < f.model.numTendons(); ++j)
+    f_cmd[j] = cell(log, last, "F_cmd_" + tendons[static_cast<std::size_t>(j)]);
+  const VectorX tau = f.model.tendon_jacobian * f_cmd;
+  for (int a : f.model.actuated_indices) {
+    if (f.model.isAngle(a)) {
+      EXPECT_NEAR(cell(log, last, "tau_" + ids[static_cast<std::size_t>(a)]), tau[a], 1e-9);
+    }
+  }
+  // The last row's command is the stack output of the last tick.
+  for (int k = 0; k < f.model.numMotors(); ++k)
+    EXPECT_EQ(loop.command().current_lsb[k], loop.stackOutput().current_lsb[k]);
+}
+
+TEST(ClosedLoop, TorquePathAppliesTheControllerOutputAsAGeneralisedForce) {
+  Fixture f("sv1", ControlPath::kTorque, {0.2, 0.0, 0.0}, "pdplus", "kp=5,kd=0.5");
+  ClosedLoop loop = f.makeLoop();
+  auto backend = f.makeBackend();
+  const LoopResult r = loop.run(*backend);
+  ASSERT_EQ(r.status, LoopStatus::kCompleted) << r.message;
+  const runlog::Table& log = loop.log();
+  const auto ids = runlog::coordinateIds(f.model);
+  // Recompute the controller from the logged state: the logged τ is exactly its output.
+  Data data(f.model);
+  control::ControllerState state(f.model);
+  VectorX tau_a(f.model.numActuated());
+  VectorX q(f.model.nq), v(f.model.nq);
+  for (int row = 0; row < log.rows; ++row) {
+    for (int k = 0; k < f.model.nq; ++k) {
+      q[k] = cell(log, row, "q_est_" + ids[static_cast<std::size_t>(k)]);
+      v[k] = cell(log, row, "qd_est_" + ids[static_cast<std::size_t>(k)]);
+    }
+    (void)control::compute(
+        f.model, data, f.params, state, q, v, f.reference->actuatedAt(0.0), 0.01, tau_a);
+    for (int i = 0; i < f.model.numActuated(); ++i) {
+      const int k = f.model.actuated_indices[static_cast<std::size_t>(i)];
+      ASSERT_EQ(cell(log, row, "tau_" + ids[static_cast<std::size_t>(k)]), tau_a[i]) << row;
+    }
+    EXPECT_TRUE(std::isnan(cell(log, row, "F_cmd_T1")));
+    EXPECT_EQ(cell(log, row, "F_T1"), 0.0);  // tendons slack: the force is applied directly
+  }
+  EXPECT_NEAR(cell(log, log.rows - 1, "q_S1_dx"), 0.2, 0.02);
+}
+
+TEST(ClosedLoop, StagesRunOneByOneWithoutAllocating) {
+  for (ControlPath path : {ControlPath::kTorque, ControlPath::kStack}) {
+    Fixture f("sv2", path, {0.3, 0.0});
+    ClosedLoop loop = f.makeLoop();
+    auto backend = f.makeBackend();
+    // One whole run first (sizes the log and warms the integrator), then the stages by hand.
+    (void)loop.run(*backend);
+    ASSERT_TRUE(backend->start(f.model, path));
+    LoopResult r;
+    double t = 0.0;
+    ASSERT_EQ(loop.read(*backend, t, r), StageStatus::kOk);
+    loop.update(t, r);
+    ASSERT_EQ(loop.write(*backend, t), StageStatus::kOk);
+    ASSERT_EQ(backend->advance(t, 0.01), StageStatus::kOk);
+    testing::AllocationCounter counter;
+    for (int k = 1; k < 50; ++k) {
+      t = 0.01 * k;
+      (void)loop.read(*backend, t, r);
+      loop.update(t, r);
+      (void)loop.write(*backend, t);
+      (void)backend->advance(t, t + 0.01);
+    }
+    EXPECT_EQ(counter.count(), 0u) << toString(path);
+    EXPECT_GT(backend->state().head(f.model.nq).norm(), 1e-3) << toString(path);
+  }
+}
+
+TEST(ClosedLoop, DivergenceStopsTheRunAndKeepsTheLog) {
+  // PD with a negative damping-like effect: a huge K_P at 100 Hz on the torque path is unstable.
+  Fixture f("sv1", ControlPath::kTorque, {0.2, 0.0, 0.0}, "pd", "kp=400,kd=40");
+  f.options.duration = 5.0;
+  ClosedLoop loop = f.makeLoop();
+  auto backend = f.makeBackend();
+  const LoopResult r = loop.run(*backend);
+  ASSERT_NE(r.status, LoopStatus::kCompleted);
+  EXPECT_LT(r.ticks, 501);
+  EXPECT_EQ(loop.log().rows, r.ticks);
+  EXPECT_FALSE(r.message.empty());
+}
+
+TEST(ClosedLoop, LeavingTheWorkspaceIsRecorded) {
+  // Δx = 1.7 rad is beyond SV1's max_bending (1.5 rad) but well inside the divergence bound.
+  Fixture f("sv1", ControlPath::kTorque, {1.7, 0.0, 0.0}, "pdplus", "kp=5,kd=0.5");
+  f.options.duration = 3.0;
+  ClosedLoop loop = f.makeLoop();
+  auto backend = f.makeBackend();
+  const LoopResult r = loop.run(*backend);
+  ASSERT_EQ(r.status, LoopStatus::kCompleted) << r.message;
+  ASSERT_TRUE(r.workspace_exit_time.has_value());
+  EXPECT_GT(*r.workspace_exit_time, 0.0);
+  EXPECT_EQ(r.workspace_exit_coordinate, f.model.segments[0].q_index[0]);
+  Fixture g("sv1", ControlPath::kTorque, {0.5, 0.0, 0.0}, "pdplus", "kp=5,kd=0.5");
+  ClosedLoop inside = g.makeLoop();
+  auto b = g.makeBackend();
+  EXPECT_FALSE(inside.run(*b).workspace_exit_time.has_value());
+}
+
+/// A backend that records the calls and fails where told.
+class ScriptedBackend final : public Backend {
+ public:
+  explicit ScriptedBackend(const Model& model) : model_(model) {}
+  [[nodiscard]] std::string_view name() const noexcept override { return "scripted"; }
+  [[nodiscard]] bool realTime() const noexcept override { return real_time; }
+  [[nodiscard]] Status start(const Model& m, ControlPath /*path*/) override {
+    calls.push_back("start");
+    if (m.nq != model_.nq) return Error{"wrong robot"};
+    return start_error.empty() ? Status::ok() : Status(Error{start_error});
+  }
+  StageStatus read(double t, Reading& r) noexcept override {
+    calls.push_back("read");
+    times.push_back(t);
+    r.q.setZero();
+    r.qdot.setZero();
+    r.q_measured.setZero();
+    r.qdot_measured.setZero();
+    r.sensors.imu_quaternions.setZero();
+    r.sensors.imu_quaternions.row(0).setOnes();
+    r.sensors.imu_time.setConstant(t);
+    r.sensors.motor_angles.setZero();
+    return StageStatus::kOk;
+  }
+  StageStatus write(double /*t*/, const Command& c, Applied& a) noexcept override {
+    calls.push_back("write");
+    last_tau = c.tau;
+    a.tension.setZero();
+    return StageStatus::kOk;
+  }
+  StageStatus advance(double /*t*/, double t_next) noexcept override {
+    calls.push_back("advance");
+    return t_next > fail_after ? StageStatus::kFailed : StageStatus::kOk;
+  }
+  void stop() noexcept override { calls.push_back("stop"); }
+  [[nodiscard]] std::string failureMessage() const override { return "scripted failure"; }
+
+  std::vector<std::string> calls;
+  std::vector<double> times;
+  VectorX last_tau;
+  double fail_after{1e9};
+  bool real_time{false};
+  std::string start_error;
+
+ private:
+  const Model& model_;
+};
+
+TEST(ClosedLoop, CallsTheBackendInStageOrderAndStopsOnAFailure) {
+  Fixture f("sv1", ControlPath::kTorque, {0.2, 0.0, 0.0}, "pd", "kp=5,kd=0.5");
+  f.options.duration = 0.02;
+  ClosedLoop loop = f.makeLoop();
+  ScriptedBackend b(f.model);
+  const LoopResult r = loop.run(b);
+  EXPECT_EQ(r.status, LoopStatus::kCompleted);
+  const std::vector<std::string> expected{
+      "start", "read", "write", "advance", "read", "write", "advance", "read", "write", "stop"};
+  EXPECT_EQ(b.calls, expected);
+  EXPECT_EQ(b.times, (std::vector<double>{0.0, 0.01, 0.02}));
+  EXPECT_EQ(loop.log().rows, 3);
+  EXPECT_GT(b.last_tau.norm(), 0.0);  // PD on the error toward 0.2 rad
+
+  f.options.duration = 1.0;
+  ClosedLoop longer = f.makeLoop();
+  ScriptedBackend failing(f.model);
+  failing.fail_after = 0.035;
+  const LoopResult rf = longer.run(failing);
+  EXPECT_EQ(rf.status, LoopStatus::kBackendFailure);
+  EXPECT_EQ(rf.message, "scripted failure");
+  EXPECT_EQ(rf.ticks, 4);
+  EXPECT_EQ(longer.log().rows, 4);
+  EXPECT_EQ(failing.calls.back(), "stop");
+
+  ScriptedBackend refusing(f.model);
+  refusing.start_error = "no device on /dev/null";
+  const LoopResult rs = longer.run(refusing);
+  EXPECT_EQ(rs.status, LoopStatus::kBackendFailure);
+  EXPECT_NE(rs.message.find("no device on /dev/null"), std::string::npos);
+  EXPECT_EQ(longer.log().rows, 0);
+}
+
+TEST(ClosedLoop, RealTimeBackendsGetPerTickTiming) {
+  Fixture f("sv1", ControlPath::kTorque, {0.2, 0.0, 0.0}, "pd", "kp=5,kd=0.5");
+  f.options.duration = 0.05;
+  ClosedLoop loop = f.makeLoop();
+  ScriptedBackend b(f.model);
+  b.real_time = true;
+  ASSERT_EQ(loop.run(b).status, LoopStatus::kCompleted);
+  for (int row = 0; row < loop.log().rows; ++row) {
+    EXPECT_GE(cell(loop.log(), row, "tick_io_s"), 0.0);
+    EXPECT_GE(cell(loop.log(), row, "tick_compute_s"), 0.0);
+  }
+}
+
+TEST(ClosedLoop, RefusesAbsurdDurations) {
+  Fixture f("sv1", ControlPath::kTorque, {0.2, 0.0, 0.0}, "pd", "kp=5,kd=0.5");
+  for (double d : {1e17, 4.3e7, -1.0, std::nan("")}) {
+    f.options.duration = d;
+    auto l = ClosedLoop::create(f.model, f.params, *f.reference, f.options);
+    ASSERT_FALSE(l) << d;
+    EXPECT_NE(l.error().message.find("duration"), std::string::npos) << l.error().message;
+  }
+}
+
+TEST(ClosedLoop, ControlPathNames) {
+  EXPECT_EQ(*controlPathFromName("torque"), ControlPath::kTorque);
+  EXPECT_EQ(*controlPathFromName("stack"), ControlPath::kStack);
+  auto bad = controlPathFromName("direct");
+  ASSERT_FALSE(bad);
+  EXPECT_EQ(bad.error().message, "path 'direct': expected torque or stack");
+}
+
+}  // namespace
+}  // namespace softshape::loop
