@@ -4,11 +4,15 @@
 #include <cmath>
 #include <cstdio>
 #include <fmt/format.h>
+#include <fstream>
 #include <limits>
 
+#include "softshape/actuation/motor_current.hpp"
 #include "softshape/hw/xh430.hpp"
 #include "softshape/rt/log_writer.hpp"
 #include "softshape/rt/realtime_setup.hpp"
+#include "softshape/runlog/columns.hpp"
+#include "softshape/runlog/log.hpp"
 
 namespace softshape::rig {
 
@@ -81,18 +85,18 @@ Expected<std::unique_ptr<RigRunner>> RigRunner::create(
     hw::SerialPort& bus_port,
     const std::vector<hw::SerialPort*>& imu_ports,
     Clock& clock) {
-  const auto& d = model.description;
-  if (config.motors.size() != d.motors.size())
+  if (config.motors.size() != model.motors.size())
     return Error{config.source + ": " + std::to_string(config.motors.size()) +
-                 " motors: expected " + std::to_string(d.motors.size()) + " (robot '" + model.name +
-                 "')"};
-  if (config.imus.size() != d.imus.size() || imu_ports.size() != d.imus.size())
+                 " motors: expected " + std::to_string(model.motors.size()) + " (robot '" +
+                 model.name + "')"};
+  if (config.imus.size() != model.imus.size() || imu_ports.size() != model.imus.size())
     return Error{config.source + ": " + std::to_string(imu_ports.size()) + " IMU ports: expected " +
-                 std::to_string(d.imus.size())};
-  if (d.motors.size() > kMaxLogMotors || d.imus.size() > kMaxLogImus ||
-      static_cast<std::size_t>(model.nq) > kMaxLogCoordinates)
+                 std::to_string(model.imus.size())};
+  if (model.motors.size() > kMaxLogMotors || model.tendons.size() > kMaxLogMotors ||
+      model.imus.size() > kMaxLogImus || static_cast<std::size_t>(model.nq) > kMaxLogCoordinates)
     return Error{"robot '" + model.name +
-                 "' is larger than the rig log record (motors <= 8, IMUs <= 4, nq <= 12)"};
+                 "' is larger than the rig log record (motors and tendons <= 8, IMUs <= 4, nq <= "
+                 "12)"};
   if (!(config.rate_hz >= 1.0 && config.rate_hz <= 1000.0))
     return Error{config.source + ": loop.rate: value " + std::to_string(config.rate_hz) +
                  ": expected 1 .. 1000 Hz"};
@@ -189,29 +193,48 @@ Status RigRunner::setup() {
 
 namespace {
 
-bool writeCsvRecord(std::FILE* f,
-                    const RigLogRecord& r,
-                    std::size_t nq,
-                    std::size_t na,
-                    std::size_t nm,
-                    std::size_t ni) {
-  int rc = std::fprintf(f,
-                        "%llu,%.6f,%.6f,%u",
-                        static_cast<unsigned long long>(r.tick),
-                        r.t,
-                        r.io_s * 1e3,
-                        r.bus_status);
+/// One log row: runlog's standard columns (runlog::columnNames), then the rig's own.
+bool writeCsvRecord(std::FILE* f, const Model& model, const RigLogRecord& r) {
+  const auto nq = static_cast<std::size_t>(model.nq);
+  const auto nt = static_cast<std::size_t>(model.numTendons());
+  const std::size_t nm = model.motors.size();
+  const std::size_t ni = model.imus.size();
+  int rc = std::fprintf(f, "%.17g", r.t);
+  const auto num = [&rc, f](double v) { rc |= std::fprintf(f, ",%.17g", v); };
+  for (std::size_t k = 0; k < nq; ++k) num(r.q[k]);  // q_: the estimate is all a rig knows
+  for (std::size_t k = 0; k < nq; ++k) num(r.qdot[k]);
+  for (std::size_t k = 0; k < nq; ++k) num(r.q[k]);  // q_est_
+  for (std::size_t k = 0; k < nq; ++k) num(r.qdot[k]);
+  for (std::size_t k = 0; k < nq; ++k) num(r.q_bar[k]);
+  for (std::size_t k = 0; k < nq; ++k) num(r.tau[k]);
+  for (std::size_t j = 0; j < nt; ++j) num(r.tension_cmd[j]);
+  for (std::size_t j = 0; j < nt; ++j) {
+    // Applied tension: the present current through the motor model (NaN without a motor).
+    const int m = model.tendons[j].motor;
+    num(m < 0 ? std::numeric_limits<double>::quiet_NaN()
+              : std::max(0.0,
+                         currentLsbToTension(model.motors[static_cast<std::size_t>(m)],
+                                             r.present_current_lsb[m])));
+  }
+  for (std::size_t k = 0; k < nm; ++k)
+    num(currentLsbToDeviceCurrent(model.motors[k], r.goal_current_lsb[k]));
+  for (std::size_t k = 0; k < nm; ++k)
+    num(currentLsbToDeviceCurrent(model.motors[k], r.present_current_lsb[k]));
+  rc |= std::fprintf(f,
+                     ",%u,%u,%.9g,%.9g,%llu",
+                     r.stack_status,
+                     r.bus_status,
+                     r.io_s,
+                     r.compute_s,
+                     static_cast<unsigned long long>(r.tick));
   for (std::size_t k = 0; k < ni; ++k) rc |= std::fprintf(f, ",%u", r.imu_status[k]);
-  rc |= std::fprintf(
-      f, ",%u,%u,%u,%u,%u", r.stack_status, r.safety_action, r.safety_reason, r.fault, r.stopping);
-  for (std::size_t k = 0; k < nq; ++k) rc |= std::fprintf(f, ",%.9g", r.q[k]);
-  for (std::size_t k = 0; k < na; ++k) rc |= std::fprintf(f, ",%.9g", r.q_bar_a[k]);
-  for (std::size_t k = 0; k < nm; ++k) rc |= std::fprintf(f, ",%.9g", r.motor_angle[k]);
+  rc |= std::fprintf(f, ",%u,%u,%u,%u", r.safety_action, r.safety_reason, r.fault, r.stopping);
+  for (std::size_t k = 0; k < nm; ++k) num(r.motor_angle[k]);
   for (std::size_t k = 0; k < nm; ++k) rc |= std::fprintf(f, ",%d", r.goal_current_lsb[k]);
   for (std::size_t k = 0; k < nm; ++k) rc |= std::fprintf(f, ",%d", r.present_current_lsb[k]);
   for (std::size_t k = 0; k < ni; ++k)
     rc |= std::fprintf(f,
-                       ",%.7f,%.7f,%.7f,%.7f",
+                       ",%.9g,%.9g,%.9g,%.9g",
                        r.imu_quat[k][0],
                        r.imu_quat[k][1],
                        r.imu_quat[k][2],
@@ -221,19 +244,18 @@ bool writeCsvRecord(std::FILE* f,
 }
 
 std::string csvHeader(const Model& model) {
-  std::string h = "tick,t,io_ms,bus_status";
-  const std::size_t ni = model.imus.size();
-  const std::size_t nm = model.motors.size();
-  for (std::size_t k = 0; k < ni; ++k) h += ",imu" + std::to_string(k) + "_status";
-  h += ",stack_status,safety_action,safety_reason,fault,stopping";
-  for (int k = 0; k < model.nq; ++k) h += "," + model.coordinateName(k);
-  for (int k = 0; k < model.numActuated(); ++k)
-    h += ",ref_" + model.coordinateName(model.actuated_indices[static_cast<std::size_t>(k)]);
-  for (std::size_t k = 0; k < nm; ++k) h += ",angle_" + model.motors[k].name;
-  for (std::size_t k = 0; k < nm; ++k) h += ",goal_lsb_" + model.motors[k].name;
-  for (std::size_t k = 0; k < nm; ++k) h += ",present_lsb_" + model.motors[k].name;
-  for (std::size_t k = 0; k < ni; ++k) {
-    const std::string& n = model.imus[k].name;
+  std::string h;
+  for (const std::string& c : runlog::columnNames(model)) h += (h.empty() ? "" : ",") + c;
+  h += ",tick";
+  const auto imus = runlog::sanitizeName;
+  for (const auto& imu : model.imus) h += ",status_" + imus(imu.name);
+  h += ",safety_action,safety_reason,fault,stopping";
+  const auto motors = runlog::motorIds(model);
+  for (const auto& m : motors) h += ",angle_" + m;
+  for (const auto& m : motors) h += ",goal_lsb_" + m;
+  for (const auto& m : motors) h += ",present_lsb_" + m;
+  for (const auto& imu : model.imus) {
+    const std::string n = runlog::sanitizeName(imu.name);
     h += "," + n + "_w," + n + "_x," + n + "_y," + n + "_z";
   }
   return h + "\n";
@@ -265,12 +287,26 @@ RunReport RigRunner::run(const RunOptions& options) {
       report.notes.push_back("cannot write the log '" + options.log_path + "': running without it");
     } else {
       std::fputs(csvHeader(model).c_str(), file);
+      nlohmann::json meta = runlog::baseMetadata();
+      meta["robot"] = model.name;
+      meta["robot_source"] = model.source;
+      meta["path"] = "stack";
+      meta["backend"] = "devices";
+      meta["rate_hz"] = config_.rate_hz;
+      meta["duration_s"] = options.duration_s;
+      meta["rig"] = config_.source;
+      for (const auto& [key, value] : options.metadata.items()) meta[key] = value;
+      std::ofstream side(runlog::sidecarPath(options.log_path));
+      side << meta.dump(2) << '\n';
+      if (!side)
+        report.notes.push_back("cannot write the log metadata '" +
+                               runlog::sidecarPath(options.log_path) + "'");
     }
   }
   using Writer = rt::LogWriter<RigLogRecord, kLogQueueCapacity>;
   auto writer = std::make_unique<Writer>(
-      [file, nq, na, nm, ni](const RigLogRecord& r) {
-        return file == nullptr || writeCsvRecord(file, r, nq, na, nm, ni);
+      [file, &model](const RigLogRecord& r) {
+        return file == nullptr || writeCsvRecord(file, model, r);
       },
       [file] {
         if (file != nullptr) std::fflush(file);
@@ -356,7 +392,9 @@ RunReport RigRunner::run(const RunOptions& options) {
       rec.present_current_lsb[k] = s.current_lsb;
     }
     meas.time = t;
+    const Clock::TimePoint c0 = clock_.now();
     const control::TickStatus ts = stack_.tick(meas, out);
+    rec.compute_s = seconds(clock_.now() - c0);
     rec.stack_status = static_cast<std::uint8_t>(ts);
     for (std::size_t k = 0; k < nm; ++k)
       currents[k] = static_cast<double>(out.current_lsb[static_cast<Index>(k)]) * units[k];
@@ -423,9 +461,18 @@ RunReport RigRunner::run(const RunOptions& options) {
         supervisor.faulted() ? supervisor.latchedFault().reason : verdict.reason);
     rec.fault = static_cast<std::uint8_t>(fault);
     rec.stopping = stopping ? 1 : 0;
-    for (std::size_t k = 0; k < nq; ++k) rec.q[k] = out.q[static_cast<Index>(k)];
-    for (std::size_t k = 0; k < na && k < static_cast<std::size_t>(out.q_bar_a.size()); ++k)
-      rec.q_bar_a[k] = out.q_bar_a[static_cast<Index>(k)];
+    const VectorX& q_bar = stack_.reference().full(stack_.reference().indexAt(t));
+    for (std::size_t k = 0; k < nq; ++k) {
+      const auto i = static_cast<Index>(k);
+      rec.q[k] = out.q[i];
+      rec.qdot[k] = out.qdot[i];
+      rec.q_bar[k] = q_bar[i];
+    }
+    for (std::size_t k = 0; k < na; ++k)
+      rec.tau[static_cast<std::size_t>(model.actuated_indices[k])] =
+          out.tau_a[static_cast<Index>(k)];
+    for (Index j = 0; j < out.tensions.size() && j < static_cast<Index>(kMaxLogMotors); ++j)
+      rec.tension_cmd[static_cast<std::size_t>(j)] = out.tensions[j];
     (void)writer->push(rec);
     return !torque_off_now;
   };

@@ -16,6 +16,8 @@
 #include "softshape/control/reference.hpp"
 #include "softshape/hw/posix_serial_port.hpp"
 #include "softshape/hw/xh430.hpp"
+#include "softshape/loop/closed_loop.hpp"
+#include "softshape/loop/sim_backend.hpp"
 #include "softshape/model/robot_file.hpp"
 #include "softshape/rig/rig_config.hpp"
 #include "softshape/rig/rig_runner.hpp"
@@ -146,9 +148,12 @@ class Rig {
     EXPECT_EQ(r.log_dropped, 0u);
     EXPECT_EQ(r.log_written, r.ticks);
     EXPECT_EQ(log.rows.size(), r.ticks);
-    for (std::size_t i = 0; i < log.rows.size(); ++i) {
-      EXPECT_EQ(log.rows[i][0], static_cast<double>(i)) << "gap at row " << i;
-      if (log.rows[i][0] != static_cast<double>(i)) break;
+    const int tick = log.column("tick");
+    EXPECT_GE(tick, 0);
+    for (std::size_t i = 0; i < log.rows.size() && tick >= 0; ++i) {
+      const double index = log.rows[i][static_cast<std::size_t>(tick)];
+      EXPECT_EQ(index, static_cast<double>(i)) << "gap at row " << i;
+      if (index != static_cast<double>(i)) break;
     }
     return log;
   }
@@ -163,39 +168,24 @@ class Rig {
   VectorX snapshot_;
 };
 
-/// The same controller on the same simulated robot, in process: perfect (unquantised) sensors,
-/// the same zero-order hold and tick times.
+/// The same controller on the same simulated robot in process, through the one closed loop
+/// (loop::ClosedLoop on loop::SimBackend, stack path, noise-free IMU model, 4096-count encoders):
+/// the true configuration at t = duration − one period (the loop's tick times start at 0, the
+/// rig's at one period).
 VectorX inProcessRun(double duration) {
   const Model& model = sv2();
-  twin::SimulatedRobotOptions ro;
-  ro.lockstep = true;
-  twin::SimulatedRobot robot(model, ro);
-  control::ControlStack stack = makeStack(model);
-  SensorMeasurement m = stack.makeMeasurement();
-  control::ControlOutput out = stack.makeOutput();
-  VectorX angles(4);
-  for (Index k = 0; k < 4; ++k)
-    angles[k] = robot.motorSample(static_cast<std::size_t>(k)).angle_rad;
-  EXPECT_TRUE(stack.estimator().encoders().calibrate(angles).isOk());
-  VectorX snapshot;
-  const int n = static_cast<int>(std::lround(duration / kDt));
-  for (int i = 0; i <= n; ++i) {
-    const double t = (i + 1) * kDt;
-    robot.stepTo(t);
-    if (i + 1 == n) snapshot = robot.configuration();
-    m.time = t;
-    for (std::size_t k = 0; k < 2; ++k) {
-      const Quaternion qk = robot.imuOrientation(k);
-      m.imu_quaternions.col(static_cast<Index>(k)) << qk.w(), qk.x(), qk.y(), qk.z();
-      m.imu_time[static_cast<Index>(k)] = t;
-    }
-    for (std::size_t k = 0; k < 4; ++k)
-      m.motor_angles[static_cast<Index>(k)] = robot.motorSample(k).angle_rad;
-    (void)stack.tick(m, out);
-    for (std::size_t k = 0; k < 4; ++k)
-      robot.setCommandedCurrent(k, out.current_lsb[static_cast<Index>(k)] * 2.69e-3);
-  }
-  return snapshot;
+  const auto params = control::makeController(model, kController, kGains).value();
+  const auto reference =
+      control::SetpointReference::create(model, {control::Setpoint{target(), 100.0}}).value();
+  loop::LoopOptions o;
+  o.path = loop::ControlPath::kStack;
+  o.period = kDt;
+  o.duration = duration - kDt;
+  auto closed_loop = loop::ClosedLoop::create(model, params, reference, o).value();
+  auto backend = loop::SimBackend::create(model, {}).value();
+  const loop::LoopResult r = closed_loop.run(*backend);
+  EXPECT_EQ(r.status, loop::LoopStatus::kCompleted) << r.message;
+  return backend->state().head(model.nq);
 }
 
 TEST(RigLoop, ClosedLoopThroughEmulatorsMatchesInProcessSimulation) {

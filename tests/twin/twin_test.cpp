@@ -1,6 +1,7 @@
 #include <chrono>
 #include <cmath>
 #include <gtest/gtest.h>
+#include <utility>
 
 #include "softshape/hw/bno055.hpp"
 #include "softshape/hw/dynamixel_bus.hpp"
@@ -30,6 +31,30 @@ TEST(SimulatedRobot, StartsStraightWithIdentityImusAndEncoderZero) {
     EXPECT_NEAR(robot.imuOrientation(k).angularDistance(Quaternion::Identity()), 0.0, 1e-12);
 }
 
+TEST(SimulatedRobot, AReversedMotorWindsWithNegativeCurrent) {
+  // The robot file's motors[].direction is the only sign between device current and tendon pull.
+  RobotDescription d = loadRobot("sv2").value();
+  d.motors[0].direction = -1;
+  const Model model = buildModel(d).value();
+  const auto settle = [&model](double current) {
+    SimulatedRobotOptions o;
+    o.lockstep = true;
+    SimulatedRobot robot(model, o);
+    robot.setCommandedCurrent(0, current);  // motor M1 on T1 at (+d, +d)
+    robot.stepTo(0.5);
+    EXPECT_NEAR(robot.motorSample(0).current_a, current, 1e-12);
+    return std::make_pair(VectorX(robot.configuration()), robot.motorSample(0).angle_rad);
+  };
+  const auto [q_rest, angle_rest] = settle(0.0);  // gravity alone
+  const auto [q_wind, angle_wind] = settle(-0.05);
+  const auto [q_unwind, angle_unwind] = settle(0.05);
+  EXPECT_GT(q_wind[0] - q_rest[0], 0.01);  // winds: S1 bends toward the tendon
+  EXPECT_NEAR(q_wind[0], q_wind[1], 1e-6);
+  EXPECT_LT(angle_wind, angle_rest);  // the reversed shaft turns negative as it winds
+  EXPECT_NEAR((q_unwind - q_rest).norm(), 0.0, 1e-12);  // unwinds: slack, as with no current
+  EXPECT_EQ(angle_unwind, angle_rest);
+}
+
 TEST(SimulatedRobot, LockstepIgnoresEmulatorTimeAndCurrentBendsTowardTheTendon) {
   const Model model = sv2();
   SimulatedRobotOptions o;
@@ -42,7 +67,7 @@ TEST(SimulatedRobot, LockstepIgnoresEmulatorTimeAndCurrentBendsTowardTheTendon) 
   EXPECT_DOUBLE_EQ(robot.time(), 0.5);
   const VectorX q = robot.configuration();
   // Pulling the tendon at (+d, +d) bends S1 toward +x and +y: Δx, Δy > 0 and equal by symmetry.
-  EXPECT_GT(std::abs(q[0]), 0.01);
+  EXPECT_GT(q[0], 0.01);
   EXPECT_NEAR(q[0], q[1], 1e-6);
   // The shaft angles are the tendon-length inverse of the configuration.
   TendonEncoderMap enc(model);

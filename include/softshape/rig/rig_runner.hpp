@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -25,7 +26,7 @@
 
 namespace softshape::rig {
 
-/// Fixed sizes of a log record (larger robots are refused at setup).
+/// Fixed sizes of a log record (larger robots are refused at setup; tendons count as motors).
 inline constexpr std::size_t kMaxLogMotors = 8;
 inline constexpr std::size_t kMaxLogImus = 4;
 inline constexpr std::size_t kMaxLogCoordinates = 12;
@@ -49,14 +50,18 @@ struct RigLogRecord {
   double io_s{0.0};            ///< device I/O time of the tick [s]
   std::uint8_t bus_status{0};  ///< hw::IoStatus of the sync read
   std::uint8_t imu_status[kMaxLogImus]{};
-  std::uint8_t stack_status{0};   ///< control::TickStatus
-  std::uint8_t safety_action{0};  ///< rt::SafetyAction applied
-  std::uint8_t safety_reason{0};  ///< rt::SafetyReason
-  std::uint8_t fault{0};          ///< RigFault
-  std::uint8_t stopping{0};       ///< 1 while ramping down for a stop request / the end of the run
-  double q[kMaxLogCoordinates]{};
-  double q_bar_a[kMaxLogCoordinates]{};
-  double motor_angle[kMaxLogMotors]{};                ///< robot-motor frame [rad]
+  std::uint8_t stack_status{0};    ///< control::TickStatus
+  std::uint8_t safety_action{0};   ///< rt::SafetyAction applied
+  std::uint8_t safety_reason{0};   ///< rt::SafetyReason
+  std::uint8_t fault{0};           ///< RigFault
+  std::uint8_t stopping{0};        ///< 1 while ramping down for a stop request / the end of the run
+  double compute_s{0.0};           ///< control stack time of the tick [s]
+  double q[kMaxLogCoordinates]{};  ///< estimate [rad, m]
+  double qdot[kMaxLogCoordinates]{};    ///< estimate [rad/s, m/s]
+  double q_bar[kMaxLogCoordinates]{};   ///< full reference
+  double tau[kMaxLogCoordinates]{};     ///< controller output over q (0 where unactuated)
+  double tension_cmd[kMaxLogMotors]{};  ///< allocated tension per tendon [N]
+  double motor_angle[kMaxLogMotors]{};  ///< robot-motor frame [rad]
   std::int16_t goal_current_lsb[kMaxLogMotors]{};     ///< sent, device frame
   std::int16_t present_current_lsb[kMaxLogMotors]{};  ///< read, device frame
   double imu_quat[kMaxLogImus][4]{};                  ///< (w, x, y, z) as read
@@ -70,7 +75,12 @@ using PreTickHook = std::function<void(std::uint64_t tick, double t_s, std::uint
 /// What a run does.
 struct RunOptions {
   double duration_s{20.0};
-  std::string log_path;  ///< CSV log (header line with the column names); empty = no file
+  /// Run log (docs/log-format.md: runlog's standard columns, then the rig's own: tick, bus and
+  /// IMU statuses, safety action and reason, fault, stopping, motor angles, goal and present
+  /// currents [LSB], IMU quaternions); empty = no file. Its metadata goes to `<log_path>.json`.
+  std::string log_path;
+  /// Members merged into the log's metadata (controller, gains, backend, ...).
+  nlohmann::json metadata = nlohmann::json::object();
   PreTickHook pre_tick{};
   bool handle_signals{true};  ///< SIGINT/SIGTERM start the ramp-down
 };
