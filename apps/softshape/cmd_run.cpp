@@ -26,7 +26,7 @@ namespace {
 struct RunArgs {
   std::string robot{"sv2"};
   std::string controller{"pidplus"};
-  std::string gains{"kp=15,kd=0.5,ki=10"};
+  std::string gains;  ///< empty: the thesis's hardware gains of the controller (hardwareGains)
   std::string target;
   std::string passive_target;
   double duration{20.0};
@@ -42,7 +42,44 @@ int failRun(const std::string& message, int code = 2) {
   return code;
 }
 
-int runRun(const RunArgs& a) {
+/// The gains the thesis tuned on the real rig (Table VI for SV1, Table VII for SV2), per
+/// controller; empty when the thesis has none for this robot. Simulation gains (Tables IV/V) are
+/// 5–80× larger and are never the default on devices.
+std::string hardwareGains(const std::string& robot, const std::string& controller) {
+  struct Row {
+    const char* robot;
+    const char* controller;
+    const char* gains;
+  };
+  static const Row kRows[] = {
+      {"sv1", "pd", "kp=9.5,kd=0.6"},
+      {"sv1", "pid", "kp=4.8,kd=0.3,ki=0.9"},
+      {"sv1", "pdplus", "kp=1.5,kd=0.6"},
+      {"sv1", "pidplus", "kp=0.56,kd=0.4,ki=0.2"},
+      {"sv1", "psatid-tanh", "kp=0.75,kd=0.4,ki=0.2"},
+      {"sv1", "psatid-poly", "kp=0.75,kd=0.4,ki=0.3,p=2"},
+      {"sv2", "pd", "kp=2.4,kd=0.5"},
+      {"sv2", "pid", "kp=2.15,kd=0.5,ki=0.2"},
+      {"sv2", "pdplus", "kp=0.57,kd=0.1"},
+      {"sv2", "pidplus", "kp=0.7,kd=0.2,ki=0.2"},
+      {"sv2", "psatid-tanh", "kp=1.1,kd=0.3,ki=0.5"},
+      {"sv2", "psatid-poly", "kp=0.55,kd=0.2,ki=0.5,p=2"},
+  };
+  for (const Row& r : kRows)
+    if (robot == r.robot && controller == r.controller) return r.gains;
+  return {};
+}
+
+int runRun(RunArgs a) {
+  if (a.gains.empty()) {
+    a.gains = hardwareGains(a.robot, a.controller);
+    if (a.gains.empty())
+      return failRun("option --gains: required for robot '" + a.robot +
+                     "' (the thesis's hardware gains exist for sv1 and sv2 only)");
+    std::printf("softshape run: gains %s (the thesis's hardware gains, Table %s)\n",
+                a.gains.c_str(),
+                a.robot == "sv1" ? "VI" : "VII");
+  }
   auto model_or = loadModel(a.robot);
   if (!model_or) return failRun(model_or.error().message);
   const Model& model = *model_or;
@@ -143,7 +180,10 @@ void addRunCommand(CLI::App& app, int& exit_code) {
   cmd->add_option(
          "--controller", args->controller, "pd, pid, pdplus, pidplus, psatid-tanh, psatid-poly")
       ->capture_default_str();
-  cmd->add_option("--gains", args->gains, "kp=..,kd=..,ki=..[,p=2]")->capture_default_str();
+  cmd->add_option("--gains",
+                  args->gains,
+                  "kp=..,kd=..,ki=..[,p=2]; default: the thesis's hardware gains for sv1/sv2 "
+                  "(Tables VI/VII)");
   cmd->add_option("--target", args->target, "actuated target q̄_a (rad, rad, m), comma separated");
   cmd->add_option("--passive-target", args->passive_target, "passive target q̄_u (rad)");
   cmd->add_option("--duration", args->duration, "run time [s], > 0")
