@@ -9,6 +9,7 @@
 #include "softshape/control/controller.hpp"
 #include "softshape/control/reference.hpp"
 #include "softshape/ident/tuning.hpp"
+#include "softshape/loop/backend.hpp"
 
 #include "cli_common.hpp"
 #include "commands.hpp"
@@ -24,6 +25,7 @@ struct TuneArgs {
   std::string method{"both"};
   std::string optimizer{"neldermead"};
   std::string start_gains;
+  std::string path{"torque"};
   double duration{5.0};
   int max_evaluations{80};
   double w_ss{ident::CostWeights{}.steady_state_error};
@@ -93,6 +95,8 @@ int runTune(const TuneArgs& a) {
     return fail("option --method: value '" + a.method + "': expected alg1, nlopt or both");
   auto algorithm = ident::parseOptimizerAlgorithm(a.optimizer);
   if (!algorithm) return fail("option --optimizer: " + algorithm.error().message);
+  auto path = loop::controlPathFromName(a.path);
+  if (!path) return fail("option --path: " + path.error().message);
 
   std::vector<control::Setpoint> setpoints(1);
   control::TargetSpace space = control::TargetSpace::kActuated;
@@ -127,16 +131,18 @@ int runTune(const TuneArgs& a) {
   problem.law = *law;
   problem.reference = &*reference;
   problem.duration = a.duration;
+  problem.path = *path;
   problem.weights.steady_state_error = a.w_ss;
   problem.weights.settling_time = a.w_ts;
   problem.weights.overshoot = a.w_os;
   const ident::Evaluator evaluate = ident::makeEvaluator(problem);
 
   std::printf(
-      "softshape tune: robot %s, controller %s, target %s (%s), %.3g s, cost = %.3g |e_ss %%| "
-      "+ %.3g t_s + %.3g OS %%\n",
+      "softshape tune: robot %s, controller %s, path %s, target %s (%s), %.3g s, cost = %.3g "
+      "|e_ss %%| + %.3g t_s + %.3g OS %%\n",
       model.name.c_str(),
       a.controller.c_str(),
+      loop::toString(*path),
       (passive_text.empty() ? target_text : passive_text).c_str(),
       passive_text.empty() ? "actuated" : "passive",
       a.duration,
@@ -224,6 +230,12 @@ void addTuneCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--start-gains",
                   args->start_gains,
                   "NLopt start kp=..,kd=..[,ki=..] (default: Algorithm 1's result)");
+  cmd->add_option("--path",
+                  args->path,
+                  "torque: the state to the controller, τ as a generalised force; stack: sensors "
+                  "→ ControlStack → currents with the actuator limits (the rig's path)")
+      ->capture_default_str()
+      ->check(oneOf({"torque", "stack"}));
   cmd->add_option("--duration", args->duration, "simulated time per evaluation [s], > 0")
       ->capture_default_str()
       ->check(numberIn(0.0, kInf, "s", true));

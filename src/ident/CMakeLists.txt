@@ -9,5 +9,5 @@ else()
 endif()
 softshape_add_module(ident
   SOURCES tuning.cpp identification.cpp
-  DEPS softshape::control softshape::sim softshape::experiment softshape::runlog
+  DEPS softshape::control softshape::loop softshape::sim softshape::experiment softshape::runlog
   PRIVATE_DEPS Ceres::ceres ${softshape_nlopt_target} fmt::fmt)

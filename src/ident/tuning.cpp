@@ -6,9 +6,9 @@
 #include <limits>
 #include <nlopt.hpp>
 
-#include "softshape/sim/integrator.hpp"
-#include "softshape/sim/plant.hpp"
-#include "softshape/sim/zoh_loop.hpp"
+#include "softshape/loop/closed_loop.hpp"
+#include "softshape/loop/sim_backend.hpp"
+#include "softshape/runlog/columns.hpp"
 
 namespace softshape::ident {
 namespace {
@@ -99,49 +99,40 @@ Evaluation evaluateGains(const TuningProblem& problem, const Gains& gains) {
 
   const int nq = cm.nq;
   const VectorX& q_bar = problem.reference->full(0);
-  sim::Plant plant(pm);
-  auto integrator = sim::makeIntegrator(sim::kDefaultIntegrator, plant.stateSize());
-  sim::ZeroOrderHoldLoop loop(plant, *integrator, {problem.duration, problem.control_period});
-  Data data(cm);
-  control::ControllerState state(cm);
-  VectorX tau_a(cm.numActuated());
-  const double dt = problem.control_period;
-  bool unusable = false;
-  bool diverged = false;
-  const auto result =
-      loop.run(sim::State::Zero(2 * nq), [&](double t, const sim::State& x, sim::Input& u) {
-        if (!x.allFinite()) {
-          diverged = true;
-          return false;
-        }
-        for (int k = 0; k < nq; ++k) {
-          const double limit = !cm.isAngle(k) ? kElongationDivergence : kAngleDivergence;
-          if (std::abs(x[k]) > limit) {
-            diverged = true;
-            return false;
-          }
-        }
-        const auto status = control::compute(cm,
-                                             data,
-                                             *params,
-                                             state,
-                                             x.head(nq),
-                                             x.tail(nq),
-                                             problem.reference->actuatedAt(t),
-                                             dt,
-                                             tau_a);
-        if (!control::isUsable(status)) {
-          unusable = true;
-          return false;
-        }
-        if (u.tau.size() != nq) u.tau = VectorX::Zero(nq);
-        control::scatterActuated(cm, tau_a, u.tau);
-        return true;
-      });
+  // The one closed loop on the simulated robot. The tuner's divergence bounds: 3 rad on the
+  // angles, 50 mm on the elongations. The loop bounds δL by a fraction of each segment's rest
+  // length; the fraction is chosen so that the shortest segment keeps the 50 mm bound (longer
+  // segments get a proportionally larger one) — equal for the single-segment and
+  // equal-length robots.
+  double shortest_rest_length = std::numeric_limits<double>::infinity();
+  for (const SegmentModel& seg : cm.segments)
+    shortest_rest_length = std::min(shortest_rest_length, seg.rest_length);
+  loop::LoopOptions loop_options;
+  loop_options.path = problem.path;
+  loop_options.period = problem.control_period;
+  loop_options.duration = problem.duration;
+  loop_options.divergence_angle = kAngleDivergence;
+  loop_options.divergence_elongation_fraction =
+      std::isfinite(shortest_rest_length) && shortest_rest_length > 0.0
+          ? kElongationDivergence / shortest_rest_length
+          : loop::LoopOptions{}.divergence_elongation_fraction;
+  auto closed_loop = loop::ClosedLoop::create(cm, *params, *problem.reference, loop_options);
+  if (!closed_loop) return failed(std::move(ev), w, closed_loop.error().message, false);
+  loop::SimBackendOptions backend_options;
+  backend_options.imu.rate = 1.0 / problem.control_period;  // one fused sample per tick
+  auto backend = loop::SimBackend::create(pm, backend_options);
+  if (!backend)
+    return failed(std::move(ev), w, "simulated robot: " + backend.error().message, false);
+  const loop::LoopResult result = closed_loop->run(**backend);
+  if (result.status == loop::LoopStatus::kBackendFailure && result.ticks == 0)
+    return failed(std::move(ev), w, result.message, false);  // set-up (e.g. no motors), not a run
 
-  const sim::TickLog& log = loop.log();
+  const runlog::Table& log = closed_loop->log();
+  auto layout = runlog::standardLayout(cm);
+  if (!layout) return failed(std::move(ev), w, layout.error().message, false);
+  const auto column_q = [&layout](int k) { return layout->q[static_cast<std::size_t>(k)]; };
   std::vector<double> times(static_cast<std::size_t>(log.rows));
-  for (int r = 0; r < log.rows; ++r) times[static_cast<std::size_t>(r)] = log.at(r, 0);
+  for (int r = 0; r < log.rows; ++r) times[static_cast<std::size_t>(r)] = log.at(r, layout->t);
 
   // Primary coordinate: the largest step in unit-scaled terms (1 rad ~ 10 mm).
   int primary = -1;
@@ -162,22 +153,26 @@ Evaluation evaluateGains(const TuningProblem& problem, const Gains& gains) {
     ev.error.resize(times.size());
     for (int r = 0; r < log.rows; ++r)
       ev.error[static_cast<std::size_t>(r)] =
-          (q_bar[primary] - log.at(r, 1 + primary)) / std::abs(q_bar[primary]);
+          (q_bar[primary] - log.at(r, column_q(primary))) / std::abs(q_bar[primary]);
   }
-  if (diverged || result.status == sim::LoopStatus::kIntegratorFailure)
+  if (result.status == loop::LoopStatus::kDiverged)
+    return failed(std::move(ev), w, fmt::format("diverged at t = {:.3f} s", result.end_time), true);
+  if (result.status == loop::LoopStatus::kBackendFailure)
     return failed(std::move(ev),
                   w,
-                  diverged ? fmt::format("diverged at t = {:.3f} s", result.end_time)
-                           : fmt::format("integrator failure at t = {:.3f} s", result.end_time),
+                  result.message.empty()
+                      ? fmt::format("integrator failure at t = {:.3f} s", result.end_time)
+                      : result.message,
                   true);
-  if (unusable) return failed(std::move(ev), w, "unusable controller output", true);
+  if (result.unusable_ticks > 0)
+    return failed(std::move(ev), w, "unusable controller output", true);
   if (primary < 0) return failed(std::move(ev), w, "the reference is a zero-size step", false);
   if (log.rows < 3) return failed(std::move(ev), w, "too few samples", false);
 
   std::vector<experiment::StepMetrics> per_coordinate;
   std::vector<double> values(static_cast<std::size_t>(log.rows));
   for (int k : stepped) {
-    for (int r = 0; r < log.rows; ++r) values[static_cast<std::size_t>(r)] = log.at(r, 1 + k);
+    for (int r = 0; r < log.rows; ++r) values[static_cast<std::size_t>(r)] = log.at(r, column_q(k));
     experiment::StepResponseOptions opt = problem.metric_options;
     opt.band_floor = !cm.isAngle(k) ? 1e-5 : 1e-4;
     opt.zero_step_threshold = opt.band_floor;

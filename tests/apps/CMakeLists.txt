@@ -73,6 +73,9 @@ softshape_cli_test(usage_rate_out_of_range 2
 softshape_cli_test(usage_bad_path 2
   "^softshape experiment: option --path: value 'direct': expected torque or stack$"
   experiment SI --path direct)
+softshape_cli_test(usage_bad_tune_path 2
+  "^softshape tune: option --path: value 'direct': expected torque or stack$"
+  tune --robot sv1 --path direct)
 softshape_cli_test(usage_flag_without_effect 2
   "^softshape experiment: option --python: has no effect with --no-plots$"
   experiment SI --no-plots --python /usr/bin/python3)

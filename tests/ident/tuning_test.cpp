@@ -250,6 +250,29 @@ TEST(TuningTest, EvaluateGainsOnSv1) {
   EXPECT_NE(invalid.failure.find("kp"), std::string::npos);
 }
 
+// The stack path: the same problem through sensors, estimator, allocation and quantised,
+// current-limited motors. Good gains still settle; the unstable gain is still flagged.
+TEST(TuningTest, EvaluateGainsOnSv1StackPath) {
+  Sv1Problem p;
+  p.problem.path = loop::ControlPath::kStack;
+  const Evaluation good = evaluateGains(p.problem, {15.0, 0.5, 10.0});
+  ASSERT_TRUE(good.ok) << good.failure;
+  EXPECT_TRUE(good.metrics.settled);
+  EXPECT_LT(std::abs(good.metrics.steady_state_error), 5.0);
+  EXPECT_DOUBLE_EQ(good.error.front(), 1.0);
+  const Evaluation torque = [&] {
+    TuningProblem q = p.problem;
+    q.path = loop::ControlPath::kTorque;
+    return evaluateGains(q, {15.0, 0.5, 10.0});
+  }();
+  ASSERT_TRUE(torque.ok) << torque.failure;
+  // Not the torque path's run: the stack path's quantisation and estimation leave a trace.
+  EXPECT_NE(good.error, torque.error);
+  const Evaluation bad = evaluateGains(p.problem, {1e5, 0.0, 0.0});
+  EXPECT_FALSE(bad.ok);
+  EXPECT_TRUE(bad.unstable);
+}
+
 TEST(TuningTest, Algorithm1AndNloptOnSv1PidPlus) {
   Sv1Problem p;
   const Evaluator eval = makeEvaluator(p.problem);

@@ -3,9 +3,12 @@
 //
 // Everything works on scalar gains (K_P, K_D, K_I), broadcast to every actuated coordinate, and on
 // an Evaluator: a function gains → Evaluation (metrics + cost + the error signal of the primary
-// coordinate). evaluateGains() is the evaluator of the closed loop on the simulated robot (SDIRK,
-// zero-order hold, τ_a applied as a generalised force, as `softshape simulate` does); the tests
-// supply their own evaluators for plants with a known critical gain.
+// coordinate). evaluateGains() is the evaluator of the closed loop on the simulated robot
+// (loop::ClosedLoop on a loop::SimBackend, default integrator, zero-order hold): on the torque path
+// τ_a is applied as a generalised force, on the stack path the whole control stack runs (IMU and
+// encoder models → estimator → controller → allocation → quantised, limited currents → motors), as
+// `softshape simulate --path torque|stack` does; the tests supply their own evaluators for plants
+// with a known critical gain.
 //
 // Cost (lower is better), the thesis's priorities (§IV "primary focus lies on optimizing
 // steady-state error ... minimizing settling time ... prevent excessive overshooting"):
@@ -22,6 +25,7 @@
 #include "softshape/control/reference.hpp"
 #include "softshape/core/expected.hpp"
 #include "softshape/experiment/metrics.hpp"
+#include "softshape/loop/backend.hpp"
 #include "softshape/model/model.hpp"
 
 namespace softshape::ident {
@@ -49,8 +53,9 @@ struct CostWeights {
 struct Evaluation {
   Gains gains;
   bool ok{false};  ///< the run completed and the metrics exist
-  /// The run diverged (|Δ| > 3 rad or |δL| > 50 mm), the state became non-finite or the integrator
-  /// failed: beyond the stability limit.
+  /// The run diverged (|Δ| > 3 rad or |δL| > 50 mm on the shortest segment, see evaluateGains),
+  /// the state became non-finite, the integrator failed or the controller output was unusable:
+  /// beyond the stability limit.
   bool unstable{false};
   std::string failure;  ///< why not ok
   /// Worst case over the coordinates with a non-zero step (experiment::combineWorst).
@@ -79,6 +84,10 @@ struct TuningProblem {
   const control::SetpointReference* reference{nullptr};
   double duration{5.0};         ///< [s]
   double control_period{0.01};  ///< zero-order hold [s]
+  /// kTorque: ideal generalised force; kStack: sensors → ControlStack → currents → motor model,
+  /// with the actuator limits (tension bounds, motor current limit and quantisation). The
+  /// response analysed is the true state (the log's q_ columns) on both paths.
+  loop::ControlPath path{loop::ControlPath::kTorque};
   CostWeights weights;
   /// Metric options for the angle coordinates; band_floor / zero_step_threshold are replaced by
   /// 1e-4 rad and 1e-5 m as in `softshape simulate`.
