@@ -11,6 +11,8 @@
 
 #include "softshape/control/controller.hpp"
 #include "softshape/control/reference.hpp"
+#include "softshape/loop/closed_loop.hpp"
+#include "softshape/loop/sim_backend.hpp"
 #include "softshape/model/robot_file.hpp"
 #include "softshape/runlog/columns.hpp"
 #include "softshape/runlog/log.hpp"
@@ -68,6 +70,58 @@ sim::TickLog simulate(const Model& nominal,
       });
   EXPECT_EQ(result.status, sim::LoopStatus::kCompleted);
   return loop.log();
+}
+
+/// The same experiment through the one closed loop (loop::ClosedLoop on a loop::SimBackend of the
+/// plant model), on either path; returns the run log (runlog's standard columns).
+runlog::Table runClosedLoop(const Model& nominal,
+                            const Model& plant_model,
+                            const std::vector<control::Setpoint>& setpoints,
+                            loop::ControlPath path,
+                            const std::string& gains,
+                            const loop::SimBackendOptions& backend_options) {
+  auto reference = control::SetpointReference::create(nominal, setpoints).value();
+  auto params = control::makeController(nominal, "pdplus", gains).value();
+  loop::LoopOptions lo;
+  lo.path = path;
+  lo.period = 0.01;
+  lo.duration = 0.0;
+  for (const auto& s : setpoints) lo.duration += s.hold_time;
+  auto closed_loop = loop::ClosedLoop::create(nominal, params, reference, lo);
+  EXPECT_TRUE(closed_loop) << closed_loop.error().message;
+  if (!closed_loop) return {};
+  auto backend = loop::SimBackend::create(plant_model, backend_options);
+  EXPECT_TRUE(backend) << backend.error().message;
+  if (!backend) return {};
+  const loop::LoopResult result = closed_loop->run(**backend);
+  EXPECT_EQ(result.status, loop::LoopStatus::kCompleted) << result.message;
+  EXPECT_EQ(result.unusable_ticks, 0);
+  return closed_loop->log();
+}
+
+/// SDIRK at rtol 1e-7 (as simulate() above), noise-free sensors unless the caller adds noise.
+loop::SimBackendOptions accurateBackend() {
+  loop::SimBackendOptions o;
+  o.integrator = sim::IntegratorKind::kSdirk;
+  o.integrator_options.rtol = 1e-7;
+  o.integrator_options.atol = 1e-10;
+  return o;
+}
+
+/// Writes `log` with the metadata a bare ClosedLoop run needs (robot, path, backend) and reads it
+/// back for identification.
+Expected<IdentificationData> throughFile(const Model& nominal,
+                                         const runlog::Table& log,
+                                         loop::ControlPath path,
+                                         const std::string& name) {
+  const std::string file = (std::filesystem::temp_directory_path() / name).string();
+  const nlohmann::json meta = {
+      {"robot", nominal.name}, {"path", loop::toString(path)}, {"backend", "sim"}};
+  if (Status st = runlog::writeLog(file, log, meta); !st) return Error{st.message()};
+  auto data = readLogCsv(nominal, file);
+  std::filesystem::remove(file);
+  std::filesystem::remove(runlog::sidecarPath(file));
+  return data;
 }
 
 std::vector<control::Setpoint> sv1Sequence() {
@@ -197,6 +251,89 @@ TEST(IdentificationTest, UnexcitedDataIsRankDeficient) {
   EXPECT_FALSE(identifyParameters(nominal, bad));
   o.smoothing_window = 4;
   EXPECT_FALSE(identifyParameters(nominal, *data, o));
+}
+
+// Torque path through the one loop and a written log: the same experiment as the first test,
+// so the same tolerance (the file holds %.17g, the round trip is exact).
+TEST(IdentificationTest, RecoversSv1FromAWrittenTorquePathLog) {
+  const Model nominal = buildModel(loadRobot("sv1").value()).value();
+  const Model truth = perturbed("sv1", {1.2}, {0.8});
+  const runlog::Table log = runClosedLoop(
+      nominal, truth, sv1Sequence(), loop::ControlPath::kTorque, "kp=15,kd=0.5", accurateBackend());
+  auto data = throughFile(nominal, log, loop::ControlPath::kTorque, "softshape_ident_torque.csv");
+  ASSERT_TRUE(data) << data.error().message;
+  auto r = identifyParameters(nominal, *data);
+  ASSERT_TRUE(r) << r.error().message;
+  const double e_true = truth.description.segments[0].youngs_modulus;
+  const double eta_true = *truth.description.segments[0].damping_eta;
+  std::printf("torque path: E rel. error %.2e, eta rel. error %.2e, %d steady samples\n",
+              r->stiffness[0].value / e_true - 1.0,
+              r->damping[0].value / eta_true - 1.0,
+              r->steady_samples);
+  EXPECT_NEAR(r->stiffness[0].value / e_true, 1.0, 1e-3);
+  EXPECT_NEAR(r->damping[0].value / eta_true, 1.0, 1e-3);
+}
+
+// Stack path: IMU and encoder models → estimator → PD+ → allocation → quantised currents → motor
+// model, with IMU noise; the log's tau_ is the controller's command, τ = J_T F_ (the applied
+// tension). Set-points with δL < 0 (tendons only pull) held 3 s each.
+TEST(IdentificationTest, RecoversSv1FromAWrittenStackPathLog) {
+  const Model nominal = buildModel(loadRobot("sv1").value()).value();
+  const Model truth = perturbed("sv1", {1.25}, {0.75});
+  const std::vector<control::Setpoint> sequence{
+      {(VectorX(3) << 0.2, 0.0, -0.002).finished(), 3.0},
+      {(VectorX(3) << 0.0, 0.15, -0.003).finished(), 3.0},
+      {(VectorX(3) << -0.1, -0.2, -0.002).finished(), 3.0},
+      {(VectorX(3) << 0.15, 0.1, -0.004).finished(), 3.0},
+      {(VectorX(3) << -0.2, 0.05, -0.003).finished(), 3.0}};
+  loop::SimBackendOptions bo = accurateBackend();
+  bo.imu = {0.002, 0.0, 0.0, 100.0};
+  bo.seed = 11;
+  const runlog::Table log =
+      runClosedLoop(nominal, truth, sequence, loop::ControlPath::kStack, "kp=15,kd=0.5", bo);
+  auto data = throughFile(nominal, log, loop::ControlPath::kStack, "softshape_ident_stack.csv");
+  ASSERT_TRUE(data) << data.error().message;
+  // The robot never comes to rest on this path: the IMU noise reaches the controller through the
+  // estimated velocity (q̇_est std ≈ 0.15 rad/s), the tensions dither by ≈ ±4 N about their mean
+  // (current LSB ≈ 0.7 N) and the true q̇ keeps a std of ≈ 0.04 rad/s at every hold, so no sample
+  // passes the default |q̇| < 1e-3 rad/s. Quasi-static samples are those within 0.1 rad/s,
+  // 10 rad/s² (δL: 0.01 m/s, 1 m/s²) of rest; their damping force is removed by the refinement
+  // passes and their inertial force is zero-mean noise.
+  IdentificationOptions o;
+  o.steady_velocity_tolerance = 0.1;
+  o.steady_acceleration_tolerance = 10.0;
+  o.steady_elongation_velocity_tolerance = 0.01;
+  o.steady_elongation_acceleration_tolerance = 1.0;
+  // The sidecar's "path": "stack" selects τ = J_T F_ (tau_ is the command realised through F_).
+  auto double_counted = dataFromLog(nominal, log, "torque");
+  ASSERT_TRUE(double_counted);
+  EXPECT_NE(double_counted->tau, data->tau);
+  auto strict = identifyParameters(nominal, *data);
+  ASSERT_FALSE(strict);
+  EXPECT_NE(strict.error().message.find("0 steady-state samples"), std::string::npos)
+      << strict.error().message;
+  auto r = identifyParameters(nominal, *data, o);
+  ASSERT_TRUE(r) << r.error().message;
+  const double e_true = truth.description.segments[0].youngs_modulus;
+  const double eta_true = *truth.description.segments[0].damping_eta;
+  std::printf(
+      "stack path: E rel. error %.2e (se %.2e), eta rel. error %.2e (se %.2e), %d steady "
+      "samples\n",
+      r->stiffness[0].value / e_true - 1.0,
+      r->stiffness[0].standard_error / e_true,
+      r->damping[0].value / eta_true - 1.0,
+      r->damping[0].standard_error / eta_true,
+      r->steady_samples);
+  // Tolerance: τ = J_T F_ is the applied (quantised) tension and q_ the true state, so nothing is
+  // biased; the error is the noise-driven scatter of the quasi-static rows, which the standard
+  // error of E reports (≈ 2.2e-3 relative). Seeds 1–4 and 11 gave |E error| ≤ 6.9e-3 (η's error
+  // mirrors E's: D = η K itself is identified to ~1e-5). 1e-2 is ≈ 4.5 standard errors, and the
+  // nominal values (25 % off) fail by 25×.
+  EXPECT_NEAR(r->stiffness[0].value / e_true, 1.0, 1e-2);
+  EXPECT_NEAR(r->damping[0].value / eta_true, 1.0, 1e-2);
+  EXPECT_LT(std::abs(r->stiffness[0].value - e_true), 5.0 * r->stiffness[0].standard_error);
+  for (int k = 0; k < truth.nq; ++k)
+    EXPECT_NEAR(r->damping_diagonal[k] / truth.damping[k], 1.0, 1e-3) << k;
 }
 
 TEST(IdentificationTest, CsvRoundTripAndErrors) {
