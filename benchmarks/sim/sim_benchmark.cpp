@@ -1,12 +1,15 @@
 // Simulation speed (simulated time / wall time) of a 10 s closed-loop SV2 run with a 100 Hz hold
-// and a PD on the actuated coordinates (τ = Kp(q̄ − q) − Kd q̇ as generalised force), per integrator,
-// with the largest deviation of q from a CVODE rtol 1e-10 run as a counter.
-#include <array>
+// and a PD on the actuated coordinates (τ = Kp(q̄ − q) − Kd q̇ as generalised force, Kp = 2 K,
+// Kd = 0.05 K), per integrator, with the largest deviation of q from a CVODE rtol 1e-10 run as a
+// counter. The run is the one closed loop (loop::ClosedLoop on a loop::SimBackend, torque path).
 #include <benchmark/benchmark.h>
 
+#include "softshape/control/controller.hpp"
+#include "softshape/control/reference.hpp"
+#include "softshape/loop/closed_loop.hpp"
+#include "softshape/loop/sim_backend.hpp"
+#include "softshape/runlog/columns.hpp"
 #include "softshape/sim/integrator.hpp"
-#include "softshape/sim/plant.hpp"
-#include "softshape/sim/zoh_loop.hpp"
 
 #include "sample_robots.hpp"
 
@@ -29,27 +32,39 @@ struct RunResult {
 
 RunResult runPd(IntegratorKind kind, const IntegratorOptions& options) {
   const Model& m = sv2();
-  Plant plant(m);
-  auto integ = makeIntegrator(kind, plant.stateSize(), options);
-  ZeroOrderHoldLoop loop(plant, *integ, LoopOptions{kDuration, 0.01});
-  // Target for S1 (Δx, Δy, δL) = q indices 0, 1, 2 of SV2.
-  const std::array<double, 3> q_bar{0.4, -0.3, 0.003};
-  const auto res = loop.run(State::Zero(2 * m.nq), [&](double, const State& x, Input& u) {
-    for (const int i : m.actuated_indices) {
-      const auto k = static_cast<Index>(i);
-      u.tau[k] = 2.0 * m.stiffness[k] * (q_bar[static_cast<std::size_t>(i)] - x[k]) -
-                 0.05 * m.stiffness[k] * x[m.nq + k];
-    }
-    return true;
-  });
+  // Target for S1 (Δx, Δy, δL) = q indices 0, 1, 2 of SV2 (its actuated coordinates).
+  control::ControllerConfig config;
+  config.law = control::ControlLaw::kPd;
+  config.kp.resize(m.numActuated());
+  config.kd.resize(m.numActuated());
+  for (int a = 0; a < m.numActuated(); ++a) {
+    const double k = m.stiffness[m.actuated_indices[static_cast<std::size_t>(a)]];
+    config.kp[a] = 2.0 * k;
+    config.kd[a] = 0.05 * k;
+  }
+  const auto params = control::makeControllerParams(m, config).value();
+  const auto reference =
+      control::SetpointReference::create(m, {{(VectorX(3) << 0.4, -0.3, 0.003).finished(), 1e9}})
+          .value();
+  loop::LoopOptions lo;
+  lo.path = loop::ControlPath::kTorque;
+  lo.period = 0.01;
+  lo.duration = kDuration;
+  auto closed_loop = loop::ClosedLoop::create(m, params, reference, lo).value();
+  loop::SimBackendOptions bo;
+  bo.integrator = kind;
+  bo.integrator_options = options;
+  auto backend = loop::SimBackend::create(m, bo).value();
+  const loop::LoopResult res = closed_loop.run(*backend);
   RunResult r;
-  if (res.status != LoopStatus::kCompleted) return r;
-  const TickLog& log = loop.log();
+  if (res.status != loop::LoopStatus::kCompleted) return r;
+  const runlog::Table& log = closed_loop.log();
+  const auto layout = runlog::standardLayout(m).value();
   r.q.resize(log.rows, m.nq);
   for (int row = 0; row < log.rows; ++row) {
-    for (int k = 0; k < m.nq; ++k) r.q(row, k) = log.at(row, 1 + k);
+    for (int k = 0; k < m.nq; ++k) r.q(row, k) = log.at(row, layout.q[static_cast<std::size_t>(k)]);
   }
-  r.stats = integ->stats();
+  r.stats = backend->integrator().stats();
   return r;
 }
 
