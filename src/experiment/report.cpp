@@ -22,7 +22,15 @@ nlohmann::json number(double v) {
   return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
 }
 
-nlohmann::json metricsJson(const StepMetrics& m) {
+std::string logName(const CaseResult& r) {
+  std::string name = fmt::format("{:03d}_{}", r.spec.index, slug(r.spec.controller.label));
+  if (!r.spec.variation.empty()) name += "_" + slug(r.spec.variation);
+  return "logs/" + name + ".csv";
+}
+
+}  // namespace
+
+nlohmann::json stepMetricsJson(const StepMetrics& m) {
   return {{"steady_state_error", number(m.steady_state_error)},
           {"settling_time", number(m.settling_time)},
           {"overshoot", number(m.overshoot)},
@@ -34,14 +42,6 @@ nlohmann::json metricsJson(const StepMetrics& m) {
           {"initial", m.initial},
           {"target", m.target}};
 }
-
-std::string logName(const CaseResult& r) {
-  std::string name = fmt::format("{:03d}_{}", r.spec.index, slug(r.spec.controller.label));
-  if (!r.spec.variation.empty()) name += "_" + slug(r.spec.variation);
-  return "logs/" + name + ".csv";
-}
-
-}  // namespace
 
 std::string slug(const std::string& text) {
   std::string out;
@@ -215,10 +215,10 @@ Status writeExperimentReport(const std::string& dir,
       step["t_start"] = r.steps[k].t_start;
       step["t_end"] = r.steps[k].t_end;
       nlohmann::json seg = nlohmann::json::array();
-      for (const auto& m : r.segments[k]) seg.push_back(metricsJson(m));
+      for (const auto& m : r.segments[k]) seg.push_back(stepMetricsJson(m));
       step["segments"] = seg;
       nlohmann::json coord = nlohmann::json::array();
-      for (const auto& m : r.steps[k].coordinates) coord.push_back(metricsJson(m));
+      for (const auto& m : r.steps[k].coordinates) coord.push_back(stepMetricsJson(m));
       step["coordinates"] = coord;
       steps.push_back(step);
     }

@@ -65,19 +65,7 @@ void computeMetrics(const Model& model, const ExperimentSpec& spec, CaseResult& 
     const int col = stateColumn(model, log, k);
     for (int i = 0; i < log.rows; ++i) values(i, k) = log.at(i, col);
   }
-  std::vector<StepResponseOptions> options(static_cast<std::size_t>(model.nq));
-  for (int k = 0; k < model.nq; ++k) {
-    auto& o = options[static_cast<std::size_t>(k)];
-    const bool angle = model.isAngle(k);
-    o.band_fraction = spec.metrics.band_fraction;
-    o.band_floor = angle ? spec.metrics.angle_floor : spec.metrics.length_floor;
-    o.zero_step_threshold = std::max(o.band_floor, 1e-12);
-    o.steady_state_fraction = spec.metrics.steady_state_fraction;
-    o.settling_reference = spec.metrics.settle_at_target ? SettlingReference::kTarget
-                                                         : SettlingReference::kSteadyState;
-    o.no_overshoot_peak = spec.metrics.peak_is_settling ? NoOvershootPeak::kSettlingTime
-                                                        : NoOvershootPeak::kMaximumApproach;
-  }
+  const std::vector<StepResponseOptions> options = defaultStepOptions(model, spec.metrics);
   auto steps = computeSequenceMetrics(times, values, r.setpoints, options);
   if (!steps) {
     r.status = CaseStatus::kSetupError;
@@ -242,6 +230,22 @@ nlohmann::json caseMetadata(const Model& model, const ExperimentSpec& spec, cons
                 {"length_rate_std", spec.noise.length_rate_std}};
   j["motor_speed_limit"] = spec.motor_speed_limit;
   return j;
+}
+
+std::vector<StepResponseOptions> defaultStepOptions(const Model& model, const MetricSpec& metrics) {
+  std::vector<StepResponseOptions> options(static_cast<std::size_t>(model.nq));
+  for (int k = 0; k < model.nq; ++k) {
+    auto& o = options[static_cast<std::size_t>(k)];
+    o.band_fraction = metrics.band_fraction;
+    o.band_floor = model.isAngle(k) ? metrics.angle_floor : metrics.length_floor;
+    o.zero_step_threshold = std::max(o.band_floor, 1e-12);
+    o.steady_state_fraction = metrics.steady_state_fraction;
+    o.settling_reference =
+        metrics.settle_at_target ? SettlingReference::kTarget : SettlingReference::kSteadyState;
+    o.no_overshoot_peak = metrics.peak_is_settling ? NoOvershootPeak::kSettlingTime
+                                                   : NoOvershootPeak::kMaximumApproach;
+  }
+  return options;
 }
 
 Model applyMismatch(const Model& model, const MismatchSpec& m) {

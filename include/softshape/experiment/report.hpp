@@ -4,6 +4,7 @@
 // folder: table.{txt,md,csv}, summary.json (everything the plot script needs), logs/NNN_*.csv
 // (every run, CSV with a JSON header line) and backbone.csv (backbone samples for the 3-D views).
 
+#include <nlohmann/json.hpp>
 #include <span>
 #include <string>
 
@@ -20,6 +21,10 @@ namespace softshape::experiment {
 [[nodiscard]] Expected<ReportTable> makeExperimentTable(const Model& model,
                                                         const ExperimentSpec& spec,
                                                         std::span<const CaseResult> results);
+
+/// One StepMetrics as summary.json writes it: steady_state_error, settling_time, overshoot,
+/// peak_time, rise_time, iae (null where +inf), settled, zero_step, initial, target.
+[[nodiscard]] nlohmann::json stepMetricsJson(const StepMetrics& metrics);
 
 /// A short file-name-safe slug ("P-SatI-D s_p" → "p-satid-d_s_p").
 [[nodiscard]] std::string slug(const std::string& text);

@@ -109,6 +109,14 @@ struct CampaignOptions {
                                           const ExperimentSpec& spec,
                                           const CaseSpec& case_spec);
 
+/// The step-response options the runner uses for each coordinate of `model` (one entry per
+/// coordinate of q): the band fraction and steady-state window of `metrics`, the band floor (and
+/// zero-step threshold) `angle_floor` on angles and `length_floor` on lengths, the settling
+/// reference and the no-overshoot peak of `metrics`. `softshape metrics` uses the same with the
+/// default MetricSpec, so a log's metrics match the run's.
+[[nodiscard]] std::vector<StepResponseOptions> defaultStepOptions(const Model& model,
+                                                                  const MetricSpec& metrics = {});
+
 /// The plant model with the spec's mismatch applied (stiffness, damping, masses scaled).
 [[nodiscard]] Model applyMismatch(const Model& model, const MismatchSpec& mismatch);
 
