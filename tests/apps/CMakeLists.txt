@@ -96,3 +96,38 @@ softshape_cli_test(experiment_spec_path_override 0
 softshape_cli_test(experiment_print_spec_with_file 2
   "^softshape experiment: option --print-spec: prints built-in specs only"
   experiment ${CMAKE_CURRENT_SOURCE_DIR}/tiny_sv1_spec.yaml --print-spec)
+
+# `softshape metrics LOG`: the settling times it computes from a log written by `simulate --out`
+# equal those simulate printed (metrics_matches_simulate.sh), one step and two steps, both paths.
+set(metrics_dir ${CMAKE_CURRENT_BINARY_DIR}/cli_metrics)
+file(MAKE_DIRECTORY ${metrics_dir})
+add_test(NAME cli.metrics_matches_simulate_stack
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/metrics_matches_simulate.sh ${cli} ${metrics_dir}/stack.csv
+          --robot sv2 --target 0.2,0,0 --duration 1)
+set_tests_properties(cli.metrics_matches_simulate_stack PROPERTIES LABELS integration
+  FIXTURES_SETUP cli_metrics_log)
+add_test(NAME cli.metrics_matches_simulate_two_steps_torque
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/metrics_matches_simulate.sh ${cli} ${metrics_dir}/two_torque.csv
+          --spec ${CMAKE_CURRENT_SOURCE_DIR}/two_step_sv1_spec.yaml --path torque)
+add_test(NAME cli.metrics_matches_simulate_two_steps_stack
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/metrics_matches_simulate.sh ${cli} ${metrics_dir}/two_stack.csv
+          --spec ${CMAKE_CURRENT_SOURCE_DIR}/two_step_sv1_spec.yaml --path stack)
+set_tests_properties(cli.metrics_matches_simulate_two_steps_torque
+  cli.metrics_matches_simulate_two_steps_stack PROPERTIES LABELS integration)
+softshape_cli_test(metrics_json 0 "\"settling_time\": 0\\.8[0-9]*,"
+  metrics ${metrics_dir}/stack.csv --json)
+softshape_cli_test(metrics_robot_override 0
+  "^softshape metrics: --robot sv1 overrides the log's robot sv2$"
+  metrics ${metrics_dir}/stack.csv --robot sv1)
+set_tests_properties(cli.metrics_json cli.metrics_robot_override PROPERTIES
+  FIXTURES_REQUIRED cli_metrics_log)
+softshape_cli_test(metrics_no_robot 2
+  "^softshape metrics: .*no_sidecar\\.csv: which robot\\? give --robot, or a sidecar .*no_sidecar\\.csv\\.json with a \"robot\" key$"
+  metrics ${CMAKE_CURRENT_SOURCE_DIR}/no_sidecar.csv)
+softshape_cli_test(metrics_old_format_log 2
+  "^softshape metrics: .*old_format_sv1\\.csv: no column 'ref_S1_dx' \\(robot 'sv1'\\)"
+  metrics ${CMAKE_CURRENT_SOURCE_DIR}/old_format_sv1.csv)
+softshape_cli_test(metrics_missing_log 2
+  "^softshape metrics: .*does_not_exist\\.csv: cannot read"
+  metrics ${metrics_dir}/does_not_exist.csv)
+
