@@ -131,3 +131,12 @@ softshape_cli_test(metrics_missing_log 2
   "^softshape metrics: .*does_not_exist\\.csv: cannot read"
   metrics ${metrics_dir}/does_not_exist.csv)
 
+# The same case through `simulate --spec` and through `experiment` writes the same log, bit for
+# bit, on both control paths (the spec has sensor noise, so the case seeds must agree too).
+foreach(path torque stack)
+  add_test(NAME cli.simulate_matches_experiment_${path}
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/simulate_matches_experiment.sh ${cli}
+            ${CMAKE_CURRENT_SOURCE_DIR}/noisy_sv1_spec.yaml ${path}
+            ${CMAKE_CURRENT_BINARY_DIR}/cli_same_log_${path})
+  set_tests_properties(cli.simulate_matches_experiment_${path} PROPERTIES LABELS integration)
+endforeach()
