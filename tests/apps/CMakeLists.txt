@@ -22,6 +22,11 @@ add_test(NAME cli.simulate_sv1_reaches_target
           --target 0.2,0,0 --duration 4)
 set_tests_properties(cli.simulate_sv1_reaches_target PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "S1.dx +0.2 +0.19[89][0-9]*")
+add_test(NAME cli.simulate_sv1_reaches_target_torque
+  COMMAND ${cli} simulate --robot sv1 --controller psatid-poly --gains kp=15,kd=1,ki=11,p=2
+          --target 0.2,0,0 --duration 4 --path torque)
+set_tests_properties(cli.simulate_sv1_reaches_target_torque PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "path torque.*S1.dx +0.2 +0.19[89][0-9]*")
 add_test(NAME cli.simulate_accepts_rtol
   COMMAND ${cli} simulate --robot sv1 --controller psatid-poly --gains kp=15,kd=1,ki=11,p=2
           --target 0.2,0,0 --duration 4 --rtol 3e-5)
@@ -73,9 +78,19 @@ softshape_cli_test(usage_rate_out_of_range 2
 softshape_cli_test(usage_bad_path 2
   "^softshape experiment: option --path: value 'direct': expected torque or stack$"
   experiment SI --path direct)
+softshape_cli_test(usage_simulate_bad_path 2
+  "^softshape simulate: option --path: value 'direct': expected torque or stack$"
+  simulate --path direct --target 0,0,0)
+softshape_cli_test(usage_simulate_no_config 2
+  "^softshape simulate: unknown option '--config'"
+  simulate --config run.yaml --target 0,0,0)
 softshape_cli_test(usage_flag_without_effect 2
   "^softshape experiment: option --python: has no effect with --no-plots$"
   experiment SI --no-plots --python /usr/bin/python3)
+# simulate's defaults (README): robot sv2, controller pidplus (kp=10,kd=1,ki=5), stack path, 100 Hz.
+softshape_cli_test(simulate_defaults 0
+  "^softshape simulate: robot sv2, controller pidplus, path stack, rosenbrock \\(rtol 1e-05\\), 0.5 s at 100 Hz, 51 ticks$"
+  simulate --target 0.2,0,0 --duration 0.5)
 softshape_cli_test(help_exits_0 0 "--duration" simulate --help)
 find_package(Git QUIET)
 if(GIT_FOUND AND EXISTS ${PROJECT_SOURCE_DIR}/.git)
