@@ -155,3 +155,20 @@ foreach(path torque stack)
             ${CMAKE_CURRENT_BINARY_DIR}/cli_same_log_${path})
   set_tests_properties(cli.simulate_matches_experiment_${path} PROPERTIES LABELS integration)
 endforeach()
+
+# A log of the real `softshape simulate --out` (stack path, SV2, 1 s) reads with plain
+# pandas.read_csv and numpy.genfromtxt (tests/apps/test_simulate_log_python.py).
+set(sim_python_log ${CMAKE_CURRENT_BINARY_DIR}/cli_python/simulate.csv)
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/cli_python)
+add_test(NAME cli.python_simulate_log_write
+  COMMAND ${cli} simulate --robot sv2 --path stack --target 0.2,0,0 --duration 1
+          --out ${sim_python_log})
+set_tests_properties(cli.python_simulate_log_write PROPERTIES
+  FIXTURES_SETUP cli_python_log LABELS integration)
+add_test(NAME cli.python_simulate_log
+  COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
+          ${CMAKE_CURRENT_SOURCE_DIR}/test_simulate_log_python.py
+  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(cli.python_simulate_log PROPERTIES
+  FIXTURES_REQUIRED cli_python_log LABELS integration
+  ENVIRONMENT "SOFTSHAPE_SIM_LOG=${sim_python_log}")
