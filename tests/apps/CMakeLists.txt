@@ -22,6 +22,11 @@ add_test(NAME cli.simulate_sv1_reaches_target
           --target 0.2,0,0 --duration 4)
 set_tests_properties(cli.simulate_sv1_reaches_target PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "S1.dx +0.2 +0.19[89][0-9]*")
+add_test(NAME cli.simulate_sv1_reaches_target_torque
+  COMMAND ${cli} simulate --robot sv1 --controller psatid-poly --gains kp=15,kd=1,ki=11,p=2
+          --target 0.2,0,0 --duration 4 --path torque)
+set_tests_properties(cli.simulate_sv1_reaches_target_torque PROPERTIES LABELS integration
+  PASS_REGULAR_EXPRESSION "path torque.*S1.dx +0.2 +0.19[89][0-9]*")
 add_test(NAME cli.simulate_accepts_rtol
   COMMAND ${cli} simulate --robot sv1 --controller psatid-poly --gains kp=15,kd=1,ki=11,p=2
           --target 0.2,0,0 --duration 4 --rtol 3e-5)
@@ -76,9 +81,19 @@ softshape_cli_test(usage_bad_path 2
 softshape_cli_test(usage_bad_tune_path 2
   "^softshape tune: option --path: value 'direct': expected torque or stack$"
   tune --robot sv1 --path direct)
+softshape_cli_test(usage_simulate_bad_path 2
+  "^softshape simulate: option --path: value 'direct': expected torque or stack$"
+  simulate --path direct --target 0,0,0)
+softshape_cli_test(usage_simulate_no_config 2
+  "^softshape simulate: unknown option '--config'"
+  simulate --config run.yaml --target 0,0,0)
 softshape_cli_test(usage_flag_without_effect 2
   "^softshape experiment: option --python: has no effect with --no-plots$"
   experiment SI --no-plots --python /usr/bin/python3)
+# simulate's defaults (README): robot sv2, controller pidplus (kp=10,kd=1,ki=5), stack path, 100 Hz.
+softshape_cli_test(simulate_defaults 0
+  "^softshape simulate: robot sv2, controller pidplus, path stack, rosenbrock \\(rtol 1e-05\\), 0.5 s at 100 Hz, 51 ticks$"
+  simulate --target 0.2,0,0 --duration 0.5)
 softshape_cli_test(help_exits_0 0 "--duration" simulate --help)
 find_package(Git QUIET)
 if(GIT_FOUND AND EXISTS ${PROJECT_SOURCE_DIR}/.git)
@@ -99,3 +114,64 @@ softshape_cli_test(experiment_spec_path_override 0
 softshape_cli_test(experiment_print_spec_with_file 2
   "^softshape experiment: option --print-spec: prints built-in specs only"
   experiment ${CMAKE_CURRENT_SOURCE_DIR}/tiny_sv1_spec.yaml --print-spec)
+
+# `softshape metrics LOG`: the settling times it computes from a log written by `simulate --out`
+# equal those simulate printed (metrics_matches_simulate.sh), one step and two steps, both paths.
+set(metrics_dir ${CMAKE_CURRENT_BINARY_DIR}/cli_metrics)
+file(MAKE_DIRECTORY ${metrics_dir})
+add_test(NAME cli.metrics_matches_simulate_stack
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/metrics_matches_simulate.sh ${cli} ${metrics_dir}/stack.csv
+          --robot sv2 --target 0.2,0,0 --duration 1)
+set_tests_properties(cli.metrics_matches_simulate_stack PROPERTIES LABELS integration
+  FIXTURES_SETUP cli_metrics_log)
+add_test(NAME cli.metrics_matches_simulate_two_steps_torque
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/metrics_matches_simulate.sh ${cli} ${metrics_dir}/two_torque.csv
+          --spec ${CMAKE_CURRENT_SOURCE_DIR}/two_step_sv1_spec.yaml --path torque)
+add_test(NAME cli.metrics_matches_simulate_two_steps_stack
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/metrics_matches_simulate.sh ${cli} ${metrics_dir}/two_stack.csv
+          --spec ${CMAKE_CURRENT_SOURCE_DIR}/two_step_sv1_spec.yaml --path stack)
+set_tests_properties(cli.metrics_matches_simulate_two_steps_torque
+  cli.metrics_matches_simulate_two_steps_stack PROPERTIES LABELS integration)
+softshape_cli_test(metrics_json 0 "\"settling_time\": 0\\.8[0-9]*,"
+  metrics ${metrics_dir}/stack.csv --json)
+softshape_cli_test(metrics_robot_override 0
+  "^softshape metrics: --robot sv1 overrides the log's robot sv2$"
+  metrics ${metrics_dir}/stack.csv --robot sv1)
+set_tests_properties(cli.metrics_json cli.metrics_robot_override PROPERTIES
+  FIXTURES_REQUIRED cli_metrics_log)
+softshape_cli_test(metrics_no_robot 2
+  "^softshape metrics: .*no_sidecar\\.csv: which robot\\? give --robot, or a sidecar .*no_sidecar\\.csv\\.json with a \"robot\" key$"
+  metrics ${CMAKE_CURRENT_SOURCE_DIR}/no_sidecar.csv)
+softshape_cli_test(metrics_old_format_log 2
+  "^softshape metrics: .*old_format_sv1\\.csv: no column 'ref_S1_dx' \\(robot 'sv1'\\)"
+  metrics ${CMAKE_CURRENT_SOURCE_DIR}/old_format_sv1.csv)
+softshape_cli_test(metrics_missing_log 2
+  "^softshape metrics: .*does_not_exist\\.csv: cannot read"
+  metrics ${metrics_dir}/does_not_exist.csv)
+
+# The same case through `simulate --spec` and through `experiment` writes the same log, bit for
+# bit, on both control paths (the spec has sensor noise, so the case seeds must agree too).
+foreach(path torque stack)
+  add_test(NAME cli.simulate_matches_experiment_${path}
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/simulate_matches_experiment.sh ${cli}
+            ${CMAKE_CURRENT_SOURCE_DIR}/noisy_sv1_spec.yaml ${path}
+            ${CMAKE_CURRENT_BINARY_DIR}/cli_same_log_${path})
+  set_tests_properties(cli.simulate_matches_experiment_${path} PROPERTIES LABELS integration)
+endforeach()
+
+# A log of the real `softshape simulate --out` (stack path, SV2, 1 s) reads with plain
+# pandas.read_csv and numpy.genfromtxt (tests/apps/test_simulate_log_python.py).
+set(sim_python_log ${CMAKE_CURRENT_BINARY_DIR}/cli_python/simulate.csv)
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/cli_python)
+add_test(NAME cli.python_simulate_log_write
+  COMMAND ${cli} simulate --robot sv2 --path stack --target 0.2,0,0 --duration 1
+          --out ${sim_python_log})
+set_tests_properties(cli.python_simulate_log_write PROPERTIES
+  FIXTURES_SETUP cli_python_log LABELS integration)
+add_test(NAME cli.python_simulate_log
+  COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
+          ${CMAKE_CURRENT_SOURCE_DIR}/test_simulate_log_python.py
+  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(cli.python_simulate_log PROPERTIES
+  FIXTURES_REQUIRED cli_python_log LABELS integration
+  ENVIRONMENT "SOFTSHAPE_SIM_LOG=${sim_python_log}")
