@@ -35,6 +35,8 @@ const char* toString(LoopStatus status) noexcept {
       return "diverged";
     case LoopStatus::kBackendFailure:
       return "backend failure";
+    case LoopStatus::kStopped:
+      return "stopped by the backend";
   }
   return "?";
 }
@@ -119,9 +121,9 @@ void ClosedLoop::resetRun() {
   reading_.current_a.setConstant(kNaN);
   status_stack_ = 0;
   status_backend_ = StageStatus::kOk;
+  tick_index_ = 0;
   log_ = runlog::Table{};
   log_.columns = column_names_;
-  log_.reserve(static_cast<int>(numTicks()));
 }
 
 bool ClosedLoop::watch(double t, LoopResult& result) const noexcept {
@@ -186,6 +188,9 @@ void ClosedLoop::update(double t, LoopResult& result) noexcept {
     command_.current_lsb = out_.current_lsb;
     command_.tau.setZero();
     control::scatterActuated(m, out_.tau_a, command_.tau);
+    command_.tensions = out_.tensions;
+    command_.q_estimate = out_.q;
+    command_.stack_status = status_stack_;
     return;
   }
   const control::ControlStatus cs = control::compute(m,
@@ -212,8 +217,9 @@ StageStatus ClosedLoop::write(Backend& backend, double t) noexcept {
   return s;
 }
 
-void ClosedLoop::record(double t, double io_s, double compute_s) noexcept {
+void ClosedLoop::record(Backend& backend, double t, double io_s, double compute_s) noexcept {
   const Model& m = *model_;
+  if (!options_.keep_log) log_.clearRows();
   const std::span<double> row = log_.appendRow();
   const runlog::ColumnLayout& c = layout_;
   const auto put = [&row](int col, double v) {
@@ -224,8 +230,10 @@ void ClosedLoop::record(double t, double io_s, double compute_s) noexcept {
   const VectorX& q_bar = reference_.full(reference_.indexAt(t));
   for (int k = 0; k < m.nq; ++k) {
     const auto i = static_cast<std::size_t>(k);
-    put(c.q[i], reading_.q[k]);
-    put(c.qd[i], reading_.qdot[k]);
+    // The backend's best knowledge of the state: on devices (no true state) the estimate.
+    const bool known = !std::isnan(reading_.q[k]);
+    put(c.q[i], known || !stack ? reading_.q[k] : out_.q[k]);
+    put(c.qd[i], known || !stack ? reading_.qdot[k] : out_.qdot[k]);
     put(c.q_est[i], stack ? out_.q[k] : reading_.q_measured[k]);
     put(c.qd_est[i], stack ? out_.qdot[k] : reading_.qdot_measured[k]);
     put(c.ref[i], q_bar[k]);
@@ -249,61 +257,90 @@ void ClosedLoop::record(double t, double io_s, double compute_s) noexcept {
   put(c.status_backend, static_cast<double>(status_backend_));
   put(c.tick_io_s, io_s);
   put(c.tick_compute_s, compute_s);
+  const std::size_t standard = column_names_.size();
+  if (row.size() > standard) backend.extraColumns(row.subspan(standard));
+  backend.onRow(row);
+}
+
+Status ClosedLoop::begin(Backend& backend) {
+  resetRun();
+  if (Status st = backend.start(*model_, options_.path); !st)
+    return Error{std::string(backend.name()) + " backend: " + st.message()};
+  for (std::string& name : backend.extraColumnNames()) log_.columns.push_back(std::move(name));
+  log_.reserve(options_.keep_log ? static_cast<int>(numTicks()) : 1);
+  timed_ = backend.realTime();
+  return Status::ok();
+}
+
+void ClosedLoop::end(Backend& backend) noexcept {
+  backend.stop();
+}
+
+StageStatus ClosedLoop::tick(Backend& backend, double t, LoopResult& result) noexcept {
+  using SteadyTime = std::chrono::steady_clock::time_point;
+  const auto now = [this]() { return timed_ ? std::chrono::steady_clock::now() : SteadyTime{}; };
+  const auto finish = [&](StageStatus s) {
+    result.ticks = tick_index_ + 1;
+    result.end_time = t;
+    ++tick_index_;
+    return s;
+  };
+  if (options_.keep_log && log_.rows >= log_.capacityRows()) {
+    result.status = LoopStatus::kBackendFailure;
+    result.message = "the run log is full (a longer run than its duration)";
+    return StageStatus::kFailed;
+  }
+  const SteadyTime t0 = now();
+  const StageStatus rs = read(backend, t, result);
+  if (rs == StageStatus::kFailed || rs == StageStatus::kStopped) {
+    if (result.status == LoopStatus::kDiverged) {
+      result.message = fmt::format("diverged at t = {:.3f} s: {} = {:.4g} out of bounds (unstable)",
+                                   t,
+                                   model_->coordinateName(result.diverged_coordinate),
+                                   result.diverged_value);
+    } else {
+      result.status =
+          rs == StageStatus::kStopped ? LoopStatus::kStopped : LoopStatus::kBackendFailure;
+      result.message = backend.failureMessage();
+    }
+    record(backend, t, kNaN, kNaN);
+    return finish(StageStatus::kFailed);
+  }
+  if (tick_index_ == 0 && stack_) {
+    if (Status st = backend.calibrate(stack_->estimator(), reading_); !st) {
+      result.status = LoopStatus::kBackendFailure;
+      result.message = "calibration: " + st.message();
+      return finish(StageStatus::kFailed);
+    }
+  }
+  const SteadyTime t1 = now();
+  update(t, result);
+  const SteadyTime t2 = now();
+  const StageStatus ws = write(backend, t);
+  const SteadyTime t3 = now();
+  record(
+      backend, t, timed_ ? seconds((t1 - t0) + (t3 - t2)) : kNaN, timed_ ? seconds(t2 - t1) : kNaN);
+  if (ws == StageStatus::kFailed || ws == StageStatus::kStopped) {
+    result.status =
+        ws == StageStatus::kStopped ? LoopStatus::kStopped : LoopStatus::kBackendFailure;
+    result.message = backend.failureMessage();
+    return finish(ws);
+  }
+  return finish(rs == StageStatus::kDegraded ? rs : ws);
 }
 
 LoopResult ClosedLoop::run(Backend& backend) {
   LoopResult result;
-  resetRun();
-  if (Status st = backend.start(*model_, options_.path); !st) {
+  if (Status st = begin(backend); !st) {
     result.status = LoopStatus::kBackendFailure;
-    result.message = std::string(backend.name()) + " backend: " + st.message();
+    result.message = st.message();
     return result;
   }
-  const bool timed = backend.realTime();
   const std::int64_t n = numTicks();
   for (std::int64_t k = 0; k < n; ++k) {
     const double t = static_cast<double>(k) * options_.period;
-    const auto t0 =
-        timed ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{};
-    const StageStatus rs = read(backend, t, result);
-    if (rs == StageStatus::kFailed) {
-      if (result.status == LoopStatus::kCompleted) {
-        result.status = LoopStatus::kBackendFailure;
-        result.message = backend.failureMessage();
-      } else {
-        result.message =
-            fmt::format("diverged at t = {:.3f} s: {} = {:.4g} out of bounds (unstable)",
-                        t,
-                        model_->coordinateName(result.diverged_coordinate),
-                        result.diverged_value);
-      }
-      record(t, kNaN, kNaN);
-      result.ticks = k + 1;
-      result.end_time = t;
-      break;
-    }
-    if (k == 0 && stack_) {
-      // The robot starts straight: the first encoder reading is the zero of every motor.
-      if (Status st = stack_->estimator().encoders().calibrate(reading_.sensors.motor_angles);
-          !st) {
-        result.status = LoopStatus::kBackendFailure;
-        result.message = "encoder calibration: " + st.message();
-        break;
-      }
-    }
-    const auto t1 = timed ? std::chrono::steady_clock::now() : t0;
-    update(t, result);
-    const auto t2 = timed ? std::chrono::steady_clock::now() : t0;
-    const StageStatus ws = write(backend, t);
-    const auto t3 = timed ? std::chrono::steady_clock::now() : t0;
-    record(t, timed ? seconds((t1 - t0) + (t3 - t2)) : kNaN, timed ? seconds(t2 - t1) : kNaN);
-    result.ticks = k + 1;
-    result.end_time = t;
-    if (ws == StageStatus::kFailed) {
-      result.status = LoopStatus::kBackendFailure;
-      result.message = backend.failureMessage();
-      break;
-    }
+    const StageStatus s = tick(backend, t, result);
+    if (s == StageStatus::kFailed || s == StageStatus::kStopped) break;
     if (k + 1 == n) break;
     const double t_next = static_cast<double>(k + 1) * options_.period;
     if (backend.advance(t, t_next) == StageStatus::kFailed) {
@@ -312,7 +349,7 @@ LoopResult ClosedLoop::run(Backend& backend) {
       break;
     }
   }
-  backend.stop();
+  end(backend);
   return result;
 }
 

@@ -1,6 +1,7 @@
 #include "softshape/rig/rig_runner.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <fmt/format.h>
@@ -9,6 +10,7 @@
 
 #include "softshape/actuation/motor_current.hpp"
 #include "softshape/hw/xh430.hpp"
+#include "softshape/loop/closed_loop.hpp"
 #include "softshape/rt/log_writer.hpp"
 #include "softshape/rt/realtime_setup.hpp"
 #include "softshape/runlog/columns.hpp"
@@ -161,8 +163,10 @@ Status RigRunner::setup() {
     return fail("bus " + config_.bus_port +
                 ": no 5 complete sync reads for the encoder calibration");
   angles /= static_cast<double>(good);
+  // Checked here on a copy of the map; the loop's own estimator gets the same offsets (calibrate).
   if (Status s = stack_.estimator().encoders().calibrate(angles); !s)
     return fail("encoder calibration: " + s.message());
+  encoder_zero_ = angles;
 
   // IMU mounts (robot file or rig.yaml) and each IMU's world alignment at the straight pose:
   // P = Wᵀ Q M = C (product of the segment mounts), so W = Q⁰ M Cᵀ.
@@ -187,337 +191,453 @@ Status RigRunner::setup() {
         reading.orientation.normalized().toRotationMatrix() * cal.imu_tip[k] * c.transpose();
   }
   if (Status s = map.setCalibration(cal); !s) return fail("IMU calibration: " + s.message());
+  imu_calibration_ = cal;
   stack_.reset();
   return Status::ok();
 }
 
 namespace {
 
-/// One log row: runlog's standard columns (runlog::columnNames), then the rig's own.
-bool writeCsvRecord(std::FILE* f, const Model& model, const RigLogRecord& r) {
-  const auto nq = static_cast<std::size_t>(model.nq);
-  const auto nt = static_cast<std::size_t>(model.numTendons());
-  const std::size_t nm = model.motors.size();
-  const std::size_t ni = model.imus.size();
-  int rc = std::fprintf(f, "%.17g", r.t);
-  const auto num = [&rc, f](double v) { rc |= std::fprintf(f, ",%.17g", v); };
-  for (std::size_t k = 0; k < nq; ++k) num(r.q[k]);  // q_: the estimate is all a rig knows
-  for (std::size_t k = 0; k < nq; ++k) num(r.qdot[k]);
-  for (std::size_t k = 0; k < nq; ++k) num(r.q[k]);  // q_est_
-  for (std::size_t k = 0; k < nq; ++k) num(r.qdot[k]);
-  for (std::size_t k = 0; k < nq; ++k) num(r.q_bar[k]);
-  for (std::size_t k = 0; k < nq; ++k) num(r.tau[k]);
-  for (std::size_t j = 0; j < nt; ++j) num(r.tension_cmd[j]);
-  for (std::size_t j = 0; j < nt; ++j) {
-    // Applied tension: the present current through the motor model (NaN without a motor).
-    const int m = model.tendons[j].motor;
-    num(m < 0 ? std::numeric_limits<double>::quiet_NaN()
-              : std::max(0.0,
-                         currentLsbToTension(model.motors[static_cast<std::size_t>(m)],
-                                             r.present_current_lsb[m])));
-  }
-  for (std::size_t k = 0; k < nm; ++k)
-    num(currentLsbToDeviceCurrent(model.motors[k], r.goal_current_lsb[k]));
-  for (std::size_t k = 0; k < nm; ++k)
-    num(currentLsbToDeviceCurrent(model.motors[k], r.present_current_lsb[k]));
-  rc |= std::fprintf(f,
-                     ",%u,%u,%.9g,%.9g,%llu",
-                     r.stack_status,
-                     r.bus_status,
-                     r.io_s,
-                     r.compute_s,
-                     static_cast<unsigned long long>(r.tick));
-  for (std::size_t k = 0; k < ni; ++k) rc |= std::fprintf(f, ",%u", r.imu_status[k]);
-  rc |= std::fprintf(f, ",%u,%u,%u,%u", r.safety_action, r.safety_reason, r.fault, r.stopping);
-  for (std::size_t k = 0; k < nm; ++k) num(r.motor_angle[k]);
-  for (std::size_t k = 0; k < nm; ++k) rc |= std::fprintf(f, ",%d", r.goal_current_lsb[k]);
-  for (std::size_t k = 0; k < nm; ++k) rc |= std::fprintf(f, ",%d", r.present_current_lsb[k]);
-  for (std::size_t k = 0; k < ni; ++k)
-    rc |= std::fprintf(f,
-                       ",%.9g,%.9g,%.9g,%.9g",
-                       r.imu_quat[k][0],
-                       r.imu_quat[k][1],
-                       r.imu_quat[k][2],
-                       r.imu_quat[k][3]);
-  rc |= std::fprintf(f, "\n");
-  return rc >= 0;
-}
-
-std::string csvHeader(const Model& model) {
-  std::string h;
-  for (const std::string& c : runlog::columnNames(model)) h += (h.empty() ? "" : ",") + c;
-  h += ",tick";
-  const auto imus = runlog::sanitizeName;
-  for (const auto& imu : model.imus) h += ",status_" + imus(imu.name);
-  h += ",safety_action,safety_reason,fault,stopping";
-  const auto motors = runlog::motorIds(model);
-  for (const auto& m : motors) h += ",angle_" + m;
-  for (const auto& m : motors) h += ",goal_lsb_" + m;
-  for (const auto& m : motors) h += ",present_lsb_" + m;
-  for (const auto& imu : model.imus) {
-    const std::string n = runlog::sanitizeName(imu.name);
-    h += "," + n + "_w," + n + "_x," + n + "_y," + n + "_z";
-  }
-  return h + "\n";
-}
-
 double seconds(Clock::Duration d) {
   return std::chrono::duration<double>(d).count();
 }
 
+/// One log row for the writer thread (standard columns, then the rig's own).
+struct RowRecord {
+  std::array<double, kMaxLogColumns> values{};
+  std::uint16_t size{0};
+};
+
 }  // namespace
+
+/// The rig as a loop::Backend (docs/rig.md "The loop"): read = every BNO055 quaternion and one
+/// sync read of the motors; write = the safety supervisor and the rig's own checks on the
+/// command, the ramp-down after a stop request, a signal or the end of the duration, one sync
+/// write of goal currents, torque off when the run ends; each row is streamed to a LogWriter
+/// thread. The ticks are paced by rt::PeriodicLoop in RigRunner::run, so advance() is a no-op.
+class RigRunner::Loop final : public loop::Backend {
+ public:
+  Loop(RigRunner& rig, const RunOptions& options)
+      : rig_(rig),
+        model_(*rig.model_),
+        options_(options),
+        supervisor_(rig.safety_config_),
+        nm_(rig.bus_->motorCount()),
+        ni_(rig.imus_.size()) {
+    currents_.assign(nm_, 0.0);
+    limits_.resize(nm_);
+    for (std::size_t k = 0; k < nm_; ++k)
+      limits_[k] = std::min<int>(model_.motors[k].current_limit, rig.config_.current_limit_lsb);
+    goal_.assign(nm_, 0);
+    ages_.assign(ni_ + nm_, 0.0);
+    last_fresh_.assign(ni_ + nm_, 0.0);
+    ramp_start_.assign(nm_, 0.0);
+    imu_status_.assign(ni_, 0);
+    present_lsb_.assign(nm_, 0);
+    angles_.assign(nm_, 0.0);
+    quats_.assign(4 * ni_, 0.0);
+  }
+  Loop(const Loop&) = delete;
+  Loop& operator=(const Loop&) = delete;
+  Loop(Loop&&) = delete;
+  Loop& operator=(Loop&&) = delete;
+  ~Loop() override { closeLog(); }
+
+  [[nodiscard]] std::string_view name() const noexcept override { return "devices"; }
+  [[nodiscard]] bool realTime() const noexcept override { return true; }
+
+  [[nodiscard]] Status start(const Model& controller_model, loop::ControlPath path) override {
+    if (path != loop::ControlPath::kStack)
+      return Error{"a rig drives motor currents: only the stack path (--path stack) runs on it"};
+    if (controller_model.nq != model_.nq) return Error{"the controller's robot differs"};
+    if (options_.handle_signals) signals_.emplace();
+    openLog();
+    writer_ = std::make_unique<Writer>(
+        [this](const RowRecord& r) { return file_ == nullptr || writeRow(r); },
+        [this] {
+          if (file_ != nullptr) std::fflush(file_);
+        });
+    writer_->start();
+    return Status::ok();
+  }
+
+  [[nodiscard]] Status calibrate(ShapeEstimator& estimator,
+                                 const loop::Reading& /*first*/) override {
+    if (rig_.encoder_zero_.size() != static_cast<Index>(nm_) || !rig_.imu_calibration_)
+      return Error{"the rig is not set up: call RigRunner::setup() before run()"};
+    if (Status s = estimator.encoders().calibrate(rig_.encoder_zero_); !s) return s;
+    return estimator.imuMap().setCalibration(*rig_.imu_calibration_);
+  }
+
+  loop::StageStatus read(double t, loop::Reading& reading) noexcept override {
+    ++tick_;
+    t_ = t;
+    if (options_.pre_tick) {
+      try {
+        options_.pre_tick(tick_ - 1, t, rig_.bus_->counters().transactions);
+      } catch (...) {
+      }
+    }
+    SensorMeasurement& meas = reading.sensors;
+    imu_reset_ = false;
+    for (std::size_t k = 0; k < ni_; ++k) {
+      const hw::QuaternionReading r = rig_.imus_[k]->readQuaternion();
+      imu_status_[k] = static_cast<std::uint8_t>(r.status);
+      // A repeated sample (kStale) still shows a live device: the fusion runs at 100 Hz and a
+      // still robot gives identical bytes. The watchdog measures the time since it last answered.
+      if (r.status == hw::IoStatus::kOk || r.status == hw::IoStatus::kStale) last_fresh_[k] = t;
+      if (r.device_reset) imu_reset_ = true;
+      const auto& o = r.orientation;
+      meas.imu_quaternions.col(static_cast<Index>(k)) << o.w(), o.x(), o.y(), o.z();
+      meas.imu_time[static_cast<Index>(k)] = last_fresh_[k];
+      quats_[4 * k] = o.w();
+      quats_[4 * k + 1] = o.x();
+      quats_[4 * k + 2] = o.y();
+      quats_[4 * k + 3] = o.z();
+    }
+    bus_status_ = rig_.bus_->syncReadState();
+    hardware_error_ = false;
+    const auto states = rig_.bus_->states();
+    for (std::size_t k = 0; k < nm_; ++k) {
+      const auto& s = states[k];
+      if (s.status == hw::IoStatus::kOk) last_fresh_[ni_ + k] = t;
+      if (s.hardware_error != 0 || (s.error_byte & 0x80u) != 0) hardware_error_ = true;
+      meas.motor_angles[static_cast<Index>(k)] = s.position_rad;
+      angles_[k] = s.position_rad;
+      present_lsb_[k] = s.current_lsb;
+      reading.current_a[static_cast<Index>(k)] =
+          currentLsbToDeviceCurrent(model_.motors[k], s.current_lsb);
+    }
+    meas.time = t;
+    // A rig knows the state only through the estimator: no true state for the watch or the log.
+    reading.q.setConstant(std::numeric_limits<double>::quiet_NaN());
+    reading.qdot.setConstant(std::numeric_limits<double>::quiet_NaN());
+    return loop::StageStatus::kOk;
+  }
+
+  loop::StageStatus write(double t,
+                          const loop::Command& command,
+                          loop::Applied& applied) noexcept override {
+    for (std::size_t k = 0; k < nm_; ++k)
+      currents_[k] =
+          currentLsbToDeviceCurrent(model_.motors[k], command.current_lsb[static_cast<Index>(k)]);
+    for (std::size_t k = 0; k < ages_.size(); ++k) ages_[k] = t - last_fresh_[k];
+    rt::SafetyInputs in;
+    in.motor_current = currents_;
+    in.tendon_tension = std::span<const double>(command.tensions.data(),
+                                                static_cast<std::size_t>(command.tensions.size()));
+    in.q = std::span<const double>(command.q_estimate.data(),
+                                   static_cast<std::size_t>(command.q_estimate.size()));
+    in.sensor_age = ages_;
+    in.bus_error = bus_status_ != hw::IoStatus::kOk && !hardware_error_;
+    const rt::SafetyVerdict verdict = supervisor_.check(in);
+    supervisor_.apply(verdict, currents_);
+
+    bool torque_off_now = false;
+    if (fault_ == RigFault::kNone) {
+      if (hardware_error_)
+        fault_ = RigFault::kMotorHardwareError;
+      else if (imu_reset_)
+        fault_ = RigFault::kImuReset;
+      else if (command.stack_status == static_cast<std::uint8_t>(control::TickStatus::kUnusable))
+        fault_ = RigFault::kControllerUnusable;
+      else if (verdict.action >= rt::SafetyAction::kRampDown)
+        fault_ = RigFault::kSafety;
+      if (fault_ != RigFault::kNone) fault_tick_ = tick_ - 1;
+    }
+    if (fault_ == RigFault::kSafety) {
+      last_verdict_ = supervisor_.latchedFault();
+      torque_off_now = verdict.action == rt::SafetyAction::kTorqueOff;
+    } else if (fault_ != RigFault::kNone) {
+      torque_off_now = true;
+    } else {
+      if (!stopping_ && (rig_.stop_requested_.load(std::memory_order_acquire) ||
+                         pendingSignal() != 0 || t >= options_.duration_s)) {
+        stopping_ = true;
+        ramp_start_ = currents_;
+      }
+      if (stopping_) {
+        ++ramp_k_;
+        const std::uint32_t ramp_ticks =
+            std::max<std::uint32_t>(1, rig_.config_.safety.ramp_down_ticks);
+        const double f = std::max(0.0, 1.0 - static_cast<double>(ramp_k_) / ramp_ticks);
+        for (std::size_t k = 0; k < nm_; ++k) currents_[k] = ramp_start_[k] * f;
+        torque_off_now = ramp_k_ >= ramp_ticks;
+      }
+    }
+    if (torque_off_now) std::fill(currents_.begin(), currents_.end(), 0.0);
+    for (std::size_t k = 0; k < nm_; ++k) {
+      const std::int32_t lsb = deviceCurrentToLsb(model_.motors[k], currents_[k]);
+      goal_[k] = static_cast<std::int16_t>(std::clamp<std::int32_t>(lsb, -limits_[k], limits_[k]));
+    }
+    (void)rig_.bus_->syncWriteGoalCurrents(goal_);
+    if (torque_off_now) {
+      torque_status_ = rig_.bus_->torqueOff();
+      torque_sent_ = true;
+    }
+    safety_action_ =
+        static_cast<std::uint8_t>(torque_off_now ? rt::SafetyAction::kTorqueOff : verdict.action);
+    safety_reason_ = static_cast<std::uint8_t>(
+        supervisor_.faulted() ? supervisor_.latchedFault().reason : verdict.reason);
+    // Applied: the present current of the tick's read, through the one motor model.
+    for (std::size_t k = 0; k < nm_; ++k)
+      applied.current_a[static_cast<Index>(k)] =
+          currentLsbToDeviceCurrent(model_.motors[k], present_lsb_[k]);
+    for (int j = 0; j < model_.numTendons(); ++j) {
+      const int m = model_.tendons[static_cast<std::size_t>(j)].motor;
+      applied.tension[j] =
+          m < 0 ? std::numeric_limits<double>::quiet_NaN()
+                : std::max(0.0,
+                           currentLsbToTension(model_.motors[static_cast<std::size_t>(m)],
+                                               present_lsb_[static_cast<std::size_t>(m)]));
+    }
+    return torque_off_now ? loop::StageStatus::kStopped : loop::StageStatus::kOk;
+  }
+
+  loop::StageStatus advance(double /*t*/, double /*t_next*/) noexcept override {
+    return loop::StageStatus::kOk;
+  }
+
+  [[nodiscard]] std::vector<std::string> extraColumnNames() const override {
+    std::vector<std::string> h{"tick", "bus_status"};
+    for (const auto& imu : model_.imus) h.push_back("status_" + runlog::sanitizeName(imu.name));
+    for (const char* c : {"safety_action", "safety_reason", "fault", "stopping"}) h.emplace_back(c);
+    const auto motors = runlog::motorIds(model_);
+    for (const auto& m : motors) h.push_back("angle_" + m);
+    for (const auto& m : motors) h.push_back("goal_lsb_" + m);
+    for (const auto& m : motors) h.push_back("present_lsb_" + m);
+    for (const auto& imu : model_.imus) {
+      const std::string n = runlog::sanitizeName(imu.name);
+      for (const char* c : {"_w", "_x", "_y", "_z"}) h.push_back(n + c);
+    }
+    return h;
+  }
+
+  void extraColumns(std::span<double> out) const noexcept override {
+    std::size_t c = 0;
+    const auto put = [&out, &c](double v) {
+      if (c < out.size()) out[c++] = v;
+    };
+    put(static_cast<double>(tick_ - 1));
+    put(static_cast<double>(bus_status_));
+    for (std::size_t k = 0; k < ni_; ++k) put(imu_status_[k]);
+    put(safety_action_);
+    put(safety_reason_);
+    put(static_cast<double>(fault_));
+    put(stopping_ ? 1.0 : 0.0);
+    for (std::size_t k = 0; k < nm_; ++k) put(angles_[k]);
+    for (std::size_t k = 0; k < nm_; ++k) put(goal_[k]);
+    for (std::size_t k = 0; k < nm_; ++k) put(present_lsb_[k]);
+    for (double q : quats_) put(q);
+  }
+
+  void onRow(std::span<const double> row) noexcept override {
+    last_row_.assign(row.begin(), row.end());  // capacity reserved in openLog: no allocation
+    if (!writer_) return;
+    RowRecord r;
+    r.size = static_cast<std::uint16_t>(std::min(row.size(), r.values.size()));
+    std::copy_n(row.begin(), r.size, r.values.begin());
+    (void)writer_->push(r);
+  }
+
+  void stop() noexcept override {
+    // Whatever ended the loop: zero current, torque off (retried), log flushed.
+    if (!torque_sent_ || torque_status_ != hw::IoStatus::kOk) {
+      std::fill(goal_.begin(), goal_.end(), std::int16_t{0});
+      for (int attempt = 0; attempt < 3; ++attempt) {
+        (void)rig_.bus_->syncWriteGoalCurrents(goal_);
+        torque_status_ = rig_.bus_->torqueOff();
+        if (torque_status_ == hw::IoStatus::kOk) break;
+      }
+    }
+    if (writer_) {
+      writer_->stop();
+      const auto counts = writer_->counts();
+      log_written_ = counts.written;
+      log_dropped_ = counts.dropped;
+    }
+    closeLog();
+  }
+
+  [[nodiscard]] std::string failureMessage() const override {
+    return fault_ != RigFault::kNone ? std::string(toString(fault_)) : std::string("stopped");
+  }
+
+  /// The report of a finished run.
+  void fillReport(RunReport& report) const {
+    report.log_written = log_written_;
+    report.log_dropped = log_dropped_;
+    report.fault = fault_;
+    report.fault_tick = fault_tick_;
+    report.verdict = last_verdict_;
+    if (fault_ == RigFault::kSafety)
+      report.fault_message = rt::describe(last_verdict_);
+    else if (fault_ != RigFault::kNone)
+      report.fault_message = toString(fault_);
+    if (fault_ == RigFault::kMotorHardwareError) {
+      for (std::size_t k = 0; k < nm_; ++k)
+        if (rig_.bus_->states()[k].hardware_error != 0)
+          report.fault_message +=
+              fmt::format("; ID {}: {}",
+                          rig_.config_.motors[k].id,
+                          hw::xh430::describeHardwareError(rig_.bus_->states()[k].hardware_error));
+    }
+    report.signal = pendingSignal();
+    report.stopped_by_request = fault_ == RigFault::kNone && stopping_ &&
+                                (rig_.stop_requested_.load() || report.signal != 0);
+    report.torque_off_confirmed = torque_status_ == hw::IoStatus::kOk;
+    if (!file_notes_.empty())
+      report.notes.insert(report.notes.end(), file_notes_.begin(), file_notes_.end());
+  }
+  [[nodiscard]] const std::vector<double>& lastRow() const noexcept { return last_row_; }
+
+ private:
+  using Writer = rt::LogWriter<RowRecord, kLogQueueCapacity>;
+
+  [[nodiscard]] int pendingSignal() const noexcept {
+    // Only this run's own guard counts (a stale flag from an earlier guard must not stop it).
+    return signals_ ? rt::ScopedStopSignals::pendingSignal() : 0;
+  }
+
+  void openLog() {
+    std::vector<std::string> columns = runlog::columnNames(model_);
+    for (std::string& c : extraColumnNames()) columns.push_back(std::move(c));
+    last_row_.reserve(columns.size());
+    if (options_.log_path.empty()) return;
+    file_ = std::fopen(options_.log_path.c_str(), "w");
+    if (file_ == nullptr) {
+      file_notes_.push_back("cannot write the log '" + options_.log_path + "': running without it");
+      return;
+    }
+    std::string header;
+    for (const auto& c : columns) header += (header.empty() ? "" : ",") + c;
+    header += '\n';
+    std::fputs(header.c_str(), file_);
+    nlohmann::json meta = runlog::baseMetadata();
+    meta["robot"] = model_.name;
+    meta["robot_source"] = model_.source;
+    meta["path"] = "stack";
+    meta["backend"] = "devices";
+    meta["rate_hz"] = rig_.config_.rate_hz;
+    meta["duration_s"] = options_.duration_s;
+    meta["rig"] = rig_.config_.source;
+    for (const auto& [key, value] : options_.metadata.items()) meta[key] = value;
+    std::ofstream side(runlog::sidecarPath(options_.log_path));
+    side << meta.dump(2) << '\n';
+    if (!side)
+      file_notes_.push_back("cannot write the log metadata '" +
+                            runlog::sidecarPath(options_.log_path) + "'");
+  }
+
+  bool writeRow(const RowRecord& r) {
+    int rc = 0;
+    for (std::size_t i = 0; i < r.size; ++i)
+      rc |= std::fprintf(file_, i == 0 ? "%.17g" : ",%.17g", r.values[i]);
+    rc |= std::fprintf(file_, "\n");
+    return rc >= 0;
+  }
+
+  void closeLog() noexcept {
+    if (file_ != nullptr) std::fclose(file_);
+    file_ = nullptr;
+  }
+
+  RigRunner& rig_;
+  const Model& model_;
+  RunOptions options_;
+  rt::SafetySupervisor supervisor_;
+  std::size_t nm_;
+  std::size_t ni_;
+  std::optional<rt::ScopedStopSignals> signals_;
+  std::unique_ptr<Writer> writer_;
+  std::FILE* file_{nullptr};
+  std::vector<std::string> file_notes_;
+  std::vector<double> currents_;
+  std::vector<int> limits_;
+  std::vector<std::int16_t> goal_;
+  std::vector<double> ages_;
+  std::vector<double> last_fresh_;
+  std::vector<double> ramp_start_;
+  std::vector<std::uint8_t> imu_status_;
+  std::vector<std::int16_t> present_lsb_;
+  std::vector<double> angles_;
+  std::vector<double> quats_;
+  std::vector<double> last_row_;
+  std::uint64_t tick_{0};
+  double t_{0.0};
+  hw::IoStatus bus_status_{hw::IoStatus::kOk};
+  bool hardware_error_{false};
+  bool imu_reset_{false};
+  std::uint32_t ramp_k_{0};
+  bool stopping_{false};
+  RigFault fault_{RigFault::kNone};
+  rt::SafetyVerdict last_verdict_{};
+  std::uint64_t fault_tick_{0};
+  hw::IoStatus torque_status_{hw::IoStatus::kTimeout};
+  bool torque_sent_{false};
+  std::uint8_t safety_action_{0};
+  std::uint8_t safety_reason_{0};
+  std::uint64_t log_written_{0};
+  std::uint64_t log_dropped_{0};
+};
 
 RunReport RigRunner::run(const RunOptions& options) {
   RunReport report;
-  const Model& model = *model_;
-  const std::size_t nm = bus_->motorCount();
-  const std::size_t ni = imus_.size();
-  const auto nq = static_cast<std::size_t>(model.nq);
-  const auto na = static_cast<std::size_t>(model.numActuated());
-
   if (config_.lock_memory) report.notes.push_back(rt::lockMemory().message);
   if (config_.sched_fifo_priority > 0)
     report.notes.push_back(rt::configureSchedFifo(config_.sched_fifo_priority).message);
 
-  // Log: CSV through the LogWriter thread (the loop only pushes).
-  std::FILE* file = nullptr;
-  if (!options.log_path.empty()) {
-    file = std::fopen(options.log_path.c_str(), "w");
-    if (file == nullptr) {
-      report.notes.push_back("cannot write the log '" + options.log_path + "': running without it");
-    } else {
-      std::fputs(csvHeader(model).c_str(), file);
-      nlohmann::json meta = runlog::baseMetadata();
-      meta["robot"] = model.name;
-      meta["robot_source"] = model.source;
-      meta["path"] = "stack";
-      meta["backend"] = "devices";
-      meta["rate_hz"] = config_.rate_hz;
-      meta["duration_s"] = options.duration_s;
-      meta["rig"] = config_.source;
-      for (const auto& [key, value] : options.metadata.items()) meta[key] = value;
-      std::ofstream side(runlog::sidecarPath(options.log_path));
-      side << meta.dump(2) << '\n';
-      if (!side)
-        report.notes.push_back("cannot write the log metadata '" +
-                               runlog::sidecarPath(options.log_path) + "'");
-    }
+  // The one closed loop, on this rig, paced by the periodic loop on the rig's clock.
+  loop::LoopOptions lo;
+  lo.path = loop::ControlPath::kStack;
+  lo.period = 1.0 / config_.rate_hz;
+  lo.duration = options.duration_s;
+  lo.stack = stack_.options();
+  lo.keep_log = false;
+  auto closed_loop = loop::ClosedLoop::create(*model_, stack_.params(), stack_.reference(), lo);
+  if (!closed_loop) {
+    report.fault_message = closed_loop.error().message;
+    report.notes.push_back("loop: " + closed_loop.error().message);
+    return report;
   }
-  using Writer = rt::LogWriter<RigLogRecord, kLogQueueCapacity>;
-  auto writer = std::make_unique<Writer>(
-      [file, &model](const RigLogRecord& r) {
-        return file == nullptr || writeCsvRecord(file, model, r);
-      },
-      [file] {
-        if (file != nullptr) std::fflush(file);
-      });
-  writer->start();
-
-  rt::SafetySupervisor supervisor(safety_config_);
+  Loop backend(*this, options);
+  if (Status st = closed_loop->begin(backend); !st) {
+    report.notes.push_back(st.message());
+    backend.stop();
+    backend.fillReport(report);
+    return report;
+  }
+  stop_requested_.store(false, std::memory_order_release);
   rt::LoopConfig lc;
   lc.period =
       std::chrono::nanoseconds(static_cast<std::int64_t>(std::llround(1e9 / config_.rate_hz)));
   lc.handle_signals = false;  // signals start the ramp-down instead of ending the loop at once
-  rt::PeriodicLoop loop(clock_, lc);
-  std::optional<rt::ScopedStopSignals> signals;
-  if (options.handle_signals) signals.emplace();
-  // Only this run's own guard counts (a stale flag from an earlier guard must not stop it).
-  const auto pending_signal = [&signals]() noexcept {
-    return signals ? rt::ScopedStopSignals::pendingSignal() : 0;
-  };
-
-  SensorMeasurement meas = stack_.makeMeasurement();
-  control::ControlOutput out = stack_.makeOutput();
-  std::vector<double> currents(nm, 0.0);
-  std::vector<double> units(nm);
-  std::vector<int> limits(nm);
-  for (std::size_t k = 0; k < nm; ++k) {
-    units[k] = model.motors[k].current_unit;
-    limits[k] = std::min<int>(model.motors[k].current_limit, config_.current_limit_lsb);
-  }
-  std::vector<std::int16_t> goal(nm, 0);
-  std::vector<double> ages(ni + nm, 0.0);
-  std::vector<double> last_fresh(ni + nm, 0.0);
-  std::vector<double> ramp_start(nm, 0.0);
-  std::uint32_t ramp_k = 0;
-  bool stopping = false;
-  RigFault fault = RigFault::kNone;
-  rt::SafetyVerdict last_verdict{};
-  std::uint64_t fault_tick = 0;
-  hw::IoStatus torque_status = hw::IoStatus::kTimeout;
-  bool torque_sent = false;
-  const std::uint32_t ramp_ticks = std::max<std::uint32_t>(1, config_.safety.ramp_down_ticks);
+  rt::PeriodicLoop periodic(clock_, lc);
   const Clock::TimePoint origin = clock_.now();
-  stop_requested_.store(false, std::memory_order_release);
-
+  loop::LoopResult lr;
   auto tick = [&](const rt::TickInfo& info) noexcept -> bool {
     const double t = seconds(info.deadline - origin);
-    if (options.pre_tick) {
-      try {
-        options.pre_tick(info.index, t, bus_->counters().transactions);
-      } catch (...) {
-      }
-    }
-    RigLogRecord rec;
-    rec.tick = info.index;
-    rec.t = t;
-    const Clock::TimePoint io0 = clock_.now();
-    bool imu_reset = false;
-    for (std::size_t k = 0; k < ni; ++k) {
-      const hw::QuaternionReading r = imus_[k]->readQuaternion();
-      rec.imu_status[k] = static_cast<std::uint8_t>(r.status);
-      // A repeated sample (kStale) still shows a live device: the fusion runs at 100 Hz and a
-      // still robot gives identical bytes. The watchdog measures the time since it last answered.
-      if (r.status == hw::IoStatus::kOk || r.status == hw::IoStatus::kStale) last_fresh[k] = t;
-      if (r.device_reset) imu_reset = true;
-      const auto& o = r.orientation;
-      meas.imu_quaternions.col(static_cast<Index>(k)) << o.w(), o.x(), o.y(), o.z();
-      meas.imu_time[static_cast<Index>(k)] = last_fresh[k];
-      rec.imu_quat[k][0] = o.w();
-      rec.imu_quat[k][1] = o.x();
-      rec.imu_quat[k][2] = o.y();
-      rec.imu_quat[k][3] = o.z();
-    }
-    const hw::IoStatus bus_status = bus_->syncReadState();
-    Clock::Duration io = clock_.now() - io0;
-    rec.bus_status = static_cast<std::uint8_t>(bus_status);
-    bool hardware_error = false;
-    const auto states = bus_->states();
-    for (std::size_t k = 0; k < nm; ++k) {
-      const auto& s = states[k];
-      if (s.status == hw::IoStatus::kOk) last_fresh[ni + k] = t;
-      if (s.hardware_error != 0 || (s.error_byte & 0x80u) != 0) hardware_error = true;
-      meas.motor_angles[static_cast<Index>(k)] = s.position_rad;
-      rec.motor_angle[k] = meas.motor_angles[static_cast<Index>(k)];
-      rec.present_current_lsb[k] = s.current_lsb;
-    }
-    meas.time = t;
-    const Clock::TimePoint c0 = clock_.now();
-    const control::TickStatus ts = stack_.tick(meas, out);
-    rec.compute_s = seconds(clock_.now() - c0);
-    rec.stack_status = static_cast<std::uint8_t>(ts);
-    for (std::size_t k = 0; k < nm; ++k)
-      currents[k] = static_cast<double>(out.current_lsb[static_cast<Index>(k)]) * units[k];
-    for (std::size_t k = 0; k < ages.size(); ++k) ages[k] = t - last_fresh[k];
-
-    rt::SafetyInputs in;
-    in.motor_current = currents;
-    in.tendon_tension =
-        std::span<const double>(out.tensions.data(), static_cast<std::size_t>(out.tensions.size()));
-    in.q = std::span<const double>(out.q.data(), nq);
-    in.sensor_age = ages;
-    in.bus_error = bus_status != hw::IoStatus::kOk && !hardware_error;
-    const rt::SafetyVerdict verdict = supervisor.check(in);
-    supervisor.apply(verdict, currents);
-
-    bool torque_off_now = false;
-    if (fault == RigFault::kNone) {
-      if (hardware_error)
-        fault = RigFault::kMotorHardwareError;
-      else if (imu_reset)
-        fault = RigFault::kImuReset;
-      else if (ts == control::TickStatus::kUnusable)
-        fault = RigFault::kControllerUnusable;
-      else if (verdict.action >= rt::SafetyAction::kRampDown)
-        fault = RigFault::kSafety;
-      if (fault != RigFault::kNone) fault_tick = info.index;
-    }
-    if (fault == RigFault::kSafety) {
-      last_verdict = supervisor.latchedFault();
-      torque_off_now = verdict.action == rt::SafetyAction::kTorqueOff;
-    } else if (fault != RigFault::kNone) {
-      torque_off_now = true;
-    } else {
-      if (!stopping && (stop_requested_.load(std::memory_order_acquire) || pending_signal() != 0 ||
-                        t >= options.duration_s)) {
-        stopping = true;
-        ramp_start = currents;
-      }
-      if (stopping) {
-        ++ramp_k;
-        const double f = std::max(0.0, 1.0 - static_cast<double>(ramp_k) / ramp_ticks);
-        for (std::size_t k = 0; k < nm; ++k) currents[k] = ramp_start[k] * f;
-        torque_off_now = ramp_k >= ramp_ticks;
-      }
-    }
-    if (torque_off_now) std::fill(currents.begin(), currents.end(), 0.0);
-    for (std::size_t k = 0; k < nm; ++k) {
-      const std::int32_t lsb = deviceCurrentToLsb(model.motors[k], currents[k]);
-      goal[k] = static_cast<std::int16_t>(std::clamp<std::int32_t>(lsb, -limits[k], limits[k]));
-      rec.goal_current_lsb[k] = goal[k];
-    }
-    const Clock::TimePoint io1 = clock_.now();
-    (void)bus_->syncWriteGoalCurrents(goal);
-    if (torque_off_now) {
-      torque_status = bus_->torqueOff();
-      torque_sent = true;
-    }
-    io += clock_.now() - io1;
-    loop.reportIoTime(io);
-    rec.io_s = seconds(io);
-    rec.safety_action =
-        static_cast<std::uint8_t>(torque_off_now ? rt::SafetyAction::kTorqueOff : verdict.action);
-    rec.safety_reason = static_cast<std::uint8_t>(
-        supervisor.faulted() ? supervisor.latchedFault().reason : verdict.reason);
-    rec.fault = static_cast<std::uint8_t>(fault);
-    rec.stopping = stopping ? 1 : 0;
-    const VectorX& q_bar = stack_.reference().full(stack_.reference().indexAt(t));
-    for (std::size_t k = 0; k < nq; ++k) {
-      const auto i = static_cast<Index>(k);
-      rec.q[k] = out.q[i];
-      rec.qdot[k] = out.qdot[i];
-      rec.q_bar[k] = q_bar[i];
-    }
-    for (std::size_t k = 0; k < na; ++k)
-      rec.tau[static_cast<std::size_t>(model.actuated_indices[k])] =
-          out.tau_a[static_cast<Index>(k)];
-    for (Index j = 0; j < out.tensions.size() && j < static_cast<Index>(kMaxLogMotors); ++j)
-      rec.tension_cmd[static_cast<std::size_t>(j)] = out.tensions[j];
-    (void)writer->push(rec);
-    return !torque_off_now;
+    const loop::StageStatus s = closed_loop->tick(backend, t, lr);
+    const std::vector<double>& row = backend.lastRow();
+    const int io = closed_loop->log().column("tick_io_s");
+    if (io >= 0 && static_cast<std::size_t>(io) < row.size() &&
+        std::isfinite(row[static_cast<std::size_t>(io)]))
+      periodic.reportIoTime(std::chrono::nanoseconds(
+          static_cast<std::int64_t>(row[static_cast<std::size_t>(io)] * 1e9)));
+    return s != loop::StageStatus::kFailed && s != loop::StageStatus::kStopped;
   };
-  const rt::LoopResult lr = loop.run(tick);
-  (void)lr;
+  const rt::LoopResult plr = periodic.run(tick);
+  closed_loop->end(backend);
 
-  // Whatever ended the loop: zero current, torque off (retried), log flushed.
-  if (!torque_sent || torque_status != hw::IoStatus::kOk) {
-    std::fill(goal.begin(), goal.end(), std::int16_t{0});
-    for (int attempt = 0; attempt < 3; ++attempt) {
-      (void)bus_->syncWriteGoalCurrents(goal);
-      torque_status = bus_->torqueOff();
-      if (torque_status == hw::IoStatus::kOk) break;
-    }
-  }
-  writer->stop();
-  if (file != nullptr) std::fclose(file);
-
-  report.ticks = lr.ticks;
-  const auto counts = writer->counts();
-  report.log_written = counts.written;
-  report.log_dropped = counts.dropped;
-  report.fault = fault;
-  report.fault_tick = fault_tick;
-  report.verdict = last_verdict;
-  if (fault == RigFault::kSafety)
-    report.fault_message = rt::describe(last_verdict);
-  else if (fault != RigFault::kNone)
-    report.fault_message = toString(fault);
-  if (fault == RigFault::kMotorHardwareError) {
-    for (std::size_t k = 0; k < nm; ++k)
-      if (bus_->states()[k].hardware_error != 0)
-        report.fault_message +=
-            fmt::format("; ID {}: {}",
-                        config_.motors[k].id,
-                        hw::xh430::describeHardwareError(bus_->states()[k].hardware_error));
-  }
-  report.signal = pending_signal();
-  report.stopped_by_request =
-      fault == RigFault::kNone && stopping && (stop_requested_.load() || report.signal != 0);
-  report.torque_off_confirmed = torque_status == hw::IoStatus::kOk;
+  report.ticks = plr.ticks;
+  backend.fillReport(report);
+  if (lr.status == loop::LoopStatus::kBackendFailure && report.fault_message.empty())
+    report.fault_message = lr.message;
+  const control::ControlOutput& out = closed_loop->stackOutput();
   report.final_q = out.q;
   report.final_q_bar =
       stack_.reference().full(stack_.reference().size() > 0 ? stack_.reference().size() - 1 : 0);
-  report.timing_summary = loop.stats().summary();
+  report.timing_summary = periodic.stats().summary();
   report.bus_counters = bus_->counters();
   for (const auto& imu : imus_) report.imu_counters.push_back(imu->counters());
   return report;

@@ -9,8 +9,11 @@
 // advance() run every tick, are noexcept, never allocate and return a StageStatus.
 
 #include <Eigen/Core>
+#include <cstdint>
+#include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "softshape/core/expected.hpp"
 #include "softshape/core/types.hpp"
@@ -38,6 +41,9 @@ enum class [[nodiscard]] StageStatus{
     kOk,
     kDegraded,  ///< a stale or partial reading, a clamped command: the tick goes on
     kFailed,    ///< the backend cannot go on (integrator failure, lost device): the run stops
+    /// The backend ended the run in order (end of a ramp-down after a stop request, a signal, the
+    /// duration or a fault it handled safely): the tick is logged, then the run stops.
+    kStopped,
 };
 
 /// What a backend measured at a tick; buffers sized once by ClosedLoop (makeReading()).
@@ -58,6 +64,10 @@ struct Command {
   ControlPath path{ControlPath::kStack};
   Eigen::VectorXi current_lsb;  ///< goal current per motor [LSB] (stack path)
   VectorX tau;                  ///< generalised force over q (nq) [N·m, N] (torque path)
+  // What the command was computed from (stack path), for a backend's safety checks:
+  VectorX tensions;              ///< allocated tension per tendon [N]
+  VectorX q_estimate;            ///< the estimator's configuration (nq)
+  std::uint8_t stack_status{0};  ///< control::TickStatus of the tick
 };
 
 /// What the backend applies while it holds a command (after write()).
@@ -89,6 +99,18 @@ class Backend {
   virtual StageStatus write(double t, const Command& command, Applied& applied) noexcept = 0;
   /// Lets time pass from t to t_next [s] (integrates, or waits for the deadline).
   virtual StageStatus advance(double t, double t_next) noexcept = 0;
+  /// Stack path, before the first control update: calibrates `estimator` for this backend. The
+  /// default zeroes the encoders at the first reading (the robot starts straight); a rig applies
+  /// the encoder offsets and IMU alignment it measured at set-up.
+  [[nodiscard]] virtual Status calibrate(ShapeEstimator& estimator, const Reading& first) {
+    return estimator.encoders().calibrate(first.sensors.motor_angles);
+  }
+  /// Names of the backend's own log columns, appended after the standard ones (set-up).
+  [[nodiscard]] virtual std::vector<std::string> extraColumnNames() const { return {}; }
+  /// The values of extraColumnNames() for the tick just written.
+  virtual void extraColumns(std::span<double> /*out*/) const noexcept {}
+  /// Every logged row as it is recorded (e.g. streamed to disk by a real-time backend).
+  virtual void onRow(std::span<const double> /*row*/) noexcept {}
   /// After the last tick or a stop: zero current, torque off (devices); nothing in simulation.
   virtual void stop() noexcept {}
   /// Why the last kFailed happened (empty when it did not).

@@ -42,13 +42,17 @@ struct LoopOptions {
   /// Stack path: estimator and allocator options (the estimator's sample period is `period`).
   control::ControlStackOptions stack{};
   /// Largest number of ticks a run may have (guards against a duration/period overflow).
-  std::int64_t max_ticks{100'000'000};
+  std::int64_t max_ticks{2'000'000};
+  /// Keep every row in log() (simulation). False: log() holds the last row only and the rows go
+  /// to Backend::onRow (a real-time backend streams them to disk).
+  bool keep_log{true};
 };
 
 enum class LoopStatus {
   kCompleted,
   kDiverged,        ///< a coordinate left the divergence bounds or was not finite; log kept
   kBackendFailure,  ///< the backend failed (e.g. the integrator gave up); log kept
+  kStopped,         ///< the backend ended the run in order (ramp-down done, fault handled)
 };
 [[nodiscard]] const char* toString(LoopStatus status) noexcept;
 
@@ -78,9 +82,19 @@ class ClosedLoop {
                                                    const control::SetpointReference& reference,
                                                    const LoopOptions& options);
 
-  /// Runs from t = 0 to the duration on `backend`: start(), the ticks, stop(). The log is
-  /// rebuilt (allocated once) at each run.
+  /// Runs from t = 0 to the duration on `backend`: begin(), tick() and Backend::advance() per
+  /// tick, end(). The log is rebuilt (allocated once) at each run.
   LoopResult run(Backend& backend);
+
+  /// For a caller that paces the ticks itself (a real-time loop): starts the backend, resets the
+  /// controller and sizes the log (allocates). The Error says why the backend refused.
+  [[nodiscard]] Status begin(Backend& backend);
+  /// One whole tick at t [s]: read, (first tick: calibrate), update, write, log. Returns the
+  /// worst stage status; kFailed and kStopped end the run (the result says why). noexcept, no
+  /// allocation after begin().
+  StageStatus tick(Backend& backend, double t, LoopResult& result) noexcept;
+  /// Stops the backend (zero current, torque off on devices).
+  void end(Backend& backend) noexcept;
 
   /// The run log: runlog's standard columns for the model (runlog::columnNames).
   [[nodiscard]] const runlog::Table& log() const noexcept { return log_; }
@@ -98,7 +112,7 @@ class ClosedLoop {
   /// Sends the command.
   StageStatus write(Backend& backend, double t) noexcept;
   /// Appends the tick's row to the log (room reserved by run()).
-  void record(double t, double io_s, double compute_s) noexcept;
+  void record(Backend& backend, double t, double io_s, double compute_s) noexcept;
 
   [[nodiscard]] const Reading& reading() const noexcept { return reading_; }
   [[nodiscard]] const Command& command() const noexcept { return command_; }
@@ -131,6 +145,8 @@ class ClosedLoop {
   Applied applied_;
   VectorX tau_a_;
   std::uint8_t status_stack_{0};
+  std::int64_t tick_index_{0};
+  bool timed_{false};
   StageStatus status_backend_{StageStatus::kOk};
   runlog::Table log_;
 };

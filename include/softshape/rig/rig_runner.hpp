@@ -10,6 +10,7 @@
 #include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,8 @@ namespace softshape::rig {
 inline constexpr std::size_t kMaxLogMotors = 8;
 inline constexpr std::size_t kMaxLogImus = 4;
 inline constexpr std::size_t kMaxLogCoordinates = 12;
+/// Largest log row [values]: runlog's standard columns and the rig's own for the sizes above.
+inline constexpr std::size_t kMaxLogColumns = 192;
 /// Log queue capacity [records]: 8192 ticks of backlog (82 s at 100 Hz, 8 s at 1 kHz).
 inline constexpr std::size_t kLogQueueCapacity = 8192;
 
@@ -42,30 +45,6 @@ enum class RigFault : std::uint8_t {
   kControllerUnusable,  ///< ControlStack returned kUnusable
 };
 [[nodiscard]] const char* toString(RigFault fault) noexcept;
-
-/// One tick (plain data, copied through the lock-free queue).
-struct RigLogRecord {
-  std::uint64_t tick{0};
-  double t{0.0};               ///< [s] since the loop started
-  double io_s{0.0};            ///< device I/O time of the tick [s]
-  std::uint8_t bus_status{0};  ///< hw::IoStatus of the sync read
-  std::uint8_t imu_status[kMaxLogImus]{};
-  std::uint8_t stack_status{0};    ///< control::TickStatus
-  std::uint8_t safety_action{0};   ///< rt::SafetyAction applied
-  std::uint8_t safety_reason{0};   ///< rt::SafetyReason
-  std::uint8_t fault{0};           ///< RigFault
-  std::uint8_t stopping{0};        ///< 1 while ramping down for a stop request / the end of the run
-  double compute_s{0.0};           ///< control stack time of the tick [s]
-  double q[kMaxLogCoordinates]{};  ///< estimate [rad, m]
-  double qdot[kMaxLogCoordinates]{};    ///< estimate [rad/s, m/s]
-  double q_bar[kMaxLogCoordinates]{};   ///< full reference
-  double tau[kMaxLogCoordinates]{};     ///< controller output over q (0 where unactuated)
-  double tension_cmd[kMaxLogMotors]{};  ///< allocated tension per tendon [N]
-  double motor_angle[kMaxLogMotors]{};  ///< robot-motor frame [rad]
-  std::int16_t goal_current_lsb[kMaxLogMotors]{};     ///< sent, device frame
-  std::int16_t present_current_lsb[kMaxLogMotors]{};  ///< read, device frame
-  double imu_quat[kMaxLogImus][4]{};                  ///< (w, x, y, z) as read
-};
 
 /// Called at the start of every tick (before any I/O) with the tick index, its time [s] and the
 /// number of packets the bus driver has sent so far. For emulated rigs in lockstep (the twin
@@ -152,6 +131,8 @@ class RigRunner {
   std::vector<std::unique_ptr<hw::Bno055>> imus_;
   rt::SafetyConfig safety_config_;
   std::atomic<bool> stop_requested_{false};
+  VectorX encoder_zero_;                           ///< shaft angles at the straight pose (setup)
+  std::optional<ImuCalibration> imu_calibration_;  ///< IMU alignment at the straight pose (setup)
 };
 
 /// The safety configuration of a rig: per-motor current limits, tendon tension bounds from the
