@@ -211,7 +211,9 @@ nlohmann::json caseMetadata(const Model& model, const ExperimentSpec& spec, cons
   j["integrator"] = spec.integrator;
   j["rtol"] = spec.rtol;
   j["atol"] = kAtolPerRtol * spec.rtol;
-  j["seed"] = c.seed;
+  j["seed"] = c.seed;              // this case's seed (derived)
+  j["campaign_seed"] = spec.seed;  // the spec's seed and the case index re-derive it (caseSeed)
+  j["case_index"] = c.index;
   j["rate_hz"] = spec.control_rate;
   j["duration_s"] = spec.duration;
   j["controller"] = c.controller.label;

@@ -222,6 +222,7 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
                    "duration",
                    "control_rate",
                    "integrator",
+                   "rtol",
                    "controllers",
                    "sweep",
                    "noise",
@@ -256,6 +257,10 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
                      "integrator",
                      {"rosenbrock", "sdirk", "cvode", "rk4", "implicit-euler"},
                      s.integrator);
+
+  optDouble(r, m, "rtol", Bound::kPositive, s.rtol);
+  if (s.rtol > 0.0 && (s.rtol < 1e-12 || s.rtol > 1e-1))
+    r.failValue(root["rtol"], "rtol", "a relative tolerance in [1e-12, 0.1]");
 
   // Reference: list of {time, target}.
   if (auto n = m.get("reference", true, "a list of {time, target}"); n.IsDefined()) {

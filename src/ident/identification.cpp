@@ -237,7 +237,9 @@ Expected<IdentificationResult> identifyParameters(const Model& model,
   if (static_cast<int>(steady.size()) * nq <= np)
     return Error{
         fmt::format("stiffness: {} steady-state samples (|q̇| < {} rad/s and {} m/s, "
-                    "|q̈| < {} rad/s² and {} m/s²): too few for {} parameters",
+                    "|q̈| < {} rad/s² and {} m/s²): too few for {} parameters (a log whose "
+                    "velocity is noisy, e.g. from the stack path or a rig, needs wider "
+                    "tolerances: --steady-velocity, --steady-velocity-dl)",
                     steady.size(),
                     o.steady_velocity_tolerance,
                     o.steady_elongation_velocity_tolerance,

@@ -34,6 +34,20 @@ TEST(ExperimentSpec, MinimalSpecParsesWithDefaults) {
   EXPECT_EQ(spec->controllers[0].ki.size(), 0);
 }
 
+TEST(ExperimentSpec, IntegratorToleranceIsASpecField) {
+  auto defaults = parseExperimentYaml(kMinimal, "t.yaml");
+  ASSERT_TRUE(defaults) << defaults.error().message;
+  EXPECT_DOUBLE_EQ(defaults->rtol, 1e-5);
+  auto tight = parseExperimentYaml(std::string(kMinimal) + "rtol: 1e-8\n", "t.yaml");
+  ASSERT_TRUE(tight) << tight.error().message;
+  EXPECT_DOUBLE_EQ(tight->rtol, 1e-8);
+  for (const char* bad : {"rtol: 2\n", "rtol: 0\n", "rtol: 1e-20\n"}) {
+    auto r = parseExperimentYaml(std::string(kMinimal) + bad, "t.yaml");
+    ASSERT_FALSE(r) << bad;
+    EXPECT_THAT(r.error().message, HasSubstr("t.yaml:8:7: field 'rtol': value")) << bad;
+  }
+}
+
 TEST(ExperimentSpec, BuiltinsFollowTableIIIAndTheThesisGains) {
   for (int variant : {1, 2}) {
     for (const auto& id : builtinExperimentIds()) {
