@@ -18,7 +18,8 @@ foreach(entry cmd_run.cpp:rig cmd_emulate.cpp:twin cmd_tune.cpp:ident cmd_identi
 endforeach()
 add_executable(softshape ${app_sources})
 # Every module library the subcommands use; a module that is skipped or absent is left out.
-set(app_libs softshape::dynamics softshape::model softshape::control softshape::sim softshape::experiment)
+set(app_libs softshape::dynamics softshape::model softshape::control softshape::sim softshape::loop
+    softshape::runlog softshape::experiment)
 foreach(extra actuation sensing hw rt twin rig ident vision)
   if(TARGET softshape_${extra})
     list(APPEND app_libs softshape::${extra})

@@ -7,6 +7,8 @@ set(spec_entries "")
 foreach(spec_file ${experiment_specs})
   get_filename_component(spec_stem ${spec_file} NAME_WE)
   file(READ ${spec_file} spec_text)
+  # Editing a spec re-runs CMake, which regenerates the embedded source.
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${spec_file})
   string(APPEND spec_entries "    {\"${spec_stem}\", R\"softshape_yaml(${spec_text})softshape_yaml\"},\n")
 endforeach()
 set(spec_generated ${CMAKE_CURRENT_BINARY_DIR}/builtin_specs_generated.cpp)

@@ -1,4 +1,4 @@
 softshape_add_module(rig
   SOURCES rig_config.cpp rig_runner.cpp
-  DEPS softshape::control softshape::hw softshape::rt softshape::twin softshape::runlog
+  DEPS softshape::control softshape::hw softshape::rt softshape::runlog softshape::loop
   PRIVATE_DEPS yaml-cpp fmt::fmt)
