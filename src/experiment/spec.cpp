@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <filesystem>
 #include <fmt/format.h>
 #include <fstream>
 #include <initializer_list>
@@ -14,6 +15,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "softshape/model/robot_file.hpp"
 #include "softshape/model/yaml_reader.hpp"
 
 #include "builtin_specs.hpp"
@@ -498,7 +500,15 @@ Expected<ExperimentSpec> parseExperimentFile(const std::string& path) {
   if (!in) return Error{fmt::format("{}: cannot open the experiment file", path)};
   std::ostringstream text;
   text << in.rdbuf();
-  return parseExperimentYaml(text.str(), path);
+  auto spec = parseExperimentYaml(text.str(), path);
+  if (!spec) return spec;
+  // A robot that is not a built-in name is a file; a relative one is relative to the spec's folder.
+  if (!builtinRobotYaml(spec->robot)) {
+    const std::filesystem::path robot(spec->robot);
+    if (robot.is_relative())
+      spec->robot = (std::filesystem::path(path).parent_path() / robot).lexically_normal().string();
+  }
+  return spec;
 }
 
 const std::vector<std::string>& builtinExperimentIds() {

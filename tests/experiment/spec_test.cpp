@@ -1,8 +1,11 @@
 // Experiment spec parser: built-in specs, defaults from the thesis's tables, error messages.
 #include "softshape/experiment/spec.hpp"
 
+#include <filesystem>
+#include <fstream>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 namespace softshape::experiment {
 namespace {
@@ -46,6 +49,26 @@ TEST(ExperimentSpec, IntegratorToleranceIsASpecField) {
     ASSERT_FALSE(r) << bad;
     EXPECT_THAT(r.error().message, HasSubstr("t.yaml:8:7: field 'rtol': value")) << bad;
   }
+}
+
+TEST(ExperimentSpec, ARelativeRobotPathIsRelativeToTheSpecFile) {
+  const std::filesystem::path dir =
+      std::filesystem::path(::testing::TempDir()) / ("spec_dir_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir / "robots");
+  const auto write = [](const std::filesystem::path& p, const std::string& text) {
+    std::ofstream(p) << text;
+  };
+  std::string file_spec = kMinimal;
+  file_spec.replace(file_spec.find("robot: sv1"), 10, "robot: robots/mine.yaml");
+  write(dir / "with_file.yaml", file_spec);
+  write(dir / "builtin.yaml", kMinimal);
+  auto with_file = parseExperimentFile((dir / "with_file.yaml").string());
+  ASSERT_TRUE(with_file) << with_file.error().message;
+  EXPECT_EQ(with_file->robot, (dir / "robots" / "mine.yaml").lexically_normal().string());
+  auto builtin = parseExperimentFile((dir / "builtin.yaml").string());
+  ASSERT_TRUE(builtin) << builtin.error().message;
+  EXPECT_EQ(builtin->robot, "sv1");
+  std::filesystem::remove_all(dir);
 }
 
 TEST(ExperimentSpec, BuiltinsFollowTableIIIAndTheThesisGains) {

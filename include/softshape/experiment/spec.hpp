@@ -135,7 +135,8 @@ struct ExperimentSpec {
 /// "<source>:<line>:<col>: field '<path>': <what>: expected <expectation>", one per line.
 [[nodiscard]] Expected<ExperimentSpec> parseExperimentYaml(const std::string& text,
                                                            const std::string& source);
-/// Reads and parses a file.
+/// Reads and parses a file. A `robot` that is not a built-in name is a robot file, and a relative
+/// path is taken relative to the spec file's folder (so a spec and its robot move together).
 [[nodiscard]] Expected<ExperimentSpec> parseExperimentFile(const std::string& path);
 
 /// Built-in experiment ids in campaign order: SI, M2D, M3D, MG, VP, VI, Vp.
