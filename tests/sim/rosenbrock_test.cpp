@@ -1,5 +1,6 @@
 // The Rosenbrock-W integrator (ROS34PW2): order of convergence with the exact and with perturbed
-// Jacobians, agreement with CVODE, one step per hold, determinism, no allocation, energy decay.
+// Jacobians, agreement with CVODE, determinism, no allocation, energy decay (one step per hold in
+// closed loop: tests/loop/sim_closed_loop_test.cpp).
 #include <cmath>
 #include <gtest/gtest.h>
 #include <limits>
@@ -101,49 +102,6 @@ TEST(SimRosenbrock, TightToleranceConverges) {
       (freeRun(m, IntegratorKind::kRosenbrock, tight, 0.5) - ref).cwiseAbs().maxCoeff();
   EXPECT_LE(e_tight, 5e-8);
   EXPECT_LT(e_tight, e_loose);
-}
-
-/// Accepted + rejected steps in each hold of a 3 s SV2 PD run (as in integrator_test.cpp); the
-/// integrator's statistics of the run into *stats.
-std::vector<long> stepsPerHold(IntegratorKind kind, IntegratorStats* stats = nullptr) {
-  const Model m = sv2();
-  Plant plant(m);
-  auto integ = makeIntegrator(kind, plant.stateSize());
-  ZeroOrderHoldLoop loop(plant, *integ, LoopOptions{3.0, 0.01});
-  const double q_bar[3] = {0.4, -0.3, 0.003};
-  std::vector<long> steps;
-  long before = 0;
-  const auto res = loop.run(State::Zero(2 * m.nq), [&](double, const State& x, Input& u) {
-    const long now = integ->stats().steps + integ->stats().rejected_steps;
-    steps.push_back(now - before);
-    before = now;
-    for (int k = 0; k < 3; ++k) {
-      u.tau[k] = 2.0 * m.stiffness[k] * (q_bar[k] - x[k]) - 0.05 * m.stiffness[k] * x[m.nq + k];
-    }
-    return true;
-  });
-  EXPECT_EQ(res.status, LoopStatus::kCompleted);
-  if (stats != nullptr) *stats = integ->stats();
-  return steps;
-}
-
-TEST(SimRosenbrock, OneStepPerHoldOnceTheTransientIsOver) {
-  const std::vector<long> steps = stepsPerHold(IntegratorKind::kRosenbrock);
-  ASSERT_EQ(steps.size(), 301u);
-  for (std::size_t k = 200; k < steps.size(); ++k) EXPECT_EQ(steps[k], 1) << k;
-  long total = 0;
-  for (const long s : steps) total += s;
-  EXPECT_LT(total, 3 * 300);
-}
-
-// The first step of a hold starts at the input's jump; it has its own step-size memory, so it is
-// not tried at the end-of-hold size and rejected (twice per hold of the transient without it).
-TEST(SimRosenbrock, FirstStepsOfHoldsAreRarelyRejected) {
-  IntegratorStats stats;
-  const std::vector<long> steps = stepsPerHold(IntegratorKind::kRosenbrock, &stats);
-  ASSERT_EQ(steps.size(), 301u);
-  // 300 holds: 74 rejections, all in the first 0.5 s (one memory for every step: 174)
-  EXPECT_LT(stats.rejected_steps, 100) << stats.rejected_steps;
 }
 
 TEST(SimRosenbrock, Deterministic) {

@@ -1,10 +1,9 @@
-#include <cstring>
+// The plant under a zero-order hold of a fixed input (driven directly with Integrator::advance):
+// energy decay and conservation, tension clamping; the sensor models. The closed-loop tests
+// (determinism through noisy sensors, integrators under a PD) are in tests/loop.
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "softshape/sim/sensors.hpp"
-#include "softshape/sim/zoh_loop.hpp"
 
 #include "sim_test_support.hpp"
 
@@ -21,13 +20,11 @@ std::vector<double> energyPerTick(const Model& m,
   Plant plant(m);
   Plant probe(m);
   auto integ = makeIntegrator(kind, plant.stateSize(), o);
-  ZeroOrderHoldLoop loop(plant, *integ, LoopOptions{duration, 0.01});
   std::vector<double> e;
-  const auto res = loop.run(bentState(m), [&](double, const State& x, Input&) {
-    e.push_back(probe.energy(x));
-    return true;
-  });
-  EXPECT_EQ(res.status, LoopStatus::kCompleted);
+  State x = bentState(m);
+  EXPECT_TRUE(holdRun(plant, *integ, x, duration, 0.01, [&](int, double, const State& xk, Input&) {
+    e.push_back(probe.energy(xk));
+  }));
   return e;
 }
 
@@ -65,93 +62,29 @@ TEST(SimLoop, Rk4ConservesEnergyWithoutDampingAndTheDriftShrinksLikeDt4) {
   EXPECT_GT(std::abs(damped.back() - damped.front()) / std::abs(damped.front()), 100 * d2);
 }
 
-/// A closed loop through a noisy IMU model: the commanded tension depends on the measurement.
-struct NoisyController final : TickHandler {
-  NoisyController(const Model& m, std::uint64_t seed) : model(m), data(m), imu({}, seed) {}
-  bool onTick(double t, const State& x, Input& u) override {
-    const Quaternion q = segmentTipOrientation(model, data, x.head(model.nq), 0);
-    const Quaternion meas = imu.measure(t, q);
-    tilt = 2.0 * std::atan2(meas.vec().head<2>().norm(), std::abs(meas.w()));
-    u.tension.setConstant(1.0);
-    u.tension[0] += 5.0 * (0.2 - tilt);  // may go negative: the plant clamps
-    return true;
-  }
-  std::vector<std::string> extraColumnNames() const override { return {"tilt_meas"}; }
-  void extraColumns(std::span<double> out) const override { out[0] = tilt; }
-  const Model& model;
-  Data data;
-  ImuModel imu;
-  double tilt{0.0};
-};
-
-TickLog closedLoop(std::uint64_t seed) {
+TEST(SimLoop, HeldTensionsAreClampedAndPullTheSegment) {
   const Model m = sv1();
   Plant plant(m);
   auto integ = makeIntegrator(IntegratorKind::kSdirk, plant.stateSize());
-  ZeroOrderHoldLoop loop(plant, *integ, LoopOptions{0.3, 0.01});
-  NoisyController c(m, seed);
-  EXPECT_EQ(loop.run(State::Zero(2 * m.nq), c).status, LoopStatus::kCompleted);
-  return loop.log();
-}
-
-TEST(SimLoop, SameSeedGivesABitIdenticalLog) {
-  const TickLog a = closedLoop(42);
-  const TickLog b = closedLoop(42);
-  const TickLog c = closedLoop(43);
-  ASSERT_EQ(a.values.size(), b.values.size());
-  EXPECT_EQ(std::memcmp(a.values.data(), b.values.data(), a.values.size() * sizeof(double)), 0);
-  ASSERT_EQ(a.values.size(), c.values.size());
-  EXPECT_NE(std::memcmp(a.values.data(), c.values.data(), a.values.size() * sizeof(double)), 0);
-  EXPECT_EQ(a.rows, 31);
-  EXPECT_GE(a.column("tilt_meas"), 0);
-}
-
-TEST(SimLoop, LogRecordsTicksAndClampedTensions) {
-  const Model m = sv1();
-  Plant plant(m);
-  auto integ = makeIntegrator(IntegratorKind::kSdirk, plant.stateSize());
-  ZeroOrderHoldLoop loop(plant, *integ, LoopOptions{0.05, 0.01});
-  const auto res = loop.run(State::Zero(2 * m.nq), [](double t, const State&, Input& u) {
+  State x = State::Zero(2 * m.nq);
+  std::vector<double> t_tick, f1_cmd, f1, f4, dl;
+  ASSERT_TRUE(holdRun(plant, *integ, x, 0.03, 0.01, [&](int, double t, const State& xk, Input& u) {
+    u.tension.resize(4);
     u.tension << -1.0, 2.0, 0.0, 3.0;
-    return t < 0.025;  // stop at the third tick
-  });
-  EXPECT_EQ(res.status, LoopStatus::kStoppedByHandler);
-  const TickLog& log = loop.log();
-  ASSERT_EQ(log.rows, 4);
-  EXPECT_DOUBLE_EQ(log.at(3, log.column("t")), 0.03);
-  EXPECT_EQ(log.at(1, log.column("F_cmd1")), -1.0);
-  EXPECT_EQ(log.at(1, log.column("F1")), 0.0);
-  EXPECT_EQ(log.at(1, log.column("F4")), 3.0);
+    plant.setInput(u);
+    t_tick.push_back(t);
+    f1_cmd.push_back(u.tension[0]);
+    f1.push_back(plant.heldTension()[0]);
+    f4.push_back(plant.heldTension()[3]);
+    dl.push_back(xk[m.segments[0].q_index[2]]);
+  }));
+  ASSERT_EQ(t_tick.size(), 4u);
+  EXPECT_DOUBLE_EQ(t_tick[3], 0.03);
+  EXPECT_EQ(f1_cmd[1], -1.0);
+  EXPECT_EQ(f1[1], 0.0);  // tendons never push: the plant clamps
+  EXPECT_EQ(f4[1], 3.0);
   // The pull shortens S1: δL decreases from 0.
-  EXPECT_LT(log.at(3, log.column(m.coordinateName(m.segments[0].q_index[2]))), 0.0);
-
-  std::ostringstream os;
-  writeLogCsv(os, log, LogMetadata{"sv1-test", "sdirk", 42, "0.1.0", R"({"controller":"none"})"});
-  std::istringstream is(os.str());
-  std::string line;
-  std::getline(is, line);
-  ASSERT_EQ(line.rfind("# ", 0), 0u);
-  const auto meta = nlohmann::json::parse(line.substr(2));
-  EXPECT_EQ(meta["robot"], "sv1-test");
-  EXPECT_EQ(meta["integrator"], "sdirk");
-  EXPECT_EQ(meta["seed"], 42);
-  EXPECT_EQ(meta["version"], "0.1.0");
-  EXPECT_EQ(meta["controller"], "none");
-  std::getline(is, line);
-  EXPECT_EQ(line.rfind("t,", 0), 0u);
-  int rows = 0;
-  while (std::getline(is, line)) {
-    std::istringstream ls(line);
-    std::string cell;
-    int c = 0;
-    while (std::getline(ls, cell, ',')) {
-      EXPECT_EQ(std::strtod(cell.c_str(), nullptr), log.at(rows, c));  // exact round trip
-      ++c;
-    }
-    EXPECT_EQ(c, log.numColumns());
-    ++rows;
-  }
-  EXPECT_EQ(rows, 4);
+  EXPECT_LT(dl[3], 0.0);
 }
 
 TEST(SimSensors, ImuSampleAndHoldAtTheFusionRate) {
