@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "softshape/control/controller.hpp"
 #include "softshape/control/reference.hpp"
@@ -17,8 +18,6 @@
 #include "softshape/runlog/columns.hpp"
 #include "softshape/runlog/log.hpp"
 #include "softshape/sim/integrator.hpp"
-#include "softshape/sim/plant.hpp"
-#include "softshape/sim/zoh_loop.hpp"
 
 namespace softshape::ident {
 namespace {
@@ -34,46 +33,9 @@ Model perturbed(const std::string& robot,
   return buildModel(d).value();
 }
 
-/// PD+ on the nominal model drives the perturbed plant through a sequence of actuated set-points
-/// (τ_a as a generalised force, 100 Hz hold, SDIRK).
-sim::TickLog simulate(const Model& nominal,
-                      const Model& plant_model,
-                      const std::vector<control::Setpoint>& setpoints) {
-  auto reference = control::SetpointReference::create(nominal, setpoints).value();
-  auto params = control::makeController(nominal, "pdplus", "kp=15,kd=0.5").value();
-  double duration = 0.0;
-  for (const auto& s : setpoints) duration += s.hold_time;
-  sim::Plant plant(plant_model);
-  sim::IntegratorOptions io;
-  io.rtol = 1e-7;
-  io.atol = 1e-10;
-  auto integrator = sim::makeIntegrator(sim::IntegratorKind::kSdirk, plant.stateSize(), io);
-  sim::ZeroOrderHoldLoop loop(plant, *integrator, {duration, 0.01});
-  Data data(nominal);
-  control::ControllerState state(nominal);
-  VectorX tau_a(nominal.numActuated());
-  const int nq = nominal.nq;
-  const auto result =
-      loop.run(sim::State::Zero(2 * nq), [&](double t, const sim::State& x, sim::Input& u) {
-        (void)control::compute(nominal,
-                               data,
-                               params,
-                               state,
-                               x.head(nq),
-                               x.tail(nq),
-                               reference.actuatedAt(t),
-                               0.01,
-                               tau_a);
-        if (u.tau.size() != nq) u.tau = VectorX::Zero(nq);
-        control::scatterActuated(nominal, tau_a, u.tau);
-        return true;
-      });
-  EXPECT_EQ(result.status, sim::LoopStatus::kCompleted);
-  return loop.log();
-}
-
-/// The same experiment through the one closed loop (loop::ClosedLoop on a loop::SimBackend of the
-/// plant model), on either path; returns the run log (runlog's standard columns).
+/// PD+ on the nominal model drives the (perturbed) plant through a sequence of actuated set-points
+/// through the one closed loop (loop::ClosedLoop on a loop::SimBackend of the plant model), on
+/// either path; returns the run log (runlog's standard columns).
 runlog::Table runClosedLoop(const Model& nominal,
                             const Model& plant_model,
                             const std::vector<control::Setpoint>& setpoints,
@@ -99,13 +61,72 @@ runlog::Table runClosedLoop(const Model& nominal,
   return closed_loop->log();
 }
 
-/// SDIRK at rtol 1e-7 (as simulate() above), noise-free sensors unless the caller adds noise.
+/// SDIRK at rtol 1e-7, noise-free sensors unless the caller adds noise.
 loop::SimBackendOptions accurateBackend() {
   loop::SimBackendOptions o;
   o.integrator = sim::IntegratorKind::kSdirk;
   o.integrator_options.rtol = 1e-7;
   o.integrator_options.atol = 1e-10;
   return o;
+}
+
+/// The torque-path experiment of most tests: PD+ (kp=15, kd=0.5), τ_a as a generalised force,
+/// 100 Hz hold, SDIRK at rtol 1e-7.
+runlog::Table simulate(const Model& nominal,
+                       const Model& plant_model,
+                       const std::vector<control::Setpoint>& setpoints) {
+  return runClosedLoop(nominal,
+                       plant_model,
+                       setpoints,
+                       loop::ControlPath::kTorque,
+                       "kp=15,kd=0.5",
+                       accurateBackend());
+}
+
+/// `log` (standard columns) in the OLD simulator's column names: t, <coord> (S1.dx), d_<coord>,
+/// F_cmd<j>, F<j>, i<m>, tau_<coord>, 1-based tendon and motor numbers; NaN written as 0 (the old
+/// simulator had no NaN).
+runlog::Table oldFormatLog(const Model& model, const runlog::Table& log) {
+  const auto coords = runlog::coordinateIds(model);
+  const auto tendons = runlog::tendonIds(model);
+  const auto motors = runlog::motorIds(model);
+  std::vector<std::pair<std::string, std::string>> names{{"t", "t"}};  // old, standard
+  for (int k = 0; k < model.nq; ++k)
+    names.emplace_back(model.coordinateName(k), "q_" + coords[static_cast<std::size_t>(k)]);
+  for (int k = 0; k < model.nq; ++k)
+    names.emplace_back("d_" + model.coordinateName(k), "qd_" + coords[static_cast<std::size_t>(k)]);
+  for (std::size_t j = 0; j < tendons.size(); ++j)
+    names.emplace_back("F_cmd" + std::to_string(j + 1), "F_cmd_" + tendons[j]);
+  for (std::size_t j = 0; j < tendons.size(); ++j)
+    names.emplace_back("F" + std::to_string(j + 1), "F_" + tendons[j]);
+  for (std::size_t m = 0; m < motors.size(); ++m)
+    names.emplace_back("i" + std::to_string(m + 1), "i_cmd_" + motors[m]);
+  for (int k = 0; k < model.nq; ++k)
+    names.emplace_back("tau_" + model.coordinateName(k),
+                       "tau_" + coords[static_cast<std::size_t>(k)]);
+  runlog::Table old;
+  std::vector<int> source;
+  for (const auto& [old_name, standard_name] : names) {
+    old.columns.push_back(old_name);
+    source.push_back(log.column(standard_name));
+    EXPECT_GE(source.back(), 0) << standard_name;
+  }
+  old.reserve(log.rows);
+  for (int r = 0; r < log.rows; ++r) {
+    const std::span<double> row = old.appendRow();
+    for (std::size_t c = 0; c < source.size(); ++c) {
+      const double v = source[c] >= 0 ? log.at(r, source[c]) : 0.0;
+      row[c] = std::isfinite(v) ? v : 0.0;
+    }
+  }
+  return old;
+}
+
+/// Writes an OLD-format log file: a "# {json}" metadata first line, then the CSV of `old`.
+void writeOldLogCsv(const std::string& path, const runlog::Table& old, const nlohmann::json& meta) {
+  std::ofstream out(path);
+  out << "# " << meta.dump() << '\n';
+  runlog::writeCsv(out, old);
 }
 
 /// Writes `log` with the metadata a bare ClosedLoop run needs (robot, path, backend) and reads it
@@ -139,7 +160,7 @@ std::vector<control::Setpoint> sv1Sequence() {
 TEST(IdentificationTest, RecoversPerturbedStiffnessAndDampingOfSv1) {
   const Model nominal = buildModel(loadRobot("sv1").value()).value();
   const Model truth = perturbed("sv1", {1.2}, {0.8});
-  const sim::TickLog log = simulate(nominal, truth, sv1Sequence());
+  const runlog::Table log = simulate(nominal, truth, sv1Sequence());
   auto data = dataFromLog(nominal, log);
   ASSERT_TRUE(data) << data.error().message;
   auto r = identifyParameters(nominal, *data);
@@ -338,16 +359,15 @@ TEST(IdentificationTest, RecoversSv1FromAWrittenStackPathLog) {
 
 TEST(IdentificationTest, CsvRoundTripAndErrors) {
   const Model nominal = buildModel(loadRobot("sv1").value()).value();
-  const sim::TickLog log =
+  const runlog::Table log =
       simulate(nominal, nominal, {{(VectorX(3) << 0.1, 0.05, 0.0).finished(), 0.5}});
+  const runlog::Table old = oldFormatLog(nominal, log);
   const auto dir = std::filesystem::temp_directory_path();
   const std::string path = (dir / "softshape_ident_roundtrip.csv").string();
-  {
-    std::ofstream out(path);
-    sim::writeLogCsv(out, log, {"sv1", "sdirk", 0, "0.1.0", ""});
-  }
-  auto from_file = readLogCsv(nominal, path);
-  auto direct = dataFromLog(nominal, log);
+  writeOldLogCsv(
+      path, old, {{"robot", "sv1"}, {"integrator", "sdirk"}, {"seed", 0}, {"version", "0.1.0"}});
+  auto from_file = readLogCsv(nominal, path);  // the old format
+  auto direct = dataFromLog(nominal, log);     // the standard columns
   ASSERT_TRUE(from_file) << from_file.error().message;
   ASSERT_TRUE(direct);
   EXPECT_EQ(from_file->t, direct->t);
@@ -355,9 +375,10 @@ TEST(IdentificationTest, CsvRoundTripAndErrors) {
   EXPECT_EQ(from_file->qdot, direct->qdot);
   EXPECT_EQ(from_file->tau, direct->tau);
   // τ is the logged generalised force on the actuated coordinates (tendons unused here).
-  const int c = log.column("tau_S1.dx");
+  const int c = old.column("tau_S1.dx");
   ASSERT_GE(c, 0);
-  EXPECT_EQ(direct->tau(3, 0), log.at(3, c));
+  EXPECT_EQ(direct->tau(3, 0), old.at(3, c));
+  EXPECT_EQ(from_file->tau(3, 0), old.at(3, c));
 
   {
     std::ofstream out(path);
@@ -380,41 +401,44 @@ TEST(IdentificationTest, CsvRoundTripAndErrors) {
 
 TEST(IdentificationTest, ReadsTheStandardLogFormat) {
   const Model nominal = buildModel(loadRobot("sv1").value()).value();
-  const sim::TickLog log =
+  const runlog::Table log =
       simulate(nominal, nominal, {{(VectorX(3) << 0.1, 0.05, 0.0).finished(), 0.5}});
-  const std::string path =
-      (std::filesystem::temp_directory_path() / "softshape_ident_standard.csv").string();
-  ASSERT_TRUE(sim::writeLogCsv(path, nominal, log, {"sv1", "sdirk", 7, "0.1.0", ""}));
+  const runlog::Table old = oldFormatLog(nominal, log);
+  const auto dir = std::filesystem::temp_directory_path();
+  const std::string path = (dir / "softshape_ident_standard.csv").string();
+  const std::string old_path = (dir / "softshape_ident_standard_old.csv").string();
+  ASSERT_TRUE(runlog::writeLog(
+      path, log, {{"robot", "sv1"}, {"integrator", "sdirk"}, {"seed", 7}, {"backend", "sim"}}));
+  writeOldLogCsv(old_path, old, {{"robot", "sv1"}, {"integrator", "sdirk"}, {"seed", 7}});
+  // The standard and the old format of the same run give the same data.
   auto from_file = readLogCsv(nominal, path);
-  auto direct = dataFromLog(nominal, log);
+  auto from_old = readLogCsv(nominal, old_path);
   ASSERT_TRUE(from_file) << from_file.error().message;
-  ASSERT_TRUE(direct);
-  EXPECT_EQ(from_file->t, direct->t);
-  EXPECT_EQ(from_file->q, direct->q);
-  EXPECT_EQ(from_file->qdot, direct->qdot);
-  EXPECT_EQ(from_file->tau, direct->tau);
+  ASSERT_TRUE(from_old) << from_old.error().message;
+  EXPECT_EQ(from_file->t, from_old->t);
+  EXPECT_EQ(from_file->q, from_old->q);
+  EXPECT_EQ(from_file->qdot, from_old->qdot);
+  EXPECT_EQ(from_file->tau, from_old->tau);
 
-  // The file holds the standard columns first, the loop's values under the new names, NaN where
-  // the simulation has no value.
+  // The file holds the standard columns first, the old columns' values under the new names, NaN
+  // where the simulation has no value.
   auto file = runlog::readLog(path);
   ASSERT_TRUE(file) << file.error().message;
   const auto names = runlog::columnNames(nominal);
   ASSERT_GE(file->table.columns.size(), names.size());
   EXPECT_TRUE(std::equal(names.begin(), names.end(), file->table.columns.begin()));
-  EXPECT_EQ(file->table.rows, log.rows);
+  EXPECT_EQ(file->table.rows, old.rows);
   EXPECT_EQ(file->metadata["backend"], "sim");
   EXPECT_EQ(file->metadata["seed"], 7);
-  const int r = log.rows / 2;
-  EXPECT_EQ(file->table.at(r, file->table.column("q_S1_dy")), log.at(r, log.column("S1.dy")));
-  EXPECT_EQ(file->table.at(r, file->table.column("qd_S1_dL")), log.at(r, log.column("d_S1.dL")));
-  EXPECT_EQ(file->table.at(r, file->table.column("F_T3")), log.at(r, log.column("F3")));
+  const int r = old.rows / 2;
+  EXPECT_EQ(file->table.at(r, file->table.column("q_S1_dy")), old.at(r, old.column("S1.dy")));
+  EXPECT_EQ(file->table.at(r, file->table.column("qd_S1_dL")), old.at(r, old.column("d_S1.dL")));
+  EXPECT_EQ(file->table.at(r, file->table.column("F_T3")), old.at(r, old.column("F3")));
   EXPECT_TRUE(std::isnan(file->table.at(r, file->table.column("i_M1"))));
   EXPECT_TRUE(std::isnan(file->table.at(r, file->table.column("tick_io_s"))));
 
   // A standard log without a state column: the error names the column and the file.
-  auto standard = sim::standardLog(nominal, log);
-  ASSERT_TRUE(standard) << standard.error().message;
-  sim::TickLog broken = *standard;
+  runlog::Table broken = log;
   broken.columns[static_cast<std::size_t>(broken.column("qd_S1_dy"))] = "qd_renamed";
   ASSERT_TRUE(runlog::writeLog(path, broken, {}));
   auto missing = readLogCsv(nominal, path);
@@ -423,6 +447,7 @@ TEST(IdentificationTest, ReadsTheStandardLogFormat) {
   EXPECT_NE(missing.error().message.find(path), std::string::npos) << missing.error().message;
   std::filesystem::remove(path);
   std::filesystem::remove(runlog::sidecarPath(path));
+  std::filesystem::remove(old_path);
 }
 
 }  // namespace
