@@ -9,7 +9,6 @@
 #include <nlohmann/json.hpp>
 
 #include "softshape/runlog/log.hpp"
-#include "softshape/sim/zoh_loop.hpp"
 
 namespace softshape::experiment {
 namespace {

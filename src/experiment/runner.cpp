@@ -47,12 +47,12 @@ Expected<sim::IntegratorKind> integratorKind(const std::string& name) {
 }
 
 /// Column of coordinate k's state in a run log (runlog's standard names).
-int stateColumn(const Model& model, const sim::TickLog& log, int k) {
+int stateColumn(const Model& model, const runlog::Table& log, int k) {
   return log.column("q_" + runlog::sanitizeName(model.coordinateName(k)));
 }
 
 void computeMetrics(const Model& model, const ExperimentSpec& spec, CaseResult& r) {
-  const sim::TickLog& log = r.log;
+  const runlog::Table& log = r.log;
   if (log.rows < 2) {
     r.status = CaseStatus::kSetupError;
     r.message = "run too short for metrics";
@@ -363,7 +363,7 @@ std::vector<CaseResult> runCampaign(const Model& model,
       const std::size_t i = next.fetch_add(1);
       if (i >= cases.size()) return;
       results[i] = runCase(model, spec, cases[i]);
-      if (!options.keep_logs) results[i].log = sim::TickLog{};
+      if (!options.keep_logs) results[i].log = runlog::Table{};
       const std::lock_guard<std::mutex> lock(progress_mutex);
       ++finished;
       if (options.on_progress) options.on_progress(finished, cases.size());

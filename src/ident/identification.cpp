@@ -86,7 +86,7 @@ std::string coordinateUnit(const Model& model, int k, bool damping) {
 }  // namespace
 
 Expected<IdentificationData> dataFromLog(const Model& model,
-                                         const sim::TickLog& log,
+                                         const runlog::Table& log,
                                          std::string_view actuation_path) {
   const int nq = model.nq;
   const int nt = static_cast<int>(model.tendon_jacobian.cols());
@@ -164,7 +164,7 @@ Expected<IdentificationData> dataFromLog(const Model& model,
 Expected<IdentificationData> readLogCsv(const Model& model, const std::string& path) {
   auto file = runlog::readLog(path);
   if (!file) return file.error();
-  const sim::TickLog& log = file->table;
+  const runlog::Table& log = file->table;
   if (log.rows < 3) return Error{"log file '" + path + "': expected at least 3 data rows"};
   const auto& meta = file->metadata;
   std::string actuation_path;

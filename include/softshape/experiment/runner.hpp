@@ -23,7 +23,7 @@
 #include "softshape/loop/closed_loop.hpp"
 #include "softshape/loop/sim_backend.hpp"
 #include "softshape/model/model.hpp"
-#include "softshape/sim/zoh_loop.hpp"
+#include "softshape/runlog/table.hpp"
 
 namespace softshape::experiment {
 
@@ -64,7 +64,7 @@ struct CaseResult {
   CaseSpec spec;
   CaseStatus status{CaseStatus::kOk};
   std::string message;  ///< why the case failed (empty when kOk)
-  sim::TickLog log;     ///< t, q, q̇, tensions, …, then q̄ (nq) and τ_a columns
+  runlog::Table log;    ///< the run log (runlog's standard columns, docs/log-format.md)
   /// Full targets q̄ (nq) of each set-point (actuated targets, or solved from passive ones).
   std::vector<SetPoint> setpoints;
   /// Metrics per step, one entry per coordinate of q (only when status == kOk).

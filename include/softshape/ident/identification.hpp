@@ -26,7 +26,7 @@
 #include "softshape/core/expected.hpp"
 #include "softshape/core/types.hpp"
 #include "softshape/model/model.hpp"
-#include "softshape/sim/zoh_loop.hpp"
+#include "softshape/runlog/table.hpp"
 
 namespace softshape::ident {
 
@@ -44,7 +44,7 @@ struct IdentificationData {
 /// "stack", the metadata's "path") tau_ is the controller's command realised through the
 /// tensions, so τ = J_T F only.
 [[nodiscard]] Expected<IdentificationData> dataFromLog(const Model& model,
-                                                       const sim::TickLog& log,
+                                                       const runlog::Table& log,
                                                        std::string_view actuation_path = {});
 /// Reads a log with runlog::readLog (either format; the sidecar's "path" selects the τ rule) and
 /// converts it with dataFromLog. Errors name the file (and line:column for parse errors).
