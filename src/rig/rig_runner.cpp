@@ -509,10 +509,7 @@ class RigRunner::Loop final : public loop::Backend {
       file_notes_.push_back("cannot write the log '" + options_.log_path + "': running without it");
       return;
     }
-    std::string header;
-    for (const auto& c : columns) header += (header.empty() ? "" : ",") + c;
-    header += '\n';
-    std::fputs(header.c_str(), file_);
+    std::fputs(runlog::headerLine(columns).c_str(), file_);
     nlohmann::json meta = runlog::baseMetadata();
     meta["robot"] = model_.name;
     meta["robot_source"] = model_.source;
@@ -530,11 +527,7 @@ class RigRunner::Loop final : public loop::Backend {
   }
 
   bool writeRow(const RowRecord& r) {
-    int rc = 0;
-    for (std::size_t i = 0; i < r.size; ++i)
-      rc |= std::fprintf(file_, i == 0 ? "%.17g" : ",%.17g", r.values[i]);
-    rc |= std::fprintf(file_, "\n");
-    return rc >= 0;
+    return runlog::writeRow(file_, std::span<const double>(r.values.data(), r.size));
   }
 
   void closeLog() noexcept {

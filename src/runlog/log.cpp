@@ -213,6 +213,27 @@ Status checkTable(const Table& table) {
   return {};
 }
 
+std::string headerLine(std::span<const std::string> columns) {
+  std::string line;
+  for (std::size_t c = 0; c < columns.size(); ++c) {
+    if (c) line += ',';
+    line += columns[c];
+  }
+  line += '\n';
+  return line;
+}
+
+bool writeRow(std::FILE* out, std::span<const double> row) noexcept {
+  char buf[32];
+  bool ok = true;
+  for (std::size_t c = 0; c < row.size(); ++c) {
+    if (c) ok = std::fputc(',', out) != EOF && ok;
+    const int n = formatValue(buf, sizeof buf, row[c]);
+    ok = std::fwrite(buf, 1, static_cast<std::size_t>(n), out) == static_cast<std::size_t>(n) && ok;
+  }
+  return std::fputc('\n', out) != EOF && ok;
+}
+
 void writeCsv(std::ostream& out, const Table& table) {
   for (int c = 0; c < table.numColumns(); ++c) {
     out << (c ? "," : "") << table.columns[static_cast<std::size_t>(c)];

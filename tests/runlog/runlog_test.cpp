@@ -132,6 +132,30 @@ TEST(RunlogWrite, RoundTripIsBitForBit) {
   EXPECT_NE(text.find("0.30000000000000004"), std::string::npos);
 }
 
+TEST(RunlogWrite, AStreamedLogIsTheSameTextAsAWrittenOne) {
+  // headerLine + writeRow per row (a rig's log thread) give the bytes writeLog gives, also for a
+  // negative NaN, which printf alone would write as "-nan".
+  TempDir dir;
+  Table t = specialTable();
+  t.values[1] = -std::numeric_limits<double>::quiet_NaN();
+  const std::string atomic = dir.file("atomic.csv");
+  ASSERT_TRUE(writeLog(atomic, t, {}));
+  const std::string streamed = dir.file("streamed.csv");
+  std::FILE* f = std::fopen(streamed.c_str(), "w");
+  ASSERT_NE(f, nullptr);
+  std::fputs(headerLine(t.columns).c_str(), f);
+  for (int r = 0; r < t.rows; ++r) ASSERT_TRUE(writeRow(f, t.row(r)));
+  std::fclose(f);
+  EXPECT_EQ(readText(streamed), readText(atomic));
+  EXPECT_EQ(readText(streamed).find("-nan"), std::string::npos);
+  std::FILE* full = std::fopen("/dev/full", "w");
+  if (full != nullptr) {
+    std::setvbuf(full, nullptr, _IONBF, 0);  // unbuffered: the write itself fails
+    EXPECT_FALSE(writeRow(full, t.row(0)));
+    std::fclose(full);
+  }
+}
+
 TEST(RunlogWrite, OnlyTheFirstRowsOfAPreallocatedTableAreWritten) {
   TempDir dir;
   Table t;

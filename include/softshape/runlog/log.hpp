@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <iosfwd>
 #include <nlohmann/json.hpp>
+#include <span>
 #include <string>
 #include <string_view>
 
@@ -49,6 +50,13 @@ inline constexpr std::uint64_t kMaxSeed = (std::uint64_t{1} << 53U) - 1U;
 /// Checks a table before writing: ≥ 1 column, every name valid ([A-Za-z0-9_]+) and unique, and
 /// values holding at least rows × columns numbers.
 [[nodiscard]] Status checkTable(const Table& table);
+
+/// The header line of a log with these columns: the names joined by ',' and a '\n'.
+[[nodiscard]] std::string headerLine(std::span<const std::string> columns);
+/// Appends one row as every softshape log writes it (%.17g, every NaN as "nan", ',' between values,
+/// '\n' at the end) to `out`: the row writer of streamed logs (a rig's log thread). Returns false
+/// when the write failed. No allocation.
+[[nodiscard]] bool writeRow(std::FILE* out, std::span<const double> row) noexcept;
 
 /// Writes the CSV text (header row, rows with %.17g, NaN as "nan") of `table` to `out`. No checks:
 /// writeLog() is the checked, atomic writer.
