@@ -32,6 +32,8 @@ struct ExperimentArgs {
   bool print_spec{false};
   std::string python{"/usr/bin/python3"};
   std::string path;
+  std::string backend{"sim"};
+  std::string rig;
   std::string plot_script;
   std::vector<std::string> given;  ///< the flags given explicitly on the command line
   [[nodiscard]] bool isGiven(const std::string& flag) const {
@@ -144,6 +146,31 @@ int runExperiment(const ExperimentArgs& a) {
   }
   if (a.print_spec) return 0;
 
+  auto backend = ex::experimentBackendFromName(a.backend);
+  if (!backend) return fail("option --backend: " + backend.error().message);
+  if (*backend == ex::ExperimentBackend::kDevices && a.rig.empty())
+    return fail("option --backend devices: give the rig file with --rig rig.yaml");
+  if (*backend != ex::ExperimentBackend::kDevices && !a.rig.empty())
+    return fail("option --rig: only used with --backend devices");
+  for (auto& spec : specs) {
+    spec.backend = *backend;
+    spec.rig_file = a.rig;
+    if (*backend != ex::ExperimentBackend::kSim && spec.control_path != ex::ControlPath::kStack) {
+      if (a.isGiven("--path"))
+        return fail("option --path torque: the " + a.backend +
+                    " backend drives motor currents: it runs the stack path only");
+      std::printf(
+          "softshape experiment: %s runs on the %s backend: path stack (the spec says "
+          "torque)\n",
+          spec.id.c_str(),
+          a.backend.c_str());
+      spec.control_path = ex::ControlPath::kStack;
+    }
+  }
+  if (*backend != ex::ExperimentBackend::kSim)
+    std::printf("softshape experiment: %s backend: the cases run one by one in real time\n",
+                a.backend.c_str());
+
   const bool tty = isatty(fileno(stderr)) != 0;
   const std::string script = a.no_plots ? std::string() : findPlotScript(a);
   int worst = 0;
@@ -226,6 +253,13 @@ void addExperimentCommand(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   cmd->add_option("--jobs,-j", args->jobs, "worker threads, ≥ 1 (default: all cores)")
       ->check(integerIn(1));
+  cmd->add_option("--backend",
+                  args->backend,
+                  "where the cases run: sim (the simulated robot, default), virtual (the emulated "
+                  "rig through the real drivers, real time) or devices (the rig of --rig)")
+      ->capture_default_str()
+      ->check(oneOf({"sim", "virtual", "devices"}));
+  cmd->add_option("--rig", args->rig, "rig.yaml of --backend devices (docs/rig.md)");
   cmd->add_option("--path",
                   args->path,
                   "control path: torque (ideal τ_a, default of built-in specs) or stack "

@@ -23,5 +23,6 @@ configure_file(${spec_generated}.tmp ${spec_generated} COPYONLY)
 find_package(nlohmann_json REQUIRED)
 softshape_add_module(experiment SOURCES ${experiment_sources} ${spec_generated}
   DEPS softshape::core softshape::control softshape::sim softshape::kinematics softshape::loop
+       softshape::rig softshape::twin softshape::hw
   PRIVATE_DEPS fmt::fmt yaml-cpp nlohmann_json::nlohmann_json)
 target_include_directories(softshape_experiment PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -6,24 +6,30 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <filesystem>
 #include <fmt/format.h>
 #include <limits>
 #include <mutex>
 #include <random>
 #include <thread>
+#include <unistd.h>
 
 #include "softshape/control/control_stack.hpp"
 #include "softshape/control/controller.hpp"
 #include "softshape/control/reference.hpp"
+#include "softshape/hw/posix_serial_port.hpp"
 #include "softshape/kinematics/kinematics.hpp"
 #include "softshape/loop/closed_loop.hpp"
 #include "softshape/loop/sim_backend.hpp"
 #include "softshape/model/data.hpp"
+#include "softshape/rig/rig_config.hpp"
+#include "softshape/rig/rig_runner.hpp"
 #include "softshape/runlog/columns.hpp"
 #include "softshape/runlog/log.hpp"
 #include "softshape/sim/integrator.hpp"
 #include "softshape/sim/plant.hpp"
 #include "softshape/sim/sensors.hpp"
+#include "softshape/twin/digital_twin_devices.hpp"
 
 namespace softshape::experiment {
 namespace {
@@ -95,6 +101,105 @@ void computeMetrics(const Model& model, const ExperimentSpec& spec, CaseResult& 
   }
 }
 
+/// One case on the emulated rig (real time) or on the rig of spec.rig_file: the rig's backend of
+/// the one closed loop (rig::RigRunner), its streamed log read back for the metrics. The rig's
+/// first tick is one period after the start; the case log's t counts from the first tick, and
+/// ends before the ramp-down that follows the duration.
+void runOnRig(const Model& model,
+              const ExperimentSpec& spec,
+              const CaseSpec& c,
+              const control::ControllerParams& params,
+              const control::SetpointReference& reference,
+              CaseResult& r) {
+  const auto setupError = [&r](const std::string& message) {
+    r.status = CaseStatus::kSetupError;
+    r.message = message;
+  };
+  if (spec.control_path != ControlPath::kStack)
+    return setupError(std::string("the ") + toString(spec.backend) +
+                      " backend drives motor currents: it runs the stack path only (--path stack)");
+  SteadyClock clock;
+  const Model plant_model = applyMismatch(model, spec.mismatch);
+  std::unique_ptr<twin::DigitalTwinDevices> devices;
+  rig::RigConfig config;
+  if (spec.backend == ExperimentBackend::kVirtual) {
+    twin::DigitalTwinOptions o;
+    o.start_frozen = true;  // the start pose stays exactly straight until the loop starts
+    auto d = twin::DigitalTwinDevices::create(plant_model, clock, o);
+    if (!d) return setupError("emulated rig: " + d.error().message);
+    devices = std::move(*d);
+    const auto paths = devices->paths();
+    config = rig::defaultRigConfig(model, paths.bus, devices->busBaud(), paths.imus);
+  } else {
+    auto file = rig::loadRigFile(spec.rig_file, model);
+    if (!file) return setupError(file.error().message);
+    config = *file;
+  }
+  config.rate_hz = spec.control_rate;
+  auto bus_port = hw::PosixSerialPort::open(config.bus_port, config.bus_baud);
+  if (!bus_port) return setupError(bus_port.error().message);
+  std::vector<std::unique_ptr<hw::PosixSerialPort>> imu_ports;
+  std::vector<hw::SerialPort*> imu_ptrs;
+  for (const auto& imu : config.imus) {
+    auto p = hw::PosixSerialPort::open(imu.port, config.imu_baud);
+    if (!p) return setupError(p.error().message);
+    imu_ptrs.push_back(p->get());
+    imu_ports.push_back(std::move(*p));
+  }
+  control::ControlStackOptions so;
+  so.period = 1.0 / spec.control_rate;
+  auto stack = control::ControlStack::create(model, params, reference, so);
+  if (!stack) return setupError("control stack: " + stack.error().message);
+  auto runner =
+      rig::RigRunner::create(model, std::move(*stack), config, **bus_port, imu_ptrs, clock);
+  if (!runner) return setupError(runner.error().message);
+  if (Status s = (*runner)->setup(); !s) return setupError("rig setup: " + s.message());
+  if (devices) devices->robot().setFrozen(false);
+  const std::string log_path =
+      (std::filesystem::temp_directory_path() /
+       fmt::format("softshape_case_{}_{}_{}.csv", ::getpid(), c.index, c.seed))
+          .string();
+  rig::RunOptions ro;
+  ro.duration_s = spec.duration;
+  ro.log_path = log_path;
+  ro.metadata = caseMetadata(model, spec, c);
+  const rig::RunReport report = (*runner)->run(ro);
+  auto file = runlog::readLog(log_path);
+  std::error_code ec;
+  std::filesystem::remove(log_path, ec);
+  std::filesystem::remove(runlog::sidecarPath(log_path), ec);
+  if (!file) return setupError("rig log: " + file.error().message);
+  r.log = std::move(file->table);
+  const int tc = r.log.column("t");
+  if (tc >= 0 && r.log.rows > 0) {
+    const double t0 = r.log.at(0, tc);
+    for (int row = 0; row < r.log.rows; ++row)
+      r.log.values[static_cast<std::size_t>(row) * r.log.columns.size() +
+                   static_cast<std::size_t>(tc)] -= t0;
+  }
+  // The ramp-down after the duration is the rig winding down, not the response: the metrics see
+  // the ticks up to the duration only (the rig's own log keeps them all).
+  const int stopping = r.log.column("stopping");
+  if (stopping >= 0) {
+    int keep = r.log.rows;
+    for (int row = 0; row < r.log.rows; ++row) {
+      if (r.log.at(row, stopping) != 0.0) {
+        keep = row;
+        break;
+      }
+    }
+    r.log.rows = keep;
+  }
+  r.loop.ticks = static_cast<std::int64_t>(report.ticks);
+  if (report.fault != rig::RigFault::kNone || !report.torque_off_confirmed) {
+    r.status = CaseStatus::kDeviceFault;
+    r.message = report.fault != rig::RigFault::kNone ? report.fault_message
+                                                     : std::string("torque off not confirmed");
+    return;
+  }
+  computeMetrics(model, spec, r);
+}
+
 void sampleSnapshots(const Model& model, const ExperimentSpec& spec, CaseResult& r) {
   if (spec.snapshot_times.empty() || r.log.rows == 0) return;
   Data data(model);
@@ -130,6 +235,8 @@ const char* toString(CaseStatus status) noexcept {
       return "integrator failure";
     case CaseStatus::kDiverged:
       return "diverged";
+    case CaseStatus::kDeviceFault:
+      return "device fault";
   }
   return "?";
 }
@@ -207,7 +314,7 @@ nlohmann::json caseMetadata(const Model& model, const ExperimentSpec& spec, cons
   j["spec"] = spec.source;
   j["experiment"] = spec.id;
   j["path"] = loop::toString(spec.control_path);
-  j["backend"] = "sim";
+  j["backend"] = toString(spec.backend);
   j["integrator"] = spec.integrator;
   j["rtol"] = spec.rtol;
   j["atol"] = kAtolPerRtol * spec.rtol;
@@ -312,6 +419,10 @@ CaseResult runCase(const Model& model, const ExperimentSpec& spec, const CaseSpe
     for (int i = 0; i < reference->size(); ++i)
       r.setpoints.push_back({c.reference[static_cast<std::size_t>(i)].time, reference->full(i)});
 
+    if (spec.backend != ExperimentBackend::kSim) {
+      runOnRig(model, spec, c, *params, *reference, r);
+      return finish();
+    }
     // Loop and simulated robot (the plant gets the spec's mismatch).
     auto kind = integratorKind(spec.integrator);
     if (!kind) return setupError(kind.error().message);
@@ -355,6 +466,7 @@ std::vector<CaseResult> runCampaign(const Model& model,
   int jobs = options.jobs > 0 ? options.jobs
                               : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   jobs = std::min(jobs, static_cast<int>(cases.size()));
+  if (spec.backend != ExperimentBackend::kSim) jobs = 1;  // one rig, in real time: case by case
   std::atomic<std::size_t> next{0};
   std::mutex progress_mutex;
   std::size_t finished = 0;

@@ -511,6 +511,25 @@ Expected<ExperimentSpec> parseExperimentFile(const std::string& path) {
   return spec;
 }
 
+const char* toString(ExperimentBackend backend) noexcept {
+  switch (backend) {
+    case ExperimentBackend::kSim:
+      return "sim";
+    case ExperimentBackend::kVirtual:
+      return "virtual";
+    case ExperimentBackend::kDevices:
+      return "devices";
+  }
+  return "?";
+}
+
+Expected<ExperimentBackend> experimentBackendFromName(const std::string& name) {
+  if (name == "sim") return ExperimentBackend::kSim;
+  if (name == "virtual") return ExperimentBackend::kVirtual;
+  if (name == "devices") return ExperimentBackend::kDevices;
+  return Error{"backend '" + name + "': expected sim, virtual or devices"};
+}
+
 const std::vector<std::string>& builtinExperimentIds() {
   static const std::vector<std::string> kIds{"SI", "M2D", "M3D", "MG", "VP", "VI", "Vp"};
   return kIds;

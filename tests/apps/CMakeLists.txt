@@ -78,6 +78,18 @@ softshape_cli_test(usage_rate_out_of_range 2
 softshape_cli_test(usage_bad_path 2
   "^softshape experiment: option --path: value 'direct': expected torque or stack$"
   experiment SI --path direct)
+softshape_cli_test(usage_devices_need_a_rig_file 2
+  "^softshape experiment: option --backend devices: give the rig file with --rig rig.yaml$"
+  experiment SI --backend devices)
+softshape_cli_test(usage_rig_file_without_devices 2
+  "^softshape experiment: option --rig: only used with --backend devices$"
+  experiment SI --backend virtual --rig rig.yaml)
+softshape_cli_test(usage_virtual_backend_refuses_the_torque_path 2
+  "^softshape experiment: option --path torque: the virtual backend drives motor currents"
+  experiment SI --backend virtual --path torque)
+softshape_cli_test(usage_bad_backend 2
+  "^softshape experiment: option --backend: value 'hardware': expected one of sim, virtual, devices$"
+  experiment SI --backend hardware)
 softshape_cli_test(usage_bad_tune_path 2
   "^softshape tune: option --path: value 'direct': expected torque or stack$"
   tune --robot sv1 --path direct)

@@ -196,6 +196,33 @@ controllers:
   EXPECT_EQ(table->formatCell(1, status_col - 1, "-"), "-");
 }
 
+TEST(ExperimentRunner, TheVirtualRigBackendAgreesWithTheSimulatedRobot) {
+  // The same case on the emulated rig (real drivers over pseudo-terminals, real time) and on the
+  // simulated robot in process: the step metrics agree within the rig's sensor quantisation
+  // (IMU 2^-14 rad, 4096-count encoders) and its one-tick start offset.
+  const Model model = loadBuiltin("sv1");
+  ExperimentSpec spec = parse(std::string(kShortSi) + "control_path: stack\n");
+  spec.duration = 1.5;
+  spec.controllers.resize(1);  // PD+
+  const auto cases = expandCases(spec);
+  const CaseResult sim = runCase(model, spec, cases[0]);
+  ASSERT_TRUE(sim.ok()) << sim.message;
+  spec.backend = ExperimentBackend::kVirtual;
+  const CaseResult rig = runCase(model, spec, cases[0]);
+  ASSERT_TRUE(rig.ok()) << rig.message;
+  ASSERT_GE(rig.log.column("goal_lsb_M1"), 0);  // the rig's own columns are in the case log
+  const StepMetrics& a = sim.steps[0].coordinates[0];
+  const StepMetrics& b = rig.steps[0].coordinates[0];
+  EXPECT_NEAR(a.steady_state_error, b.steady_state_error, 0.5);  // % of a 0.2 rad step
+  EXPECT_NEAR(a.settling_time, b.settling_time, 0.05);           // [s]
+  EXPECT_EQ(rig.log.at(0, rig.log.column("t")), 0.0);
+  // The torque path cannot run on a rig: refused with a message naming the path.
+  spec.control_path = ControlPath::kTorque;
+  const CaseResult refused = runCase(model, spec, cases[0]);
+  EXPECT_EQ(refused.status, CaseStatus::kSetupError);
+  EXPECT_NE(refused.message.find("stack path only"), std::string::npos) << refused.message;
+}
+
 TEST(ExperimentRunner, ControlStackPathReachesTheTargetThroughCurrents) {
   const Model model = loadBuiltin("sv1");
   ExperimentSpec spec = parse(std::string(kShortSi) + "control_path: stack\n");

@@ -51,6 +51,7 @@ enum class CaseStatus {
   kSetupError,         ///< bad gains, infeasible reference, ...: nothing was simulated
   kIntegratorFailure,  ///< the integrator gave up; the log up to that point is kept
   kDiverged,           ///< the configuration left the divergence bounds; log kept
+  kDeviceFault,        ///< virtual or devices backend: the rig faulted (torque off); log kept
 };
 [[nodiscard]] const char* toString(CaseStatus status) noexcept;
 
@@ -84,7 +85,7 @@ struct CaseResult {
                                  const CaseSpec& case_spec);
 
 struct CampaignOptions {
-  int jobs{0};  ///< worker threads; 0 = std::thread::hardware_concurrency()
+  int jobs{0};  ///< worker threads; 0 = std::thread::hardware_concurrency(); 1 on a rig backend
   /// Called after each finished case with (finished, total), from worker threads but serialised.
   std::function<void(std::size_t, std::size_t)> on_progress{};
   bool keep_logs{true};  ///< false drops the tick logs after the metrics (saves memory)

@@ -104,6 +104,11 @@ struct MetricSpec {
 /// currents [LSB] → the plant's motor model (current quantum and limit, optional speed limit).
 using ControlPath = loop::ControlPath;
 
+/// The backend a campaign's cases run on ("sim", "virtual", "devices").
+enum class ExperimentBackend { kSim, kVirtual, kDevices };
+[[nodiscard]] const char* toString(ExperimentBackend backend) noexcept;
+[[nodiscard]] Expected<ExperimentBackend> experimentBackendFromName(const std::string& name);
+
 /// A complete experiment.
 struct ExperimentSpec {
   std::string id;            ///< e.g. "SI"
@@ -123,6 +128,11 @@ struct ExperimentSpec {
   std::uint64_t seed{1};
   MetricSpec metrics;
   ControlPath control_path{ControlPath::kTorque};
+  /// Where the cases run: the simulated robot in process (default), the emulated rig in real time
+  /// (the real drivers over pseudo-terminals to twin::DigitalTwinDevices) or the rig of
+  /// `rig_file`. Set by `softshape experiment --backend`; the last two need the stack path.
+  ExperimentBackend backend{ExperimentBackend::kSim};
+  std::string rig_file;  ///< rig.yaml of the devices backend
   /// Plant motor speed limit (PlantOptions::speed_limit), kStack path only.
   bool motor_speed_limit{false};
   /// Times [s] at which the backbone is sampled for the 3-D plots.
