@@ -3,8 +3,11 @@
 // FakeClock (deterministic plant time; no timing assertions).
 #include <chrono>
 #include <csignal>
+#include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <gtest/gtest.h>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -16,11 +19,13 @@
 #include "softshape/control/reference.hpp"
 #include "softshape/hw/posix_serial_port.hpp"
 #include "softshape/hw/xh430.hpp"
+#include "softshape/ident/identification.hpp"
 #include "softshape/loop/closed_loop.hpp"
 #include "softshape/loop/sim_backend.hpp"
 #include "softshape/model/robot_file.hpp"
 #include "softshape/rig/rig_config.hpp"
 #include "softshape/rig/rig_runner.hpp"
+#include "softshape/runlog/log.hpp"
 #include "softshape/twin/digital_twin_devices.hpp"
 
 namespace softshape::rig {
@@ -94,13 +99,19 @@ std::string logPath() {
 /// One emulated rig plus a runner on it.
 class Rig {
  public:
-  explicit Rig(twin::DigitalTwinOptions options = {}) {
+  /// The emulators' robot simulates `plant` (by default the controller's own model); the runner
+  /// and its ControlStack (`stack`, by default makeStack) use the nominal sv2().
+  explicit Rig(twin::DigitalTwinOptions options = {},
+               const Model* plant = nullptr,
+               std::optional<control::ControlStack> stack = std::nullopt) {
     const Model& model = sv2();
     options.robot.lockstep = true;
     options.robot.motor_zero_angle = 0.7;  // the encoders' arbitrary zero
     options.bus.wire_baud = 1'000'000;
     options.imu.model_wire_time = false;
-    devices_ = std::move(twin::DigitalTwinDevices::create(model, clock_, options).value());
+    devices_ = std::move(
+        twin::DigitalTwinDevices::create(plant != nullptr ? *plant : model, clock_, options)
+            .value());
     const auto paths = devices_->paths();
     bus_port_ = std::move(hw::PosixSerialPort::open(paths.bus, 1'000'000).value());
     std::vector<hw::SerialPort*> imus;
@@ -114,8 +125,9 @@ class Rig {
     // runs on the FakeClock, so a long allowance costs only test time, never plant time.
     config_.reply_timeout_ms = 100.0;
     config_.imu_reply_timeout_ms = 100.0;
+    if (!stack) stack.emplace(makeStack(model));
     runner_ = std::move(
-        RigRunner::create(model, makeStack(model), config_, *bus_port_, imus, clock_).value());
+        RigRunner::create(model, std::move(*stack), config_, *bus_port_, imus, clock_).value());
   }
 
   /// Runs `duration` seconds; `inject(tick)` runs before each tick's I/O; the robot's true q at
@@ -215,6 +227,102 @@ TEST(RigLoop, ClosedLoopThroughEmulatorsMatchesInProcessSimulation) {
         << sv2().coordinateName(static_cast<int>(k));
   // The estimate the rig ended with is close to the robot's true configuration.
   EXPECT_NEAR(r.final_q[0], rig.devices_->robot().configuration()[0], 0.02);
+}
+
+/// SV2 with S1 20 % stiffer and 20 % less damped than the nominal sv2(): the emulated plant of
+/// the identification test.
+const Model& sv2Mismatched() {
+  static const Model model = [] {
+    RobotDescription d = loadRobot("sv2").value();
+    d.segments[0].youngs_modulus *= 1.2;
+    d.segments[0].damping_eta = *d.segments[0].damping_eta * 0.8;
+    return buildModel(d).value();
+  }();
+  return model;
+}
+
+TEST(RigLoop, IdentifyRecoversStiffnessAndDampingFromAVirtualRigLog) {
+  const Model& nominal = sv2();
+  const Model& truth = sv2Mismatched();
+  // Set-points on the actuated S1 (Δx, Δy, δL ≤ 0: tendons only pull), 2.5 s each.
+  const std::vector<control::Setpoint> sequence{
+      {(VectorX(3) << 0.25, 0.0, -0.002).finished(), 2.5},
+      {(VectorX(3) << 0.0, 0.2, -0.003).finished(), 2.5},
+      {(VectorX(3) << -0.2, -0.1, -0.002).finished(), 2.5},
+      {(VectorX(3) << 0.1, -0.2, -0.004).finished(), 2.5}};
+  double duration = 0.0;
+  for (const auto& sp : sequence) duration += sp.hold_time;
+  auto params = control::makeController(nominal, kController, kGains).value();
+  auto ref = control::SetpointReference::create(nominal, sequence).value();
+  control::ControlStackOptions so;
+  so.period = kDt;
+  auto stack = control::ControlStack::create(nominal, params, ref, so).value();
+  Rig rig({}, &truth, std::move(stack));
+  {
+    const Status setup = rig.runner_->setup();
+    ASSERT_TRUE(setup.isOk()) << setup.message();
+  }
+  const RunReport r = rig.run(duration);
+  EXPECT_EQ(r.fault, RigFault::kNone) << r.fault_message;
+  rig.expectCompleteLog(r);
+
+  auto data = ident::readLogCsv(nominal, rig.log_path_);
+  ASSERT_TRUE(data) << data.error().message;
+  // Alignment: identification takes tau row i as the force held over [t_i, t_{i+1}], but the rig
+  // log's F_ at tick i is the PRESENT current read at tick i, i.e. the goal written at tick i − 1,
+  // held over [t_{i−1}, t_i]. Shift τ one row earlier (the last row keeps its own). Unshifted, S1's
+  // η comes out 4.7 % low (9 standard errors); shifted, 0.08 %.
+  {
+    const Index n = data->tau.rows();
+    data->tau.topRows(n - 1) = data->tau.bottomRows(n - 1).eval();
+  }
+  // The rig's q_ is the estimate (IMU quantised to 2^-14 rad, 4096-count encoders) and τ = J_T F_
+  // the quantised, dithering tension, so the robot is never at rest: the quasi-static thresholds of
+  // the stack-path identification test (tests/ident/identification_test.cpp, which explains them).
+  ident::IdentificationOptions o;
+  o.steady_velocity_tolerance = 0.1;
+  o.steady_acceleration_tolerance = 10.0;
+  o.steady_elongation_velocity_tolerance = 0.01;
+  o.steady_elongation_acceleration_tolerance = 1.0;
+  auto id = ident::identifyParameters(nominal, *data, o);
+  ASSERT_TRUE(id) << id.error().message;
+  std::printf("rig: %d steady, %d dynamic samples, ranks %d/%d, rms %.3e/%.3e\n",
+              id->steady_samples,
+              id->dynamic_samples,
+              id->stiffness_rank,
+              id->damping_rank,
+              id->stiffness_rms,
+              id->damping_rms);
+  for (std::size_t i = 0; i < id->stiffness.size(); ++i) {
+    const auto& seg = truth.description.segments[i];
+    std::printf("%s rel. error %.2e (se %.2e), %s rel. error %.2e (se %.2e)\n",
+                id->stiffness[i].name.c_str(),
+                id->stiffness[i].value / seg.youngs_modulus - 1.0,
+                id->stiffness[i].standard_error / seg.youngs_modulus,
+                id->damping[i].name.c_str(),
+                id->damping[i].value / *seg.damping_eta - 1.0,
+                id->damping[i].standard_error / *seg.damping_eta);
+  }
+  ASSERT_EQ(id->stiffness.size(), 2u);
+  EXPECT_EQ(id->stiffness_rank, 2);
+  EXPECT_GT(id->steady_samples, 200);
+  const auto& s1 = truth.description.segments[0];
+  // Tolerances (lockstep on a FakeClock, no noise source: the run is deterministic). Measured:
+  // E error −2.0e-3 with a reported standard error of 2.5e-4 (8 standard errors): the residuals are
+  // correlated (the current dither and the estimate's quantisation are not white), so the standard
+  // error understates the scatter and E's tolerance rests on the measured error: 1e-2 is 5× it and
+  // 20× tighter than the 20 % mismatch. η: error 8e-4, standard error 2.3e-3; 1e-2 is 4.3 standard
+  // errors and 20× tighter than the mismatch.
+  EXPECT_NEAR(id->stiffness[0].value / s1.youngs_modulus, 1.0, 1e-2);
+  EXPECT_NEAR(id->damping[0].value / *s1.damping_eta, 1.0, 1e-2);
+  // The passive S2 (its plant values are the nominal ones): its modulus is well identified through
+  // gravity (error 6e-4, standard error 8e-4), asserted as S1's; its damping, seen only through the
+  // motion the coupling induces in the quantised estimate, comes out ~23 % low (34 standard
+  // errors: a bias, not scatter) and is not asserted.
+  const auto& s2 = truth.description.segments[1];
+  EXPECT_NEAR(id->stiffness[1].value / s2.youngs_modulus, 1.0, 1e-2);
+  std::filesystem::remove(rig.log_path_);
+  std::filesystem::remove(runlog::sidecarPath(rig.log_path_));
 }
 
 struct FaultCase {
