@@ -379,17 +379,19 @@ class RigRunner::Loop final : public loop::Backend {
         static_cast<std::uint8_t>(torque_off_now ? rt::SafetyAction::kTorqueOff : verdict.action);
     safety_reason_ = static_cast<std::uint8_t>(
         supervisor_.faulted() ? supervisor_.latchedFault().reason : verdict.reason);
-    // Applied: the present current of the tick's read, through the one motor model.
+    // Applied: what the motors hold from now to the next tick — the goal currents just written,
+    // through the one motor model (the log's F_ at tick i is the tension held over [t_i, t_i+1],
+    // as in simulation); the measured (present) current is the read's (the log's i_).
     for (std::size_t k = 0; k < nm_; ++k)
       applied.current_a[static_cast<Index>(k)] =
-          currentLsbToDeviceCurrent(model_.motors[k], present_lsb_[k]);
+          currentLsbToDeviceCurrent(model_.motors[k], goal_[k]);
     for (int j = 0; j < model_.numTendons(); ++j) {
       const int m = model_.tendons[static_cast<std::size_t>(j)].motor;
       applied.tension[j] =
           m < 0 ? std::numeric_limits<double>::quiet_NaN()
                 : std::max(0.0,
                            currentLsbToTension(model_.motors[static_cast<std::size_t>(m)],
-                                               present_lsb_[static_cast<std::size_t>(m)]));
+                                               goal_[static_cast<std::size_t>(m)]));
     }
     return torque_off_now ? loop::StageStatus::kStopped : loop::StageStatus::kOk;
   }

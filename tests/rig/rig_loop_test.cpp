@@ -268,14 +268,9 @@ TEST(RigLoop, IdentifyRecoversStiffnessAndDampingFromAVirtualRigLog) {
 
   auto data = ident::readLogCsv(nominal, rig.log_path_);
   ASSERT_TRUE(data) << data.error().message;
-  // Alignment: identification takes tau row i as the force held over [t_i, t_{i+1}], but the rig
-  // log's F_ at tick i is the PRESENT current read at tick i, i.e. the goal written at tick i − 1,
-  // held over [t_{i−1}, t_i]. Shift τ one row earlier (the last row keeps its own). Unshifted, S1's
-  // η comes out 4.7 % low (9 standard errors); shifted, 0.08 %.
-  {
-    const Index n = data->tau.rows();
-    data->tau.topRows(n - 1) = data->tau.bottomRows(n - 1).eval();
-  }
+  // Identification takes τ row i as the force held over [t_i, t_{i+1}]: the rig log's F_ at tick
+  // i is the tension of the goal currents written at tick i (with the present current read at
+  // tick i instead, i.e. the previous goal, S1's η came out 4.7 % low, 9 standard errors).
   // The rig's q_ is the estimate (IMU quantised to 2^-14 rad, 4096-count encoders) and τ = J_T F_
   // the quantised, dithering tension, so the robot is never at rest: the quasi-static thresholds of
   // the stack-path identification test (tests/ident/identification_test.cpp, which explains them).
