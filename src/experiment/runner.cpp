@@ -292,10 +292,7 @@ loop::SimBackendOptions simBackendOptions(const ExperimentSpec& spec,
   o.integrator_options.rtol = spec.rtol;
   o.integrator_options.atol = kAtolPerRtol * spec.rtol;
   o.plant.speed_limit = spec.control_path == ControlPath::kStack && spec.motor_speed_limit;
-  o.state_noise = {spec.noise.angle_std,
-                   spec.noise.length_std,
-                   spec.noise.angle_rate_std,
-                   spec.noise.length_rate_std};
+  o.state_noise = spec.noise;
   o.imu.noise_std = spec.noise.angle_std;
   o.imu.bias_std = 0.0;
   o.imu.drift_std = 0.0;

@@ -11,16 +11,10 @@
 
 namespace softshape::testing {
 
+/// sample_robots.hpp's XH430 with the speed limit these tests were written for [rad/s].
 inline MotorDescription xh430Motor(int id) {
-  MotorDescription m;
-  m.name = "M" + std::to_string(id);
-  m.id = id;
-  m.spool_radius = 0.01;
-  m.torque_constant = 2.6;
-  m.current_unit = 2.69e-3;
-  m.current_limit = 648;
+  MotorDescription m = sampleXh430(id);
   m.speed_limit = 3.35;
-  m.direction = 1;
   return m;
 }
 

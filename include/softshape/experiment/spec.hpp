@@ -12,7 +12,7 @@
 
 #include "softshape/core/expected.hpp"
 #include "softshape/core/types.hpp"
-#include "softshape/loop/backend.hpp"
+#include "softshape/loop/sim_backend.hpp"
 
 namespace softshape::experiment {
 
@@ -66,13 +66,10 @@ struct SweepSpec {
   [[nodiscard]] std::size_t size() const;
 };
 
-/// Additive white Gaussian noise on what the controller sees, drawn per tick from the case's seed.
-struct NoiseSpec {
-  double angle_std{0.0};        ///< on Δx, Δy [rad]
-  double length_std{0.0};       ///< on δL [m]
-  double angle_rate_std{0.0};   ///< on Δ̇x, Δ̇y [rad/s]
-  double length_rate_std{0.0};  ///< on δ̇L [m/s]
-};
+/// Additive white Gaussian noise on what the controller sees, drawn per tick from the case's seed
+/// (angle_std, length_std [rad, m] on q; angle_rate_std, length_rate_std on q̇; the stack path uses
+/// angle_std as the IMU orientation noise).
+using NoiseSpec = loop::StateNoise;
 
 /// Model mismatch: the plant's parameters are scaled, the controller keeps the nominal model.
 struct MismatchSpec {
