@@ -187,3 +187,9 @@ add_test(NAME cli.python_simulate_log
 set_tests_properties(cli.python_simulate_log PROPERTIES
   FIXTURES_REQUIRED cli_python_log LABELS integration
   ENVIRONMENT "SOFTSHAPE_SIM_LOG=${sim_python_log}")
+# The thesis's hardware gains (Tables VI/VII) as specs on the rig's path; here on the simulated robot.
+foreach(variant 1 2)
+  softshape_cli_test(hardware_gain_spec_m${variant} 0 "6 cases \\(0 failed\\)"
+    experiment ${PROJECT_SOURCE_DIR}/experiments/m${variant}_si_hardware.yaml --no-plots --no-logs
+    --out ${CMAKE_CURRENT_BINARY_DIR}/hardware_gain_spec_m${variant})
+endforeach()
