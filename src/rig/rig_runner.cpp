@@ -271,7 +271,6 @@ class RigRunner::Loop final : public loop::Backend {
 
   loop::StageStatus read(double t, loop::Reading& reading) noexcept override {
     ++tick_;
-    t_ = t;
     if (options_.pre_tick) {
       try {
         options_.pre_tick(tick_ - 1, t, rig_.bus_->counters().transactions);
@@ -559,7 +558,6 @@ class RigRunner::Loop final : public loop::Backend {
   std::vector<double> quats_;
   std::vector<double> last_row_;
   std::uint64_t tick_{0};
-  double t_{0.0};
   hw::IoStatus bus_status_{hw::IoStatus::kOk};
   bool hardware_error_{false};
   bool imu_reset_{false};
@@ -610,11 +608,11 @@ RunReport RigRunner::run(const RunOptions& options) {
   rt::PeriodicLoop periodic(clock_, lc);
   const Clock::TimePoint origin = clock_.now();
   loop::LoopResult lr;
+  const int io = closed_loop->log().column("tick_io_s");  // looked up once, not per tick
   auto tick = [&](const rt::TickInfo& info) noexcept -> bool {
     const double t = seconds(info.deadline - origin);
     const loop::StageStatus s = closed_loop->tick(backend, t, lr);
     const std::vector<double>& row = backend.lastRow();
-    const int io = closed_loop->log().column("tick_io_s");
     if (io >= 0 && static_cast<std::size_t>(io) < row.size() &&
         std::isfinite(row[static_cast<std::size_t>(io)]))
       periodic.reportIoTime(std::chrono::nanoseconds(
