@@ -12,7 +12,7 @@
 #include "softshape/control/control_stack.hpp"
 #include "softshape/control/controller.hpp"
 #include "softshape/control/reference.hpp"
-#include "softshape/hw/posix_serial_port.hpp"
+#include "softshape/hw/serial/posix_serial_port.hpp"
 #include "softshape/rig/rig_config.hpp"
 #include "softshape/rig/rig_runner.hpp"
 #include "softshape/twin/digital_twin_devices.hpp"

@@ -10,9 +10,9 @@
 #include <memory>
 
 #include "softshape/core/clock.hpp"
-#include "softshape/hw/bno055.hpp"
-#include "softshape/hw/bno055_emulator.hpp"
-#include "softshape/hw/posix_serial_port.hpp"
+#include "softshape/hw/bno055/bno055.hpp"
+#include "softshape/hw/emulators/bno055_emulator.hpp"
+#include "softshape/hw/serial/posix_serial_port.hpp"
 
 namespace {
 

@@ -12,9 +12,9 @@
 #include <mutex>
 #include <vector>
 
-#include "softshape/hw/dynamixel_bus.hpp"
-#include "softshape/hw/posix_serial_port.hpp"
-#include "softshape/hw/virtual_dynamixel_bus.hpp"
+#include "softshape/hw/dynamixel/dynamixel_bus.hpp"
+#include "softshape/hw/emulators/virtual_dynamixel_bus.hpp"
+#include "softshape/hw/serial/posix_serial_port.hpp"
 
 namespace {
 

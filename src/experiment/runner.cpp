@@ -17,7 +17,7 @@
 #include "softshape/control/control_stack.hpp"
 #include "softshape/control/controller.hpp"
 #include "softshape/control/reference.hpp"
-#include "softshape/hw/posix_serial_port.hpp"
+#include "softshape/hw/serial/posix_serial_port.hpp"
 #include "softshape/kinematics/kinematics.hpp"
 #include "softshape/loop/closed_loop.hpp"
 #include "softshape/loop/sim_backend.hpp"

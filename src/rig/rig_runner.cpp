@@ -9,7 +9,7 @@
 #include <limits>
 
 #include "softshape/actuation/motor_current.hpp"
-#include "softshape/hw/xh430.hpp"
+#include "softshape/hw/dynamixel/xh430.hpp"
 #include "softshape/loop/closed_loop.hpp"
 #include "softshape/rt/log_writer.hpp"
 #include "softshape/rt/realtime_setup.hpp"

@@ -1,7 +1,7 @@
 // BNO055 UART codec: golden frames built from the data sheet definitions (§4.7), scaling, decoder
 // fuzz.
 
-#include "softshape/hw/bno055_protocol.hpp"
+#include "softshape/hw/bno055/bno055_protocol.hpp"
 
 #include <Eigen/Geometry>
 #include <array>

@@ -1,7 +1,7 @@
 // Bno055 driver against the VirtualBno055 emulator over a real pseudo-terminal. Device time runs on
 // a FakeClock shared by driver and emulator, so fusion samples and mode switches are deterministic.
 
-#include "softshape/hw/bno055.hpp"
+#include "softshape/hw/bno055/bno055.hpp"
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -20,9 +20,9 @@
 #include <vector>
 
 #include "softshape/core/clock.hpp"
-#include "softshape/hw/bno055_emulator.hpp"
-#include "softshape/hw/posix_serial_port.hpp"
-#include "softshape/hw/pseudo_terminal.hpp"
+#include "softshape/hw/emulators/bno055_emulator.hpp"
+#include "softshape/hw/serial/posix_serial_port.hpp"
+#include "softshape/hw/serial/pseudo_terminal.hpp"
 
 #include "softshape_testing.hpp"
 

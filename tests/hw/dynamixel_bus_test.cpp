@@ -1,7 +1,7 @@
 // DynamixelBus receive path against a scripted SerialPort: fragmentation, garbage, stale replies,
 // wrong sizes and port failures.
 
-#include "softshape/hw/dynamixel_bus.hpp"
+#include "softshape/hw/dynamixel/dynamixel_bus.hpp"
 
 #include <algorithm>
 #include <array>
@@ -12,8 +12,8 @@
 #include <gtest/gtest.h>
 #include <vector>
 
-#include "softshape/hw/dynamixel_protocol.hpp"
-#include "softshape/hw/xh430.hpp"
+#include "softshape/hw/dynamixel/dynamixel_protocol.hpp"
+#include "softshape/hw/dynamixel/xh430.hpp"
 
 namespace softshape::hw {
 namespace {

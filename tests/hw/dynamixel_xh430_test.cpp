@@ -3,7 +3,7 @@
 #include <limits>
 #include <numbers>
 
-#include "softshape/hw/xh430.hpp"
+#include "softshape/hw/dynamixel/xh430.hpp"
 
 namespace softshape::hw::xh430 {
 namespace {

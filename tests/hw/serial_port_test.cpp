@@ -6,8 +6,8 @@
 #include <poll.h>
 #include <string>
 
-#include "softshape/hw/posix_serial_port.hpp"
-#include "softshape/hw/pseudo_terminal.hpp"
+#include "softshape/hw/serial/posix_serial_port.hpp"
+#include "softshape/hw/serial/pseudo_terminal.hpp"
 
 namespace softshape::hw {
 namespace {

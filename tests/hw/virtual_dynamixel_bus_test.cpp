@@ -1,6 +1,6 @@
 // Driver ↔ emulator over a real pseudo-terminal.
 
-#include "softshape/hw/virtual_dynamixel_bus.hpp"
+#include "softshape/hw/emulators/virtual_dynamixel_bus.hpp"
 
 #include <array>
 #include <chrono>
@@ -11,9 +11,9 @@
 #include <string>
 #include <vector>
 
-#include "softshape/hw/dynamixel_bus.hpp"
-#include "softshape/hw/posix_serial_port.hpp"
-#include "softshape/hw/xh430.hpp"
+#include "softshape/hw/dynamixel/dynamixel_bus.hpp"
+#include "softshape/hw/dynamixel/xh430.hpp"
+#include "softshape/hw/serial/posix_serial_port.hpp"
 
 #include "softshape_testing.hpp"
 

@@ -3,10 +3,10 @@
 #include <gtest/gtest.h>
 #include <utility>
 
-#include "softshape/hw/bno055.hpp"
-#include "softshape/hw/dynamixel_bus.hpp"
-#include "softshape/hw/posix_serial_port.hpp"
-#include "softshape/hw/xh430.hpp"
+#include "softshape/hw/bno055/bno055.hpp"
+#include "softshape/hw/dynamixel/dynamixel_bus.hpp"
+#include "softshape/hw/dynamixel/xh430.hpp"
+#include "softshape/hw/serial/posix_serial_port.hpp"
 #include "softshape/model/robot_file.hpp"
 #include "softshape/sensing/encoders.hpp"
 #include "softshape/twin/digital_twin_devices.hpp"

@@ -10,8 +10,8 @@
 
 #include "softshape/core/clock.hpp"
 #include "softshape/core/expected.hpp"
-#include "softshape/hw/bno055_emulator.hpp"
-#include "softshape/hw/virtual_dynamixel_bus.hpp"
+#include "softshape/hw/emulators/bno055_emulator.hpp"
+#include "softshape/hw/emulators/virtual_dynamixel_bus.hpp"
 #include "softshape/model/model.hpp"
 #include "softshape/twin/simulated_robot.hpp"
 

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "softshape/core/types.hpp"
-#include "softshape/hw/virtual_plant.hpp"
+#include "softshape/hw/emulators/virtual_plant.hpp"
 #include "softshape/model/data.hpp"
 #include "softshape/model/model.hpp"
 #include "softshape/sensing/encoders.hpp"

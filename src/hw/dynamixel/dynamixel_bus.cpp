@@ -1,10 +1,10 @@
-#include "softshape/hw/dynamixel_bus.hpp"
+#include "softshape/hw/dynamixel/dynamixel_bus.hpp"
 
 #include <algorithm>
 #include <cstring>
 #include <string>
 
-#include "softshape/hw/xh430.hpp"
+#include "softshape/hw/dynamixel/xh430.hpp"
 
 namespace softshape::hw {
 

@@ -1,4 +1,4 @@
-#include "softshape/hw/xh430.hpp"
+#include "softshape/hw/dynamixel/xh430.hpp"
 
 #include <cmath>
 #include <limits>

@@ -10,7 +10,7 @@
 #include <string>
 
 #include "softshape/core/expected.hpp"
-#include "softshape/hw/serial_port.hpp"
+#include "softshape/hw/serial/serial_port.hpp"
 
 namespace softshape::hw {
 

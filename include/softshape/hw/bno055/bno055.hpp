@@ -14,8 +14,8 @@
 
 #include "softshape/core/clock.hpp"
 #include "softshape/core/expected.hpp"
-#include "softshape/hw/bno055_protocol.hpp"
-#include "softshape/hw/serial_port.hpp"
+#include "softshape/hw/bno055/bno055_protocol.hpp"
+#include "softshape/hw/serial/serial_port.hpp"
 
 namespace softshape::hw {
 

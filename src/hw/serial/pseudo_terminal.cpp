@@ -1,4 +1,4 @@
-#include "softshape/hw/pseudo_terminal.hpp"
+#include "softshape/hw/serial/pseudo_terminal.hpp"
 
 #include <cerrno>
 #include <cstdlib>
@@ -8,7 +8,7 @@
 #include <unistd.h>
 #include <utility>
 
-#include "softshape/hw/posix_serial_port.hpp"
+#include "softshape/hw/serial/posix_serial_port.hpp"
 
 namespace softshape::hw {
 

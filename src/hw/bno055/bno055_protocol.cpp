@@ -1,4 +1,4 @@
-#include "softshape/hw/bno055_protocol.hpp"
+#include "softshape/hw/bno055/bno055_protocol.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -17,9 +17,9 @@
 #include "softshape/core/clock.hpp"
 #include "softshape/core/expected.hpp"
 #include "softshape/core/types.hpp"
-#include "softshape/hw/bno055_protocol.hpp"
-#include "softshape/hw/pseudo_terminal.hpp"
-#include "softshape/hw/virtual_plant.hpp"
+#include "softshape/hw/bno055/bno055_protocol.hpp"
+#include "softshape/hw/emulators/virtual_plant.hpp"
+#include "softshape/hw/serial/pseudo_terminal.hpp"
 
 namespace softshape::hw {
 

@@ -1,4 +1,4 @@
-#include "softshape/hw/dynamixel_protocol.hpp"
+#include "softshape/hw/dynamixel/dynamixel_protocol.hpp"
 
 namespace softshape::hw::dxl {
 

@@ -1,4 +1,4 @@
-#include "softshape/hw/bno055.hpp"
+#include "softshape/hw/bno055/bno055.hpp"
 
 #include <algorithm>
 #include <cstdio>

@@ -1,4 +1,4 @@
-#include "softshape/hw/serial_port.hpp"
+#include "softshape/hw/serial/serial_port.hpp"
 
 namespace softshape::hw {
 

@@ -1,4 +1,4 @@
-#include "softshape/hw/virtual_dynamixel_bus.hpp"
+#include "softshape/hw/emulators/virtual_dynamixel_bus.hpp"
 
 #include <algorithm>
 #include <array>

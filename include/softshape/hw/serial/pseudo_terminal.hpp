@@ -7,7 +7,7 @@
 #include <string>
 
 #include "softshape/core/expected.hpp"
-#include "softshape/hw/posix_serial_port.hpp"
+#include "softshape/hw/serial/posix_serial_port.hpp"
 
 namespace softshape::hw {
 

@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "softshape/core/expected.hpp"
-#include "softshape/hw/dynamixel_protocol.hpp"
-#include "softshape/hw/serial_port.hpp"
+#include "softshape/hw/dynamixel/dynamixel_protocol.hpp"
+#include "softshape/hw/serial/serial_port.hpp"
 
 namespace softshape::hw {
 

@@ -16,10 +16,10 @@
 #include <vector>
 
 #include "softshape/core/expected.hpp"
-#include "softshape/hw/dynamixel_protocol.hpp"
-#include "softshape/hw/pseudo_terminal.hpp"
-#include "softshape/hw/virtual_plant.hpp"
-#include "softshape/hw/xh430.hpp"
+#include "softshape/hw/dynamixel/dynamixel_protocol.hpp"
+#include "softshape/hw/dynamixel/xh430.hpp"
+#include "softshape/hw/emulators/virtual_plant.hpp"
+#include "softshape/hw/serial/pseudo_terminal.hpp"
 
 namespace softshape::hw {
 

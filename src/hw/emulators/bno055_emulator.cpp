@@ -1,4 +1,4 @@
-#include "softshape/hw/bno055_emulator.hpp"
+#include "softshape/hw/emulators/bno055_emulator.hpp"
 
 #include <algorithm>
 #include <cmath>

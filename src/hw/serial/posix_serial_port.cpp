@@ -1,4 +1,4 @@
-#include "softshape/hw/posix_serial_port.hpp"
+#include "softshape/hw/serial/posix_serial_port.hpp"
 
 #include <cerrno>
 #include <cstring>
