@@ -11,5 +11,5 @@ bin=build/release/apps/softshape/softshape
 if [ $# -gt 0 ]; then exec "$bin" "$@"; fi
 # Main job: the thesis's SI experiment (six controllers, single set-point) on the built-in SV2 digital
 # twin: prints the results table (layout of the thesis's Tables IV–VII) and writes tables, logs and
-# PNG plots to runs/.
-exec "$bin" experiment SI --robot sv2 --out runs
+# PNG plots to runs/ (replacing the results of an earlier run).
+exec "$bin" experiment SI --robot sv2 --out runs --force

@@ -2,30 +2,62 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fmt/format.h>
-#include <sstream>
+#include <optional>
+#include <string_view>
 
 #include "softshape/model/robot_file.hpp"
 
 namespace softshape::cli {
 
+std::optional<double> parseDecimal(std::string_view text) {
+  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
+  if (text.empty() || text.front() == '+' || text.front() == ' ') return std::nullopt;
+  double v = 0.0;
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || ptr != text.data() + text.size() || !std::isfinite(v))
+    return std::nullopt;
+  return v;
+}
+
+std::optional<long long> parseInteger(std::string_view text) {
+  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
+  if (text.empty() || text.front() == '+') return std::nullopt;
+  long long v = 0;
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (ec != std::errc() || ptr != text.data() + text.size()) return std::nullopt;
+  return v;
+}
+
+namespace {
+/// At most `n` characters of user input for a message (a long argument is cut with "…").
+std::string excerpt(std::string_view text, std::size_t n = 40) {
+  return text.size() <= n ? std::string(text) : std::string(text.substr(0, n)) + "…";
+}
+}  // namespace
+
 Expected<VectorX> parseVector(const std::string& flag,
                               const std::string& text,
                               Index expected_size) {
   std::vector<double> values;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    char* end = nullptr;
-    errno = 0;
-    const double x = std::strtod(item.c_str(), &end);
-    if (item.empty() || end == item.c_str() || *end != '\0' || errno != 0 || !std::isfinite(x)) {
-      return Error{"option " + flag + ": item '" + item + "' of '" + text +
-                   "' is not a finite number"};
+  std::size_t start = 0;
+  // Every ',' separates two items: "a,b," has an empty third item (refused), not two.
+  for (;;) {
+    const std::size_t comma = text.find(',', start);
+    const std::string_view item = std::string_view(text).substr(
+        start, comma == std::string::npos ? std::string::npos : comma - start);
+    const auto x = parseDecimal(item);
+    if (!x) {
+      return Error{"option " + flag + ": item '" + excerpt(item) + "' of '" + excerpt(text) +
+                   "' is not a finite decimal number"};
     }
-    values.push_back(x);
+    values.push_back(*x);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
   }
   if (static_cast<Index>(values.size()) != expected_size) {
     return Error{
@@ -52,11 +84,8 @@ CLI::Validator integerIn(long long lo, long long hi, const std::string& unit) {
     expected = withUnit(fmt::format("an integer in {}..{}", lo, hi), unit);
   return CLI::Validator(
       [lo, hi, expected](std::string& text) -> std::string {
-        char* end = nullptr;
-        errno = 0;
-        const long long v = std::strtoll(text.c_str(), &end, 10);
-        if (text.empty() || end == text.c_str() || *end != '\0' || errno != 0 || v < lo || v > hi)
-          return "value '" + text + "': expected " + expected;
+        const auto v = parseInteger(text);
+        if (!v || *v < lo || *v > hi) return "value '" + excerpt(text) + "': expected " + expected;
         return {};
       },
       "",
@@ -72,13 +101,10 @@ CLI::Validator numberIn(double lo, double hi, const std::string& unit, bool lo_o
                (lo_open ? fmt::format(" (> {:g})", lo) : std::string());
   return CLI::Validator(
       [lo, hi, lo_open, expected](std::string& text) -> std::string {
-        char* end = nullptr;
-        errno = 0;
-        const double v = std::strtod(text.c_str(), &end);
-        const bool above = lo_open ? v > lo : v >= lo;
-        if (text.empty() || end == text.c_str() || *end != '\0' || errno != 0 ||
-            !std::isfinite(v) || !above || !(v <= hi))
-          return "value '" + text + "': expected " + expected;
+        const auto v = parseDecimal(text);
+        const bool above = v && (lo_open ? *v > lo : *v >= lo);
+        if (!v || !above || !(*v <= hi))
+          return "value '" + excerpt(text) + "': expected " + expected;
         return {};
       },
       "",
@@ -95,10 +121,23 @@ CLI::Validator oneOf(std::vector<std::string> names) {
   return CLI::Validator(
       [names, expected](std::string& text) -> std::string {
         if (std::find(names.begin(), names.end(), text) != names.end()) return {};
-        return "value '" + text + "': expected " + expected;
+        return "value '" + excerpt(text) + "': expected " + expected;
       },
       "",
       "oneOf");
+}
+
+Status checkOutputFile(const std::string& flag, const std::string& path, bool force) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const auto st = fs::status(path, ec);
+  if (ec || !fs::exists(st)) return {};
+  if (!fs::is_regular_file(st))
+    return Error{fmt::format("option {}: {}: exists and is not a regular file", flag, path)};
+  if (!force)
+    return Error{fmt::format(
+        "option {}: {}: exists; give --force to replace it (or another {})", flag, path, flag)};
+  return {};
 }
 
 Expected<Model> loadModel(const std::string& name_or_path) {

@@ -3,7 +3,9 @@
 
 #include <CLI/CLI.hpp>
 #include <limits>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "softshape/core/expected.hpp"
@@ -11,6 +13,12 @@
 #include "softshape/model/model.hpp"
 
 namespace softshape::cli {
+
+/// A finite decimal number ("1", "-2.5", "+3e-4"): no hex, no spaces, no inf or nan; nullopt
+/// otherwise. The number syntax of every numeric flag.
+[[nodiscard]] std::optional<double> parseDecimal(std::string_view text);
+/// A decimal integer that fits a long long; nullopt otherwise.
+[[nodiscard]] std::optional<long long> parseInteger(std::string_view text);
 
 /// Parses "a,b,c" into numbers; the error names the flag, the item and the expected count.
 Expected<VectorX> parseVector(const std::string& flag,
@@ -32,6 +40,11 @@ CLI::Validator numberIn(double lo,
 
 /// One of `names`: "value '<text>': expected a or b" (three or more: "expected one of a, b, c").
 CLI::Validator oneOf(std::vector<std::string> names);
+
+/// The overwrite policy of an output file given with `flag`: an existing regular file is refused
+/// unless `force` ("option --out: run.csv: exists; give --force to replace it"), an existing path
+/// that is not a regular file (a folder, a device) always. Checked before anything runs.
+[[nodiscard]] Status checkOutputFile(const std::string& flag, const std::string& path, bool force);
 
 /// Loads a built-in robot by name or a robot file by path and builds its Model.
 Expected<Model> loadModel(const std::string& name_or_path);

@@ -3,18 +3,21 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fmt/format.h>
 #include <memory>
 #include <string>
+#include <sys/wait.h>
 #include <unistd.h>
 #include <vector>
 
 #include "softshape/experiment/report.hpp"
 #include "softshape/experiment/runner.hpp"
 #include "softshape/experiment/spec.hpp"
+#include "softshape/rt/periodic_loop.hpp"
 
 #include "cli_common.hpp"
 #include "commands.hpp"
@@ -30,6 +33,7 @@ struct ExperimentArgs {
   bool no_plots{false};
   bool no_logs{false};
   bool print_spec{false};
+  bool force{false};
   std::string python{"/usr/bin/python3"};
   std::string path;
   std::string backend{"sim"};
@@ -41,9 +45,20 @@ struct ExperimentArgs {
   }
 };
 
-int fail(const std::string& message) {
+int fail(const std::string& message, int status = kExitUsage) {
   std::fprintf(stderr, "softshape experiment: %s\n", message.c_str());
-  return 2;
+  return status;
+}
+
+const char* signalName(int signo) {
+  return signo == SIGINT ? "SIGINT" : signo == SIGTERM ? "SIGTERM" : "a signal";
+}
+
+std::string reportFolder(const ExperimentArgs& a,
+                         const Model& model,
+                         const experiment::ExperimentSpec& spec) {
+  return fmt::format(
+      "{}/{}/{}", a.out, model.name, spec.id == "Vp" ? "vp_exponent" : experiment::slug(spec.id));
 }
 
 /// The plot script: --plot-script, $SOFTSHAPE_PLOT_SCRIPT, or python/plot_experiment.py next to
@@ -90,8 +105,14 @@ int runExperiment(const ExperimentArgs& a) {
   if (a.print_spec) {
     if (spec_file)
       return fail("option --print-spec: prints built-in specs only (not " + a.experiment + ")");
-    for (const char* flag :
-         {"--out", "--jobs", "--no-plots", "--no-logs", "--python", "--plot-script", "--path"})
+    for (const char* flag : {"--out",
+                             "--jobs",
+                             "--no-plots",
+                             "--no-logs",
+                             "--python",
+                             "--plot-script",
+                             "--path",
+                             "--force"})
       if (a.isGiven(flag))
         return fail(std::string("option ") + flag + ": has no effect with --print-spec");
   }
@@ -171,15 +192,36 @@ int runExperiment(const ExperimentArgs& a) {
     std::printf("softshape experiment: %s backend: the cases run one by one in real time\n",
                 a.backend.c_str());
 
+  // Every output folder is checked before anything runs: a long campaign is not refused at its end.
+  std::vector<Model> spec_models;
+  for (const auto& spec : specs) {
+    Expected<Model> spec_model =
+        spec.robot == robot ? Expected<Model>(model) : loadModel(spec.robot);
+    if (!spec_model) return fail(spec.source + ": robot: " + spec_model.error().message);
+    if (auto s = ex::checkReportFolder(reportFolder(a, *spec_model, spec), a.force); !s)
+      return fail(s.message());
+    spec_models.push_back(std::move(*spec_model));
+  }
+
+  // SIGINT/SIGTERM only raise a flag: the running cases finish (a rig case ramps down), the rest
+  // are not started, and the report of what completed is written before exit status 3.
+  const rt::ScopedStopSignals signals;
+  const auto stop_requested = []() { return rt::ScopedStopSignals::pendingSignal() != 0; };
   const bool tty = isatty(fileno(stderr)) != 0;
   const std::string script = a.no_plots ? std::string() : findPlotScript(a);
   int worst = 0;
   const auto campaign_start = std::chrono::steady_clock::now();
-  for (auto& spec : specs) {
-    Expected<Model> spec_model =
-        spec.robot == robot ? Expected<Model>(model) : loadModel(spec.robot);
-    if (!spec_model) return fail(spec.source + ": robot: " + spec_model.error().message);
+  for (std::size_t si = 0; si < specs.size(); ++si) {
+    auto& spec = specs[si];
+    const Model* spec_model = &spec_models[si];
+    if (stop_requested()) {
+      std::printf("%s: not run (stopped by %s)\n",
+                  spec.id.c_str(),
+                  signalName(rt::ScopedStopSignals::pendingSignal()));
+      continue;
+    }
     ex::CampaignOptions options;
+    options.stop_requested = stop_requested;
     options.jobs = a.jobs;
     options.keep_logs = !a.no_logs || !spec.snapshot_times.empty();
     if (tty) {
@@ -197,19 +239,35 @@ int runExperiment(const ExperimentArgs& a) {
     std::printf("%s\n", ex::renderText(*table).c_str());
     std::size_t failed = 0;
     for (const auto& r : results) failed += r.ok() ? 0u : 1u;
-    const std::string dir = fmt::format(
-        "{}/{}/{}", a.out, spec_model->name, spec.id == "Vp" ? "vp_exponent" : ex::slug(spec.id));
+    const std::string dir = reportFolder(a, *spec_model, spec);
     ex::ReportFiles files;
     files.logs = !a.no_logs;
+    files.replace = a.force;
+    const int signo = rt::ScopedStopSignals::pendingSignal();
+    if (signo != 0) files.interrupted_by = signalName(signo);
     if (auto s = ex::writeExperimentReport(dir, *spec_model, spec, results, *table, files); !s)
-      return fail(s.message());
+      return fail(s.message(), kExitWriteFailed);
+    std::size_t not_completed = 0;
+    for (const auto& r : results)
+      not_completed +=
+          r.status == ex::CaseStatus::kNotRun || r.status == ex::CaseStatus::kInterrupted ? 1u : 0u;
     std::printf("  %zu cases (%zu failed) in %.2f s; tables, logs and summary in %s\n",
                 results.size(),
-                failed,
+                failed - not_completed,
                 wall,
                 dir.c_str());
-    if (failed > 0) worst = 1;
-    if (!a.no_plots) {
+    if (signo != 0) {
+      std::printf(
+          "  stopped by %s: %zu of %zu cases completed (summary.json: \"complete\": false)\n",
+          signalName(signo),
+          results.size() - not_completed,
+          results.size());
+    }
+    if (failed > not_completed) worst = kExitFailed;
+    if (!a.no_plots && stop_requested()) {
+      std::printf("  plots skipped: stopped by %s\n",
+                  signalName(rt::ScopedStopSignals::pendingSignal()));
+    } else if (!a.no_plots) {
       std::error_code ec;
       if (script.empty()) {
         std::printf("  plots skipped: python/plot_experiment.py not found (--plot-script)\n");
@@ -218,6 +276,10 @@ int runExperiment(const ExperimentArgs& a) {
       } else {
         const std::string cmd = fmt::format("'{}' '{}' '{}'", a.python, script, dir);
         const int rc = std::system(cmd.c_str());
+        // std::system ignores SIGINT while the script runs; a Ctrl-C that ended the script stops
+        // the campaign as it would have stopped it here.
+        if (rc != -1 && WIFSIGNALED(rc) && (WTERMSIG(rc) == SIGINT || WTERMSIG(rc) == SIGTERM))
+          (void)std::raise(WTERMSIG(rc));
         if (rc != 0)
           std::printf(
               "  plots skipped or incomplete (plot script exit status %d; is "
@@ -232,6 +294,12 @@ int runExperiment(const ExperimentArgs& a) {
   const double total =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - campaign_start).count();
   if (specs.size() > 1) std::printf("campaign: %zu experiments in %.2f s\n", specs.size(), total);
+  if (const int signo = rt::ScopedStopSignals::pendingSignal(); signo != 0) {
+    std::fprintf(stderr,
+                 "softshape experiment: stopped by %s; the summaries list the completed cases\n",
+                 signalName(signo));
+    return kExitInterrupted;
+  }
   return worst;
 }
 
@@ -268,6 +336,9 @@ void addExperimentCommand(CLI::App& app, int& exit_code) {
   cmd->add_flag("--no-plots", args->no_plots, "do not run the plot script");
   cmd->add_flag("--no-logs", args->no_logs, "do not write the per-run logs");
   cmd->add_flag("--print-spec", args->print_spec, "print the built-in spec YAML and exit");
+  cmd->add_flag("--force",
+                args->force,
+                "replace the results of an earlier run in the output folder (refused without)");
   cmd->add_option("--python", args->python, "Python interpreter for the plots")
       ->capture_default_str();
   cmd->add_option("--plot-script", args->plot_script, "path of python/plot_experiment.py");

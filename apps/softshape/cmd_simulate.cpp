@@ -30,6 +30,7 @@ struct SimulateArgs {
   std::string passive_target;
   std::string integrator{sim::integratorName(sim::kDefaultIntegrator)};
   std::string out;
+  bool force{false};
   std::string spec;
   std::string path{"stack"};
   double duration{10.0};
@@ -40,9 +41,9 @@ struct SimulateArgs {
   std::uint64_t seed{1};
 };
 
-int fail(const std::string& message) {
+int fail(const std::string& message, int status = kExitUsage) {
   std::fprintf(stderr, "softshape simulate: %s\n", message.c_str());
-  return 2;
+  return status;
 }
 
 constexpr double kMinRtol = 1e-12;
@@ -101,10 +102,8 @@ int runSimulate(const SimulateArgs& a, const CLI::App& cmd) {
                             a.rtol,
                             kMinRtol,
                             kMaxRtol));
-  if (a.seed > runlog::kMaxSeed)
-    return fail(fmt::format("option --seed: value {}: expected an integer in 0..{} (53 bits)",
-                            a.seed,
-                            runlog::kMaxSeed));
+  if (!a.out.empty())
+    if (auto s = checkOutputFile("--out", a.out, a.force); !s) return fail(s.message());
   if (!sim::integratorFromName(a.integrator))
     return fail("option --integrator: value '" + a.integrator + "': expected " +
                 std::string(sim::integratorNameList()));
@@ -223,7 +222,7 @@ int runSimulate(const SimulateArgs& a, const CLI::App& cmd) {
 
   if (!a.out.empty()) {
     if (Status st = runlog::writeLog(a.out, r.log, ex::caseMetadata(model, spec, r.spec)); !st)
-      return fail("option --out: " + st.message());
+      return fail("option --out: " + st.message(), kExitWriteFailed);
     std::printf("  log written to %s (metadata in %s)\n",
                 a.out.c_str(),
                 runlog::sidecarPath(a.out).c_str());
@@ -270,8 +269,10 @@ void addSimulateCommand(CLI::App& app, int& exit_code) {
                   "path, Δx, Δy on the torque path)")
       ->check(numberIn(0.0, 1.0, "rad"));
   cmd->add_flag("--speed-limit", args->speed_limit, "motor speed limit bounds tendon speed");
+  cmd->add_flag("--force", args->force, "replace an existing --out log");
   cmd->add_option("--seed", args->seed, "seed of the sensor models (< 2^53)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(integerIn(0, static_cast<long long>(runlog::kMaxSeed), "(53 bits)"));
   cmd->callback([args, cmd, &exit_code]() { exit_code = runSimulate(*args, *cmd); });
 }
 

@@ -9,8 +9,16 @@
 
 namespace softshape::cli {
 
-/// Adds one subcommand to `app`; its callback sets `exit_code` on failure (2: bad input, 1: run
-/// failed).
+/// Exit statuses of every command (docs/cli.md "Exit status").
+enum ExitStatus : int {
+  kExitOk = 0,           ///< done, every case or run completed
+  kExitFailed = 1,       ///< ran, but a case or run failed (diverged, device fault, …)
+  kExitUsage = 2,        ///< bad input: a flag, a value or a file; nothing was run
+  kExitInterrupted = 3,  ///< stopped by SIGINT/SIGTERM; what completed is recorded as such
+  kExitWriteFailed = 4,  ///< an output could not be written (the record is incomplete)
+};
+
+/// Adds one subcommand to `app`; its callback sets `exit_code` (an ExitStatus).
 using SubcommandFactory = std::function<void(CLI::App& app, int& exit_code)>;
 
 struct SubcommandEntry {

@@ -2,11 +2,17 @@
 #include "softshape/experiment/report.hpp"
 
 #include <cctype>
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fcntl.h>
 #include <filesystem>
 #include <fmt/format.h>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sys/stat.h>
 
 #include "softshape/runlog/log.hpp"
 
@@ -27,7 +33,72 @@ std::string logName(const CaseResult& r) {
   return "logs/" + name + ".csv";
 }
 
+/// Removes a staging folder unless released.
+class StagingFolder {
+ public:
+  explicit StagingFolder(std::filesystem::path path) : path_(std::move(path)) {}
+  StagingFolder(const StagingFolder&) = delete;
+  StagingFolder& operator=(const StagingFolder&) = delete;
+  StagingFolder(StagingFolder&&) = delete;
+  StagingFolder& operator=(StagingFolder&&) = delete;
+  ~StagingFolder() {
+    std::error_code ec;
+    if (!path_.empty()) std::filesystem::remove_all(path_, ec);
+  }
+  [[nodiscard]] const std::filesystem::path& path() const noexcept { return path_; }
+  void release() noexcept { path_.clear(); }
+
+ private:
+  std::filesystem::path path_;
+};
+
+/// Puts `staging` in place of `dir`: renamed when `dir` does not exist, else swapped with it
+/// atomically (renameat2 RENAME_EXCHANGE) and the old folder removed; where the filesystem cannot
+/// swap, `dir` is first renamed aside.
+Status putInPlace(const std::filesystem::path& staging, const std::filesystem::path& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::exists(dir, ec)) {
+    if (std::rename(staging.c_str(), dir.c_str()) != 0)
+      return Error{fmt::format("{}: cannot rename the new report folder into place: {}",
+                               dir.string(),
+                               std::strerror(errno))};
+    return {};
+  }
+  if (::renameat2(AT_FDCWD, staging.c_str(), AT_FDCWD, dir.c_str(), RENAME_EXCHANGE) == 0) {
+    fs::remove_all(staging, ec);  // now the earlier run's folder
+    return {};
+  }
+  const fs::path aside = staging.string() + ".old";
+  if (std::rename(dir.c_str(), aside.c_str()) != 0)
+    return Error{fmt::format(
+        "{}: cannot move the earlier run's folder aside: {}", dir.string(), std::strerror(errno))};
+  if (std::rename(staging.c_str(), dir.c_str()) != 0) {
+    const int err = errno;
+    (void)std::rename(aside.c_str(), dir.c_str());
+    return Error{fmt::format("{}: cannot rename the new report folder into place: {}",
+                             dir.string(),
+                             std::strerror(err))};
+  }
+  fs::remove_all(aside, ec);
+  return {};
+}
+
 }  // namespace
+
+Status checkReportFolder(const std::string& dir, bool replace) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const auto st = fs::symlink_status(dir, ec);
+  if (ec || !fs::exists(st)) return {};
+  if (!fs::is_directory(st)) return Error{fmt::format("{}: exists and is not a folder", dir)};
+  if (!replace)
+    return Error{
+        fmt::format("{}: exists (the results of an earlier run); give --force to replace "
+                    "it or --out to write elsewhere",
+                    dir)};
+  return {};
+}
 
 nlohmann::json stepMetricsJson(const StepMetrics& m) {
   return {{"steady_state_error", number(m.steady_state_error)},
@@ -128,20 +199,39 @@ Expected<ReportTable> makeExperimentTable(const Model& model,
   return table;
 }
 
-Status writeExperimentReport(const std::string& dir,
+Status writeExperimentReport(const std::string& dir_text,
                              const Model& model,
                              const ExperimentSpec& spec,
                              std::span<const CaseResult> results,
                              const ReportTable& table,
                              const ReportFiles& files) {
   namespace fs = std::filesystem;
+  if (auto s = checkReportFolder(dir_text, files.replace); !s) return s;
   std::error_code ec;
-  fs::create_directories(fs::path(dir) / "logs", ec);
-  if (ec) return Error{fmt::format("{}: cannot create the folder ({})", dir, ec.message())};
-  auto write = [&](const std::string& name, const std::string& text) -> Status {
-    std::ofstream out(fs::path(dir) / name);
-    out << text;
-    if (!out) return Error{fmt::format("{}/{}: cannot write", dir, name)};
+  const fs::path final_dir = fs::path(dir_text).lexically_normal();
+  const fs::path parent = final_dir.has_parent_path() ? final_dir.parent_path() : fs::path(".");
+  fs::create_directories(parent, ec);
+  if (ec)
+    return Error{fmt::format("{}: cannot create the folder ({})", parent.string(), ec.message())};
+  std::string templ = (parent / ("." + final_dir.filename().string() + ".partial.XXXXXX")).string();
+  if (::mkdtemp(templ.data()) == nullptr)
+    return Error{
+        fmt::format("{}: cannot create a folder beside it: {}", dir_text, std::strerror(errno))};
+  StagingFolder staging{fs::path(templ)};
+  (void)::chmod(templ.c_str(), 0755);
+  const fs::path& dir = staging.path();
+  fs::create_directories(dir / "logs", ec);
+  if (ec) return Error{fmt::format("{}: cannot create the folder ({})", dir_text, ec.message())};
+  // Errors name the final path (the staging folder is removed on failure).
+  const auto finalPath = [&](Status s) -> Status {
+    std::string m = s.message();
+    const std::string staged = dir.string();
+    for (auto at = m.find(staged); at != std::string::npos; at = m.find(staged, at))
+      m.replace(at, staged.size(), dir_text);
+    return Error{m};
+  };
+  const auto write = [&](const std::string& name, const std::string& text) -> Status {
+    if (auto s = runlog::writeTextFile((dir / name).string(), text); !s) return finalPath(s);
     return {};
   };
   if (auto s = write("table.txt", renderText(table)); !s) return s;
@@ -159,6 +249,14 @@ Status writeExperimentReport(const std::string& dir,
   summary["seed"] = spec.seed;
   summary["target_coordinates"] =
       spec.target_coordinates == TargetCoordinates::kPassive ? "passive" : "actuated";
+  std::size_t completed = 0;
+  for (const auto& r : results)
+    completed += r.status != CaseStatus::kNotRun && r.status != CaseStatus::kInterrupted ? 1u : 0u;
+  summary["complete"] = completed == results.size() && files.interrupted_by.empty();
+  summary["interrupted_by"] =
+      files.interrupted_by.empty() ? nlohmann::json(nullptr) : nlohmann::json(files.interrupted_by);
+  summary["cases_completed"] = completed;
+  summary["cases_total"] = results.size();
   std::vector<std::string> coords, segments;
   for (int k = 0; k < model.nq; ++k) coords.push_back(model.coordinateName(k));
   for (const auto& s : model.segments) segments.push_back(s.name);
@@ -167,8 +265,7 @@ Status writeExperimentReport(const std::string& dir,
   summary["unactuated_indices"] = model.unactuated_indices;
   summary["actuated_indices"] = model.actuated_indices;
   nlohmann::json cases = nlohmann::json::array();
-  std::ofstream backbone(fs::path(dir) / "backbone.csv");
-  backbone << "case,time,point,x,y,z\n";
+  std::string backbone = "case,time,point,x,y,z\n";
   for (const auto& r : results) {
     nlohmann::json c;
     c["index"] = r.spec.index;
@@ -197,8 +294,8 @@ Status writeExperimentReport(const std::string& dir,
       extra["ki"] = first(r.spec.controller.ki);
       extra["p"] = r.spec.controller.p;
       extra["status"] = toString(r.status);
-      if (Status st = runlog::writeLog((fs::path(dir) / name).string(), r.log, extra); !st)
-        return Error{st.message()};
+      if (Status st = runlog::writeLog((dir / name).string(), r.log, extra); !st)
+        return finalPath(st);
       c["log"] = name;
     }
     nlohmann::json setpoints = nlohmann::json::array();
@@ -224,7 +321,7 @@ Status writeExperimentReport(const std::string& dir,
     c["steps"] = steps;
     for (const auto& b : r.backbones) {
       for (Index p = 0; p < b.points.cols(); ++p)
-        backbone << fmt::format("{},{:.6g},{},{:.9g},{:.9g},{:.9g}\n",
+        backbone += fmt::format("{},{:.6g},{},{:.9g},{:.9g},{:.9g}\n",
                                 r.spec.index,
                                 b.time,
                                 p,
@@ -235,8 +332,11 @@ Status writeExperimentReport(const std::string& dir,
     cases.push_back(c);
   }
   summary["cases"] = cases;
-  if (!backbone) return Error{fmt::format("{}/backbone.csv: cannot write", dir)};
-  return write("summary.json", summary.dump(1) + "\n");
+  if (auto s = write("backbone.csv", backbone); !s) return s;
+  if (auto s = write("summary.json", summary.dump(1) + "\n"); !s) return s;
+  if (auto s = putInPlace(dir, final_dir); !s) return s;
+  staging.release();
+  return {};
 }
 
 }  // namespace softshape::experiment

@@ -199,6 +199,11 @@ void runOnRig(const Model& model,
     r.log.rows = keep;
   }
   r.loop.ticks = static_cast<std::int64_t>(report.ticks);
+  if (report.signal != 0) {
+    r.status = CaseStatus::kInterrupted;
+    r.message = fmt::format("stopped by signal {} (ramp-down, torque off)", report.signal);
+    return;
+  }
   if (report.fault != rig::RigFault::kNone || !report.torque_off_confirmed) {
     r.status = CaseStatus::kDeviceFault;
     r.message = report.fault != rig::RigFault::kNone ? report.fault_message
@@ -245,6 +250,10 @@ const char* toString(CaseStatus status) noexcept {
       return "diverged";
     case CaseStatus::kDeviceFault:
       return "device fault";
+    case CaseStatus::kInterrupted:
+      return "interrupted";
+    case CaseStatus::kNotRun:
+      return "not run";
   }
   return "?";
 }
@@ -479,6 +488,12 @@ std::vector<CaseResult> runCampaign(const Model& model,
     for (;;) {
       const std::size_t i = next.fetch_add(1);
       if (i >= cases.size()) return;
+      if (options.stop_requested && options.stop_requested()) {
+        results[i].spec = cases[i];
+        results[i].status = CaseStatus::kNotRun;
+        results[i].message = "the campaign was stopped before this case";
+        continue;
+      }
       results[i] = runCase(model, spec, cases[i]);
       if (!options.keep_logs) results[i].log = runlog::Table{};
       const std::lock_guard<std::mutex> lock(progress_mutex);

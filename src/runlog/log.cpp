@@ -306,6 +306,15 @@ Status writeLog(const std::string& csv_path, const Table& table, const nlohmann:
   return {};
 }
 
+Status writeTextFile(const std::string& path, std::string_view text) {
+  if (auto s = checkTarget(path); !s) return s;
+  TempFile file(path);
+  if (auto s = file.open(); !s) return s;
+  if (auto s = writeText(file.file(), text, path); !s) return s;
+  if (auto s = file.close(); !s) return s;
+  return file.commit();
+}
+
 Expected<Table> parseCsv(std::string_view text,
                          const std::string& name,
                          nlohmann::json* legacy_metadata) {

@@ -10,7 +10,7 @@ add_test(NAME cli.model_rejects_bad_number COMMAND ${cli} model --robot sv2 --q 
 set_tests_properties(cli.model_rejects_bad_number PROPERTIES LABELS integration WILL_FAIL TRUE)
 add_test(NAME cli.model_bad_number_message COMMAND ${cli} model --robot sv2 --q 0.3,x,0,0,0)
 set_tests_properties(cli.model_bad_number_message PROPERTIES LABELS integration
-  PASS_REGULAR_EXPRESSION "option --q: item 'x' of '0.3,x,0,0,0' is not a finite number")
+  PASS_REGULAR_EXPRESSION "option --q: item 'x' of '0.3,x,0,0,0' is not a finite decimal number")
 add_test(NAME cli.model_wrong_count COMMAND ${cli} model --robot sv1 --q 0.3,0)
 set_tests_properties(cli.model_wrong_count PROPERTIES LABELS integration
   PASS_REGULAR_EXPRESSION "got 2 values in '0.3,0', expected 3")
@@ -70,7 +70,7 @@ softshape_cli_test(usage_non_numeric_duration 2
   "^softshape tune: option --duration: value 'abc': expected a finite number > 0 s$"
   tune --duration abc)
 softshape_cli_test(usage_non_numeric_seed 2
-  "^softshape simulate: option --seed: value 'x1': expected a non-negative integer$"
+  "^softshape simulate: option --seed: value 'x1': expected an integer in 0..9007199254740991 \\(53 bits\\)$"
   simulate --target 0,0,0 --seed x1)
 softshape_cli_test(usage_rate_out_of_range 2
   "^softshape run: option --rate: value '0': expected a number in 1..1000 Hz$"
@@ -118,11 +118,11 @@ softshape_cli_test(version 0
 softshape_cli_test(experiment_spec_robot_override 0
   "^--robot sv2 overrides the spec's robot sv1$"
   experiment ${CMAKE_CURRENT_SOURCE_DIR}/tiny_sv1_spec.yaml --robot sv2 --no-plots --no-logs
-  --out ${CMAKE_CURRENT_BINARY_DIR}/cli_spec_overrides)
+  --out ${CMAKE_CURRENT_BINARY_DIR}/cli_spec_overrides --force)
 softshape_cli_test(experiment_spec_path_override 0
   "^--path stack overrides the spec's control path torque$"
   experiment ${CMAKE_CURRENT_SOURCE_DIR}/tiny_sv1_spec.yaml --path stack --no-plots --no-logs
-  --out ${CMAKE_CURRENT_BINARY_DIR}/cli_spec_overrides)
+  --out ${CMAKE_CURRENT_BINARY_DIR}/cli_spec_overrides --force)
 softshape_cli_test(experiment_print_spec_with_file 2
   "^softshape experiment: option --print-spec: prints built-in specs only"
   experiment ${CMAKE_CURRENT_SOURCE_DIR}/tiny_sv1_spec.yaml --print-spec)
@@ -177,7 +177,7 @@ set(sim_python_log ${CMAKE_CURRENT_BINARY_DIR}/cli_python/simulate.csv)
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/cli_python)
 add_test(NAME cli.python_simulate_log_write
   COMMAND ${cli} simulate --robot sv2 --path stack --target 0.2,0,0 --duration 1
-          --out ${sim_python_log})
+          --out ${sim_python_log} --force)
 set_tests_properties(cli.python_simulate_log_write PROPERTIES
   FIXTURES_SETUP cli_python_log LABELS integration)
 add_test(NAME cli.python_simulate_log
@@ -191,5 +191,55 @@ set_tests_properties(cli.python_simulate_log PROPERTIES
 foreach(variant 1 2)
   softshape_cli_test(hardware_gain_spec_m${variant} 0 "6 cases \\(0 failed\\)"
     experiment ${PROJECT_SOURCE_DIR}/experiments/m${variant}_si_hardware.yaml --no-plots --no-logs
-    --out ${CMAKE_CURRENT_BINARY_DIR}/hardware_gain_spec_m${variant})
+    --out ${CMAKE_CURRENT_BINARY_DIR}/hardware_gain_spec_m${variant} --force)
 endforeach()
+
+# Outputs: an existing result is refused unless --force, and --force replaces it as a whole (no
+# file of the earlier run is left beside the new one); a write failure exits 4 naming the path.
+add_test(NAME cli.experiment_overwrite_policy
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/experiment_overwrite.sh ${cli}
+          ${CMAKE_CURRENT_SOURCE_DIR}/tiny_sv1_spec.yaml ${CMAKE_CURRENT_BINARY_DIR}/cli_overwrite)
+set_tests_properties(cli.experiment_overwrite_policy PROPERTIES LABELS integration)
+# SIGTERM during a campaign: the running case finishes, the rest are not run, the report says
+# which cases completed ("complete": false), every listed log reads back, exit status 3.
+add_test(NAME cli.experiment_signal
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/experiment_signal.sh ${cli}
+          ${CMAKE_CURRENT_SOURCE_DIR}/long_sv1_spec.yaml ${CMAKE_CURRENT_BINARY_DIR}/cli_signal)
+set_tests_properties(cli.experiment_signal PROPERTIES LABELS integration)
+# A full filesystem (a 16 KiB tmpfs in a private mount namespace; skipped where none can be made).
+add_test(NAME cli.full_disk
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/full_disk.sh ${cli}
+          ${CMAKE_CURRENT_SOURCE_DIR}/tiny_sv1_spec.yaml ${CMAKE_CURRENT_BINARY_DIR}/cli_full_disk)
+set_tests_properties(cli.full_disk PROPERTIES LABELS integration SKIP_RETURN_CODE 77)
+# Numbers: decimal only, every comma separates two items, seeds in 0..2^53-1, long input cut short.
+softshape_cli_test(usage_trailing_comma 2
+  "^softshape simulate: option --target: item '' of '0.1,0,0,' is not a finite decimal number$"
+  simulate --robot sv1 --target 0.1,0,0, --duration 0.1)
+softshape_cli_test(usage_hex_number 2
+  "^softshape simulate: option --target: item '0x1' of '0x1,0,0' is not a finite decimal number$"
+  simulate --robot sv1 --target 0x1,0,0 --duration 0.1)
+softshape_cli_test(usage_hex_duration 2
+  "^softshape simulate: option --duration: value '0x10': expected a number in 0..1e\\+06 s \\(> 0\\)$"
+  simulate --robot sv1 --target 0.1,0,0 --duration 0x10)
+softshape_cli_test(usage_negative_seed 2
+  "^softshape simulate: option --seed: value '-1': expected an integer in 0..9007199254740991 \\(53 bits\\)$"
+  simulate --robot sv1 --target 0.1,0,0 --seed -1)
+softshape_cli_test(usage_empty_vector 2
+  "^softshape model: option --q: item '' of ',' is not a finite decimal number$"
+  model --robot sv1 --q ,)
+softshape_cli_test(usage_long_value_is_cut 2
+  "^softshape simulate: option --duration: value '1111111111111111111111111111111111111111…': expected"
+  simulate --robot sv1 --target 0.1,0,0
+  --duration 11111111111111111111111111111111111111111111111111111111111111111111111111111111)
+softshape_cli_test(simulate_out_not_a_file 2
+  "^softshape simulate: option --out: /dev/full: exists and is not a regular file$"
+  simulate --robot sv1 --target 0.1,0,0 --duration 0.1 --out /dev/full)
+# simulate --out: an existing log is refused without --force and replaced with it.
+set(overwrite_log ${CMAKE_CURRENT_BINARY_DIR}/cli_overwrite_simulate.csv)
+file(WRITE ${overwrite_log} "t\n0\n")
+softshape_cli_test(simulate_out_exists 2
+  "^softshape simulate: option --out: .*cli_overwrite_simulate\\.csv: exists. give --force to replace it"
+  simulate --robot sv1 --target 0.1,0,0 --duration 0.1 --out ${overwrite_log})
+softshape_cli_test(simulate_out_force 0 "log written to .*cli_overwrite_simulate\\.csv"
+  simulate --robot sv1 --target 0.1,0,0 --duration 0.1 --out ${overwrite_log} --force)
+set_tests_properties(cli.simulate_out_force PROPERTIES DEPENDS cli.simulate_out_exists)

@@ -7,7 +7,7 @@
 cli=$1
 log=$2
 shift 2
-if ! sim=$("$cli" simulate "$@" --out "$log" 2>&1); then
+if ! sim=$("$cli" simulate "$@" --out "$log" --force 2>&1); then
   printf '%s\n' "$sim"
   echo "metrics_matches_simulate: simulate failed" >&2
   exit 1

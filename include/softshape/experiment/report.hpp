@@ -31,9 +31,21 @@ namespace softshape::experiment {
 
 struct ReportFiles {
   bool logs{true};  ///< write logs/NNN_<controller>[_<variation>].csv
+  /// An existing `dir` (the results of an earlier run) is replaced as a whole; without it an
+  /// existing `dir` is refused. A folder never mixes the files of two runs.
+  bool replace{false};
+  /// Non-empty when the campaign was stopped by a signal ("SIGINT", "SIGTERM"): summary.json
+  /// records it ("complete": false, "interrupted_by") with each case's status.
+  std::string interrupted_by{};
 };
 
-/// Creates `dir` (and parents) and writes the report files; Error names the file that failed.
+/// The refusal writeExperimentReport() gives for an existing `dir` without `replace`, or success;
+/// callers check it before running so that a long campaign is not refused at the end.
+[[nodiscard]] Status checkReportFolder(const std::string& dir, bool replace);
+
+/// Writes the report files into a new folder beside `dir`, then puts it in place of `dir` in one
+/// rename (an existing `dir` is swapped out and removed): `dir` holds the complete report of one
+/// run or is left as it was. Error names the file that failed and the system's reason.
 [[nodiscard]] Status writeExperimentReport(const std::string& dir,
                                            const Model& model,
                                            const ExperimentSpec& spec,

@@ -52,6 +52,8 @@ enum class CaseStatus {
   kIntegratorFailure,  ///< the integrator gave up; the log up to that point is kept
   kDiverged,           ///< the configuration left the divergence bounds; log kept
   kDeviceFault,        ///< virtual or devices backend: the rig faulted (torque off); log kept
+  kInterrupted,        ///< stopped by SIGINT/SIGTERM (rig: ramp-down, torque off); log kept
+  kNotRun,             ///< not started: the campaign was stopped before this case
 };
 [[nodiscard]] const char* toString(CaseStatus status) noexcept;
 
@@ -89,6 +91,10 @@ struct CampaignOptions {
   /// Called after each finished case with (finished, total), from worker threads but serialised.
   std::function<void(std::size_t, std::size_t)> on_progress{};
   bool keep_logs{true};  ///< false drops the tick logs after the metrics (saves memory)
+  /// Polled before each case (from worker threads): once it returns true, the cases not yet
+  /// started are marked kNotRun. Running simulated cases finish (they take milliseconds); a rig
+  /// case stops on the signal itself (ramp-down) and is marked kInterrupted.
+  std::function<bool()> stop_requested{};
 };
 
 /// Runs every case of `spec` on `model`; results in case order.

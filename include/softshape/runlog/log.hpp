@@ -72,6 +72,11 @@ void writeCsv(std::ostream& out, const Table& table);
                               const Table& table,
                               const nlohmann::json& metadata);
 
+/// Writes `text` to `path` completely or not at all (temporary file in the same folder, every
+/// write, the flush, fsync and close checked, then renamed over `path`): the writer of every
+/// other file the project writes (tables, summaries, run files). Error "<path>: <reason>".
+[[nodiscard]] Status writeTextFile(const std::string& path, std::string_view text);
+
 /// A log read back.
 struct LogFile {
   Table table;
