@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "softshape/ident/identification.hpp"
+#include "softshape/runlog/log.hpp"
 
 #include "cli_common.hpp"
 #include "commands.hpp"
@@ -26,8 +27,15 @@ int fail(const std::string& message) {
   return 2;
 }
 
-int runIdentify(const IdentifyArgs& a) {
-  auto model_or = loadModel(a.robot);
+int runIdentify(const IdentifyArgs& a, bool robot_given) {
+  // The robot: --robot, else the one the log's sidecar names, else the default.
+  auto log_file = runlog::readLog(a.log);
+  if (!log_file) return fail(log_file.error().message);
+  std::string robot = a.robot;
+  if (!robot_given && log_file->metadata.contains("robot") &&
+      log_file->metadata["robot"].is_string())
+    robot = log_file->metadata["robot"].get<std::string>();
+  auto model_or = loadModel(robot);
   if (!model_or) return fail(model_or.error().message);
   const Model& model = *model_or;
   ident::IdentificationOptions o;
@@ -44,7 +52,7 @@ int runIdentify(const IdentifyArgs& a) {
   o.smoothing_window = a.smooth;
   o.steady_velocity_tolerance = a.v_tol;
   o.steady_elongation_velocity_tolerance = a.v_tol_elongation;
-  auto data = ident::readLogCsv(model, a.log);
+  auto data = ident::dataFromLogFile(model, *log_file);
   if (!data) return fail(data.error().message);
   auto r = ident::identifyParameters(model, *data, o);
   if (!r) {
@@ -104,7 +112,10 @@ void addIdentifyCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<IdentifyArgs>();
   auto* cmd = app.add_subcommand(
       "identify", "Identify stiffness (equilibrium) and damping (equation of motion) from a log");
-  cmd->add_option("--robot", args->robot, "built-in robot (sv1, sv2) or robot YAML file")
+  cmd->add_option("--robot",
+                  args->robot,
+                  "built-in robot (sv1, sv2) or robot YAML file (default: the log's sidecar's, "
+                  "else sv2); must be the robot the log was recorded on")
       ->capture_default_str();
   cmd->add_option("--log", args->log, "CSV log (softshape simulate --out …)")->required();
   cmd->add_option("--parametrization",
@@ -122,7 +133,8 @@ void addIdentifyCommand(CLI::App& app, int& exit_code) {
                   "steady-state |q̇| of elongations [m/s], > 0")
       ->capture_default_str()
       ->check(numberIn(0.0, kInf, "m/s", true));
-  cmd->callback([args, &exit_code]() { exit_code = runIdentify(*args); });
+  cmd->callback(
+      [args, cmd, &exit_code]() { exit_code = runIdentify(*args, cmd->count("--robot") > 0); });
 }
 
 const SubcommandRegistrar kRegistrar{50, addIdentifyCommand};

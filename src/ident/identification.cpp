@@ -1,6 +1,7 @@
 #include "softshape/ident/identification.hpp"
 
 #include <Eigen/QR>
+#include <Eigen/SVD>
 #include <ceres/ceres.h>
 #include <cmath>
 #include <fmt/format.h>
@@ -45,6 +46,7 @@ struct LinearFit {
   VectorX standard_error;
   int rank{0};
   double rms{0.0};
+  double condition{0.0};  ///< σ_max / σ_min of the weighted regressor (inf when singular)
 };
 
 /// Standard errors and rank of the linear model Φ p ≈ b at p.
@@ -58,6 +60,11 @@ void fitStatistics(const MatrixX& phi, const VectorX& b, double rank_tol, Linear
   const double rss = r.squaredNorm();
   fit.rms = m > 0 ? std::sqrt(rss / static_cast<double>(m)) : 0.0;
   fit.standard_error = VectorX::Constant(n, std::numeric_limits<double>::infinity());
+  const Eigen::JacobiSVD<MatrixX> svd(phi);
+  const VectorX& sv = svd.singularValues();
+  fit.condition = sv.size() > 0 && sv[sv.size() - 1] > 0.0
+                      ? sv[0] / sv[sv.size() - 1]
+                      : std::numeric_limits<double>::infinity();
   if (fit.rank == n && m > n) {
     const double sigma2 = rss / static_cast<double>(m - n);
     const MatrixX cov = (phi.transpose() * phi).inverse() * sigma2;
@@ -129,6 +136,31 @@ Expected<IdentificationData> dataFromLog(const Model& model,
   // tensions F_: only J_T F counts. Otherwise (torque path, unknown, old logs whose tau_ column is
   // the plant's generalised-force input) τ = tau_ + J_T F.
   const bool use_tau = !standard || actuation_path != "stack";
+  // Required force columns: the generalised force of every actuated coordinate (torque path), or
+  // the tension of every tendon (stack path). A missing one would be read as zero force.
+  if (use_tau) {
+    for (const Index k : model.actuated_indices) {
+      const auto ku = static_cast<std::size_t>(k);
+      if (tauc[ku] < 0)
+        return Error{fmt::format(
+            "log: no column '{}' (the generalised force of actuated "
+            "coordinate {} of robot {}; path {})",
+            standard ? "tau_" + coords[ku] : "tau_" + model.coordinateName(static_cast<int>(k)),
+            model.coordinateName(static_cast<int>(k)),
+            model.name,
+            actuation_path.empty() ? "unknown" : std::string(actuation_path))};
+    }
+  } else {
+    const auto tendons = runlog::tendonIds(model);
+    for (int j = 0; j < nt; ++j)
+      if (fc[static_cast<std::size_t>(j)] < 0)
+        return Error{
+            fmt::format("log: no column 'F_{}' (the tension of tendon {} of robot {}; "
+                        "path stack)",
+                        tendons[static_cast<std::size_t>(j)],
+                        model.tendons[static_cast<std::size_t>(j)].name,
+                        model.name)};
+  }
   const auto value = [&](int r, int c) {
     const double v = c >= 0 ? log.at(r, c) : 0.0;
     return std::isfinite(v) ? v : 0.0;  // nan: not available on this backend
@@ -164,9 +196,23 @@ Expected<IdentificationData> dataFromLog(const Model& model,
 Expected<IdentificationData> readLogCsv(const Model& model, const std::string& path) {
   auto file = runlog::readLog(path);
   if (!file) return file.error();
-  const runlog::Table& log = file->table;
+  return dataFromLogFile(model, *file);
+}
+
+Expected<IdentificationData> dataFromLogFile(const Model& model, const runlog::LogFile& file) {
+  const std::string& path = file.path;
+  const runlog::Table& log = file.table;
   if (log.rows < 3) return Error{"log file '" + path + "': expected at least 3 data rows"};
-  const auto& meta = file->metadata;
+  const auto& meta = file.metadata;
+  if (meta.is_object() && meta.contains("robot") && meta["robot"].is_string() &&
+      meta["robot"].get<std::string>() != model.name)
+    return Error{
+        fmt::format("log file '{}': recorded on robot '{}' ({}), not on '{}': identify "
+                    "with the robot the log was recorded on",
+                    path,
+                    meta["robot"].get<std::string>(),
+                    runlog::sidecarPath(path),
+                    model.name)};
   std::string actuation_path;
   if (meta.is_object() && meta.contains("path") && meta["path"].is_string())
     actuation_path = meta["path"].get<std::string>();
@@ -278,6 +324,12 @@ Expected<IdentificationResult> identifyParameters(const Model& model,
     }
     fit1.p = qr1.solve(b1);
     fitStatistics(phi1, b1, o.rank_tolerance, fit1);
+    if (!(fit1.condition <= kMaxCondition))
+      return Error{fmt::format(
+          "stiffness: the regressor's condition number {:.3g} exceeds {:.0e}: the log does not "
+          "separate the parameters (excite every coordinate, or identify per segment)",
+          fit1.condition,
+          kMaxCondition)};
     result.stiffness_rank = fit1.rank;
     result.stiffness_rms = fit1.rms;
     result.stiffness_diagonal.resize(nq);
@@ -356,6 +408,12 @@ Expected<IdentificationResult> identifyParameters(const Model& model,
     LinearFit fit2;
     fit2.p = p2;
     fitStatistics(phi2, b2, o.rank_tolerance, fit2);
+    if (!(fit2.condition <= kMaxCondition))
+      return Error{fmt::format(
+          "damping: the regressor's condition number {:.3g} exceeds {:.0e}: the log does not "
+          "separate the parameters (excite every coordinate, or identify per segment)",
+          fit2.condition,
+          kMaxCondition)};
     result.damping_rank = fit2.rank;
     result.damping_rms = fit2.rms;
     result.damping_diagonal.resize(nq);
@@ -368,11 +426,34 @@ Expected<IdentificationResult> identifyParameters(const Model& model,
                                 per_segment ? "s" : coordinateUnit(model, j, true),
                                 p2[j],
                                 fit2.standard_error[j]});
-    if (pass >= o.refinement_passes) break;
+    if (pass >= o.refinement_passes) {
+      result.stiffness_condition = fit1.condition;
+      result.damping_condition = fit2.condition;
+      break;
+    }
     d_hat = result.damping_diagonal;
     result.stiffness.clear();
     result.damping.clear();
   }
+  // Identifiability: a value without a finite standard error is not a result.
+  const auto check =
+      [&](const std::vector<IdentifiedParameter>& params, const char* stage, int rows) -> Status {
+    for (const auto& p : params)
+      if (!std::isfinite(p.value) || !std::isfinite(p.standard_error))
+        return Error{fmt::format(
+            "{}: {} = {:.6g} has no finite standard error ({} rows for {} parameters): the log "
+            "does not determine it; record more samples",
+            stage,
+            p.name,
+            p.value,
+            rows,
+            params.size())};
+    return {};
+  };
+  if (auto s = check(result.stiffness, "stiffness", result.steady_samples * nq); !s)
+    return Error{s.message()};
+  if (auto s = check(result.damping, "damping", result.dynamic_samples * nq); !s)
+    return Error{s.message()};
   return result;
 }
 

@@ -116,18 +116,40 @@ Status writeText(std::FILE* f, std::string_view text, const std::string& name) {
   return {};
 }
 
-std::string readFile(const std::string& path, bool& ok, int& err) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    err = errno;
-    ok = false;
-    return {};
+/// Reads a whole regular file of at most `max_bytes`; Error "<path>: <reason>".
+Expected<std::string> readFileBounded(const std::string& path, std::uint64_t max_bytes) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) {
+    const int err = errno;
+    return Error{fmt::format("{}: cannot read: {}", path, osError(err))};
   }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  ok = !in.bad();
-  err = ok ? 0 : EIO;
-  return ss.str();
+  struct Closer {
+    int fd;
+    ~Closer() { (void)::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) {
+    const int err = errno;
+    return Error{fmt::format("{}: cannot read: {}", path, osError(err))};
+  }
+  if (!S_ISREG(st.st_mode)) return Error{fmt::format("{}: cannot read: not a regular file", path)};
+  const auto size = static_cast<std::uint64_t>(st.st_size);
+  if (size > max_bytes)
+    return Error{fmt::format("{}: {} bytes exceed the limit of {} bytes", path, size, max_bytes)};
+  std::string text(static_cast<std::size_t>(size), '\0');
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::read(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int err = errno;
+      return Error{fmt::format("{}: cannot read: {}", path, osError(err))};
+    }
+    if (n == 0) break;  // shrank while reading: what is there
+    done += static_cast<std::size_t>(n);
+  }
+  text.resize(done);
+  return text;
 }
 
 /// Parses one field: optional sign, then what std::from_chars accepts (decimal, exponent, inf,
@@ -388,10 +410,9 @@ Expected<Table> parseCsv(std::string_view text,
 }
 
 Expected<LogFile> readLog(const std::string& csv_path) {
-  bool ok = false;
-  int err = 0;
-  const std::string text = readFile(csv_path, ok, err);
-  if (!ok) return Error{fmt::format("{}: cannot read: {}", csv_path, osError(err))};
+  auto text_or = readFileBounded(csv_path, kMaxLogBytes);
+  if (!text_or) return text_or.error();
+  const std::string& text = *text_or;
   LogFile log;
   log.path = csv_path;
   nlohmann::json legacy;
@@ -404,9 +425,9 @@ Expected<LogFile> readLog(const std::string& csv_path) {
   const std::string sidecar = sidecarPath(csv_path);
   struct stat st {};
   if (::stat(sidecar.c_str(), &st) == 0) {
-    const std::string json_text = readFile(sidecar, ok, err);
-    if (!ok) return Error{fmt::format("{}: cannot read: {}", sidecar, osError(err))};
-    auto j = nlohmann::json::parse(json_text, nullptr, false);
+    auto json_text = readFileBounded(sidecar, kMaxSidecarBytes);
+    if (!json_text) return json_text.error();
+    auto j = nlohmann::json::parse(*json_text, nullptr, false);
     if (j.is_discarded() || !j.is_object())
       return Error{fmt::format("{}: expected one JSON object", sidecar)};
     if (auto s = checkMetadata(j); !s) return Error{sidecar + ": " + s.message()};

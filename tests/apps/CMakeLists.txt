@@ -243,3 +243,11 @@ softshape_cli_test(simulate_out_exists 2
 softshape_cli_test(simulate_out_force 0 "log written to .*cli_overwrite_simulate\\.csv"
   simulate --robot sv1 --target 0.1,0,0 --duration 0.1 --out ${overwrite_log} --force)
 set_tests_properties(cli.simulate_out_force PROPERTIES DEPENDS cli.simulate_out_exists)
+# identify: the log's robot, bounded reads.
+softshape_cli_test(identify_other_robot 2
+  "^softshape identify: log file '.*stack\\.csv': recorded on robot 'sv2' .*not on 'sv1'"
+  identify --robot sv1 --log ${metrics_dir}/stack.csv)
+set_tests_properties(cli.identify_other_robot PROPERTIES FIXTURES_REQUIRED cli_metrics_log)
+softshape_cli_test(identify_dev_zero 2
+  "^softshape identify: /dev/zero: cannot read: not a regular file$"
+  identify --robot sv1 --log /dev/zero)

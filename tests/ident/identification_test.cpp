@@ -274,6 +274,66 @@ TEST(IdentificationTest, UnexcitedDataIsRankDeficient) {
   EXPECT_FALSE(identifyParameters(nominal, *data, o));
 }
 
+// Identifiability beyond rank: Δy excited 5e-9 as much as in a normal run passes the rank test
+// (relative tolerance 1e-9) but leaves the regressor's condition number beyond kMaxCondition: its
+// K and D would be noise, so identification refuses, naming the condition number.
+TEST(IdentificationTest, IllConditionedDataIsRefused) {
+  const Model nominal = buildModel(loadRobot("sv1").value()).value();
+  auto data = dataFromLog(nominal, simulate(nominal, nominal, sv1Sequence()));
+  ASSERT_TRUE(data);
+  IdentificationData faint = *data;
+  faint.q.col(1) *= 5e-9;
+  faint.qdot.col(1) *= 5e-9;
+  IdentificationOptions o;
+  o.parametrization = Parametrization::kDiagonal;
+  auto r = identifyParameters(nominal, faint, o);
+  ASSERT_FALSE(r) << "K[S1.dy] = " << r->stiffness[1].value << " ± "
+                  << r->stiffness[1].standard_error;
+  EXPECT_NE(r.error().message.find("condition number"), std::string::npos) << r.error().message;
+  // The well-excited data of the same run stays identifiable per segment, and reports the
+  // condition numbers it was judged by.
+  auto seg = identifyParameters(nominal, *data);
+  ASSERT_TRUE(seg) << seg.error().message;
+  EXPECT_GE(seg->stiffness_condition, 1.0);
+  EXPECT_LE(seg->stiffness_condition, kMaxCondition);
+  EXPECT_LE(seg->damping_condition, kMaxCondition);
+}
+
+// A log must carry the force columns its control path needs (a missing one is not read as zero
+// force) and must have been recorded on the robot it is identified with.
+TEST(IdentificationTest, RefusesLogsWithoutTheirForceColumnsOrOfAnotherRobot) {
+  const Model nominal = buildModel(loadRobot("sv1").value()).value();
+  const runlog::Table log =
+      simulate(nominal, nominal, {{(VectorX(3) << 0.1, 0.05, 0.0).finished(), 0.5}});
+  ASSERT_TRUE(dataFromLog(nominal, log, "torque"));
+  runlog::Table no_tau = log;
+  no_tau.columns[static_cast<std::size_t>(no_tau.column("tau_S1_dx"))] = "renamed";
+  auto torque = dataFromLog(nominal, no_tau, "torque");
+  ASSERT_FALSE(torque);
+  EXPECT_NE(torque.error().message.find("no column 'tau_S1_dx'"), std::string::npos)
+      << torque.error().message;
+  // The stack path needs the tensions, not tau_.
+  EXPECT_TRUE(dataFromLog(nominal, no_tau, "stack"));
+  runlog::Table no_f = log;
+  no_f.columns[static_cast<std::size_t>(no_f.column("F_T2"))] = "renamed";
+  auto stack = dataFromLog(nominal, no_f, "stack");
+  ASSERT_FALSE(stack);
+  EXPECT_NE(stack.error().message.find("no column 'F_T2'"), std::string::npos)
+      << stack.error().message;
+
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "softshape_ident_other_robot.csv").string();
+  ASSERT_TRUE(runlog::writeLog(path, log, {{"robot", "sv2"}, {"path", "torque"}}));
+  auto other = readLogCsv(nominal, path);
+  ASSERT_FALSE(other);
+  EXPECT_NE(other.error().message.find("recorded on robot 'sv2'"), std::string::npos)
+      << other.error().message;
+  ASSERT_TRUE(runlog::writeLog(path, log, {{"robot", "sv1"}, {"path", "torque"}}));
+  EXPECT_TRUE(readLogCsv(nominal, path));
+  std::filesystem::remove(path);
+  std::filesystem::remove(runlog::sidecarPath(path));
+}
+
 // Torque path through the one loop and a written log: the same experiment as the first test,
 // so the same tolerance (the file holds %.17g, the round trip is exact).
 TEST(IdentificationTest, RecoversSv1FromAWrittenTorquePathLog) {

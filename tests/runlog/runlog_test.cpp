@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fmt/format.h>
 #include <fstream>
 #include <gtest/gtest.h>
 #include <limits>
@@ -431,6 +432,38 @@ TEST(RunlogWriteFailure, ReadOnlyFolder) {
   ASSERT_FALSE(s);
   EXPECT_NE(s.message().find(std::strerror(EACCES)), std::string::npos) << s.message();
   EXPECT_TRUE(dir.entries().empty());
+}
+
+// Bounded reads: a device, a pipe or a folder is refused before anything is read (/dev/zero would
+// never end), and so is a file beyond kMaxLogBytes (a sparse file: nothing is written to disk).
+TEST(RunlogRead, RefusesWhatIsNotARegularFileOrTooLarge) {
+  for (const std::string& path : {std::string("/dev/zero"), std::string("/proc")}) {
+    auto r = readLog(path);
+    ASSERT_FALSE(r) << path;
+    EXPECT_NE(r.error().message.find(path + ": cannot read: not a regular file"), std::string::npos)
+        << r.error().message;
+  }
+  TempDir dir;
+  const std::string big = dir.file("big.csv");
+  {
+    std::ofstream out(big);
+    out << "t\n0\n";
+  }
+  fs::resize_file(big, kMaxLogBytes + 1);
+  auto r = readLog(big);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find(fmt::format(
+                "{} bytes exceed the limit of {} bytes", kMaxLogBytes + 1, kMaxLogBytes)),
+            std::string::npos)
+      << r.error().message;
+  // A sidecar beyond its limit is refused the same way, naming the sidecar.
+  const std::string small = dir.file("small.csv");
+  ASSERT_TRUE(writeLog(small, specialTable(), {}));
+  fs::resize_file(sidecarPath(small), kMaxSidecarBytes + 1);
+  auto side = readLog(small);
+  ASSERT_FALSE(side);
+  EXPECT_NE(side.error().message.find(sidecarPath(small) + ": "), std::string::npos)
+      << side.error().message;
 }
 
 }  // namespace

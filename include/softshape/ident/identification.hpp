@@ -26,6 +26,7 @@
 #include "softshape/core/expected.hpp"
 #include "softshape/core/types.hpp"
 #include "softshape/model/model.hpp"
+#include "softshape/runlog/log.hpp"
 #include "softshape/runlog/table.hpp"
 
 namespace softshape::ident {
@@ -49,6 +50,11 @@ struct IdentificationData {
 /// Reads a log with runlog::readLog (either format; the sidecar's "path" selects the τ rule) and
 /// converts it with dataFromLog. Errors name the file (and line:column for parse errors).
 [[nodiscard]] Expected<IdentificationData> readLogCsv(const Model& model, const std::string& path);
+/// The same from a log already read: refuses a log whose metadata names another robot than
+/// `model`, and one without the force columns its path needs (tau_ of every actuated coordinate
+/// on the torque path, F_ of every tendon on the stack path).
+[[nodiscard]] Expected<IdentificationData> dataFromLogFile(const Model& model,
+                                                           const runlog::LogFile& file);
 
 enum class Parametrization {
   kSegment,   ///< E_i [Pa] and η_i [s] per segment
@@ -88,10 +94,17 @@ struct IdentificationResult {
   int damping_rank{0};
   double stiffness_rms{0.0};  ///< RMS of the weighted residuals
   double damping_rms{0.0};
+  double stiffness_condition{0.0};  ///< condition number of the weighted stiffness regressor
+  double damping_condition{0.0};
 };
 
+/// Largest regressor condition number identifyParameters() accepts.
+inline constexpr double kMaxCondition = 1e8;
+
 /// Both stages. Fails (naming the parameter) when a regressor is rank-deficient, e.g. a segment
-/// that never leaves q = 0 at rest or never moves, or when too few samples qualify.
+/// that never leaves q = 0 at rest or never moves, when too few samples qualify, when a
+/// regressor's condition number exceeds kMaxCondition, or when a parameter has no finite standard
+/// error.
 [[nodiscard]] Expected<IdentificationResult> identifyParameters(
     const Model& model, const IdentificationData& data, const IdentificationOptions& options = {});
 

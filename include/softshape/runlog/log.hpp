@@ -77,6 +77,13 @@ void writeCsv(std::ostream& out, const Table& table);
 /// other file the project writes (tables, summaries, run files). Error "<path>: <reason>".
 [[nodiscard]] Status writeTextFile(const std::string& path, std::string_view text);
 
+/// Largest log readLog() reads: 2 GiB (a run of ClosedLoop's 2·10⁶-tick limit with about 50
+/// columns); a larger file, or anything that is not a regular file (/dev/zero, a pipe), is
+/// refused before it is read.
+inline constexpr std::uint64_t kMaxLogBytes = std::uint64_t{1} << 31;
+/// Largest sidecar readLog() reads: 16 MiB.
+inline constexpr std::uint64_t kMaxSidecarBytes = std::uint64_t{1} << 24;
+
 /// A log read back.
 struct LogFile {
   Table table;
