@@ -152,6 +152,12 @@ Expected<std::string> readFileBounded(const std::string& path, std::uint64_t max
   return text;
 }
 
+/// At most 40 characters of input for a message, cut with "…".
+std::string excerpt(std::string_view text) {
+  constexpr std::size_t kMax = 40;
+  return text.size() <= kMax ? std::string(text) : std::string(text.substr(0, kMax)) + "…";
+}
+
 /// Parses one field: optional sign, then what std::from_chars accepts (decimal, exponent, inf,
 /// infinity, nan). The whole field must be consumed.
 bool parseNumber(std::string_view field, double& v) {
@@ -371,7 +377,7 @@ Expected<Table> parseCsv(std::string_view text,
             start, comma == std::string_view::npos ? line.size() - start : comma - start);
         if (cell.empty()) return err(start + 1, "empty column name");
         if (!seen.insert(cell).second)
-          return err(start + 1, fmt::format("column '{}' appears twice", cell));
+          return err(start + 1, fmt::format("column '{}' appears twice", excerpt(cell)));
         table.columns.emplace_back(cell);
         if (comma == std::string_view::npos) break;
         start = comma + 1;
@@ -392,8 +398,8 @@ Expected<Table> parseCsv(std::string_view text,
       if (!parseNumber(cell, v))
         return err(start + 1,
                    fmt::format("column '{}': '{}' is not a number",
-                               table.columns[static_cast<std::size_t>(col)],
-                               cell));
+                               excerpt(table.columns[static_cast<std::size_t>(col)]),
+                               excerpt(cell)));
       table.values.push_back(v);
       ++col;
       if (comma == std::string_view::npos) break;

@@ -434,6 +434,23 @@ TEST(RunlogWriteFailure, ReadOnlyFolder) {
   EXPECT_TRUE(dir.entries().empty());
 }
 
+// A message quotes at most 40 characters of a bad field, however long the field is.
+TEST(RunlogRead, QuotesAShortExcerptOfBadInput) {
+  TempDir dir;
+  const std::string path = dir.file("long.csv");
+  {
+    std::ofstream out(path);
+    out << "t,x\n0,1\n1," << std::string(100000, 'x') << "\n";
+  }
+  auto r = readLog(path);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find(path + ":3:3: column 'x': '" + std::string(40, 'x') +
+                                   "…' is not a number"),
+            std::string::npos)
+      << r.error().message.substr(0, 200);
+  EXPECT_LT(r.error().message.size(), 200U);
+}
+
 // Bounded reads: a device, a pipe or a folder is refused before anything is read (/dev/zero would
 // never end), and so is a file beyond kMaxLogBytes (a sparse file: nothing is written to disk).
 TEST(RunlogRead, RefusesWhatIsNotARegularFileOrTooLarge) {
