@@ -198,6 +198,7 @@ int runExperiment(const ExperimentArgs& a) {
     Expected<Model> spec_model =
         spec.robot == robot ? Expected<Model>(model) : loadModel(spec.robot);
     if (!spec_model) return fail(spec.source + ": robot: " + spec_model.error().message);
+    if (auto s = ex::checkSpecForModel(spec, *spec_model); !s) return fail(s.message());
     if (auto s = ex::checkReportFolder(reportFolder(a, *spec_model, spec), a.force); !s)
       return fail(s.message());
     spec_models.push_back(std::move(*spec_model));

@@ -174,6 +174,8 @@ int runSimulate(const SimulateArgs& a, const CLI::App& cmd) {
     spec = std::move(*s);
   }
   spec.robot = robot;
+  if (!a.spec.empty())
+    if (auto s = ex::checkSpecForModel(spec, model); !s) return fail(s.message());
 
   const std::vector<ex::CaseSpec> cases = ex::expandCases(spec);
   const ex::CaseResult r = ex::runCase(model, spec, cases.front());

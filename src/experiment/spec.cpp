@@ -282,8 +282,10 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
                   fmt::format("a time > {} s (the previous set-point's)", s.reference.back().time));
           }
         }
-        if (auto t = e.get("target", true, "a list of numbers"); t.IsDefined())
+        if (auto t = e.get("target", true, "a list of numbers"); t.IsDefined()) {
           (void)readVector(r, t, e.childPath("target"), Bound::kAny, sp.target);
+          sp.where = fmt::format("{}:{}:{}", r.source(), t.Mark().line + 1, t.Mark().column + 1);
+        }
         if (i > 0 && !s.reference.empty() &&
             sp.target.size() != s.reference.front().target.size() && sp.target.size() > 0)
           r.failValue(n[i]["target"],
@@ -436,7 +438,13 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
   if (auto n = m.get("snapshot_times", false, "a list of times [s]"); n.IsDefined()) {
     VectorX v;
     if (readVector(r, n, "snapshot_times", Bound::kNonNegative, v))
-      for (Index i = 0; i < v.size(); ++i) s.snapshot_times.push_back(v[i]);
+      for (Index i = 0; i < v.size(); ++i) {
+        if (v[i] > s.duration)
+          r.failValue(n[static_cast<std::size_t>(i)],
+                      fmt::format("snapshot_times[{}]", i),
+                      fmt::format("a time in [0, {}] s (the duration)", s.duration));
+        s.snapshot_times.push_back(v[i]);
+      }
   }
   optDouble(r, m, "divergence_angle", Bound::kPositive, s.divergence_angle);
   if (auto n = m.get("control_path", false, "torque or stack"); n.IsDefined()) {
@@ -449,6 +457,37 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
 }
 
 }  // namespace
+
+Status checkSpecForModel(const ExperimentSpec& spec, const Model& model) {
+  const bool passive = spec.target_coordinates == TargetCoordinates::kPassive;
+  const auto& indices = passive ? model.unactuated_indices : model.actuated_indices;
+  std::string names;
+  for (const int k : indices) names += (names.empty() ? "" : ", ") + model.coordinateName(k);
+  const auto expected = fmt::format("{} entr{} ({} of {}{})",
+                                    indices.size(),
+                                    indices.size() == 1 ? "y" : "ies",
+                                    names.empty() ? std::string("none") : names,
+                                    model.name,
+                                    passive ? ", targets: passive" : "");
+  std::string errors;
+  const auto check = [&](const VectorX& target, const std::string& where, const std::string& path) {
+    if (static_cast<std::size_t>(target.size()) == indices.size()) return;
+    if (!errors.empty()) errors += '\n';
+    errors += fmt::format("{}: field '{}': {} entries: expected {}",
+                          where.empty() ? spec.source : where,
+                          path,
+                          target.size(),
+                          expected);
+  };
+  for (std::size_t i = 0; i < spec.reference.size(); ++i)
+    check(
+        spec.reference[i].target, spec.reference[i].where, fmt::format("reference[{}].target", i));
+  if (spec.sweep.kind == SweepKind::kGoal)
+    for (std::size_t i = 0; i < spec.sweep.goals.size(); ++i)
+      check(spec.sweep.goals[i], std::string(), fmt::format("sweep.goals[{}]", i));
+  if (!errors.empty()) return Error{errors};
+  return {};
+}
 
 const char* toString(SweepKind kind) noexcept {
   switch (kind) {

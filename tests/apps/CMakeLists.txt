@@ -251,3 +251,11 @@ set_tests_properties(cli.identify_other_robot PROPERTIES FIXTURES_REQUIRED cli_m
 softshape_cli_test(identify_dev_zero 2
   "^softshape identify: /dev/zero: cannot read: not a regular file$"
   identify --robot sv1 --log /dev/zero)
+# A spec that does not fit its robot is bad input (exit 2, file:line:col), for experiment and simulate.
+softshape_cli_test(experiment_wrong_target_length 2
+  "wrong_target_length_spec\\.yaml:5:25: field 'reference\\[0\\]\\.target': 2 entries: expected 3 entries \\(S1\\.dx, S1\\.dy, S1\\.dL of sv1\\)$"
+  experiment ${CMAKE_CURRENT_SOURCE_DIR}/wrong_target_length_spec.yaml --no-plots
+  --out ${CMAKE_CURRENT_BINARY_DIR}/cli_wrong_target)
+softshape_cli_test(simulate_wrong_target_length 2
+  "wrong_target_length_spec\\.yaml:5:25: field 'reference\\[0\\]\\.target': 2 entries"
+  simulate --spec ${CMAKE_CURRENT_SOURCE_DIR}/wrong_target_length_spec.yaml)

@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include "softshape/model/robot_file.hpp"
+
 namespace softshape::experiment {
 namespace {
 
@@ -35,6 +37,32 @@ TEST(ExperimentSpec, MinimalSpecParsesWithDefaults) {
   EXPECT_EQ(spec->controllers[0].label, "PD+");
   EXPECT_DOUBLE_EQ(spec->controllers[0].kp[0], 21.0);
   EXPECT_EQ(spec->controllers[0].ki.size(), 0);
+}
+
+// Well-formed nonsense is refused before anything runs: a snapshot after the end of the run, and a
+// target whose length does not fit the robot (checked against the Model, naming file:line:col).
+TEST(ExperimentSpec, SnapshotsAfterTheRunAndTargetsOfTheWrongLengthAreRefused) {
+  const std::string late = std::string(kMinimal) + "snapshot_times: [0.5, 1e9]\n";
+  auto spec = parseExperimentYaml(late, "t.yaml");
+  ASSERT_FALSE(spec);
+  EXPECT_THAT(spec.error().message,
+              HasSubstr("t.yaml:8:23: field 'snapshot_times[1]': value '1e9': expected a time in "
+                        "[0, 2] s (the duration)"));
+
+  const Model sv1 = buildModel(loadRobot("sv1").value()).value();
+  const Model sv2 = buildModel(loadRobot("sv2").value()).value();
+  auto ok = parseExperimentYaml(kMinimal, "t.yaml");
+  ASSERT_TRUE(ok) << ok.error().message;
+  EXPECT_TRUE(checkSpecForModel(*ok, sv1));
+  // sv2 has 5 coordinates, 3 of them actuated: the 3-entry target fits; 2 passive ones do not.
+  EXPECT_TRUE(checkSpecForModel(*ok, sv2));
+  ExperimentSpec passive = *ok;
+  passive.target_coordinates = TargetCoordinates::kPassive;
+  const Status wrong = checkSpecForModel(passive, sv2);
+  ASSERT_FALSE(wrong);
+  EXPECT_THAT(wrong.message(),
+              HasSubstr("t.yaml:4:25: field 'reference[0].target': 3 entries: expected 2 entries "
+                        "(S2.dx, S2.dy of sv2, targets: passive)"));
 }
 
 TEST(ExperimentSpec, IntegratorToleranceIsASpecField) {

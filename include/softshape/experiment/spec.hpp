@@ -13,6 +13,7 @@
 #include "softshape/core/expected.hpp"
 #include "softshape/core/types.hpp"
 #include "softshape/loop/sim_backend.hpp"
+#include "softshape/model/model.hpp"
 
 namespace softshape::experiment {
 
@@ -40,6 +41,7 @@ enum class TargetCoordinates {
 struct SetpointSpec {
   double time{0.0};
   VectorX target;
+  std::string where{};  ///< "<source>:<line>:<col>" of the target in its file (for messages)
 };
 
 /// The perturbation an experiment sweeps over (one case per controller and level).
@@ -142,6 +144,13 @@ struct ExperimentSpec {
 /// "<source>:<line>:<col>: field '<path>': <what>: expected <expectation>", one per line.
 [[nodiscard]] Expected<ExperimentSpec> parseExperimentYaml(const std::string& text,
                                                            const std::string& source);
+/// Checks a parsed spec against the robot it runs on: every target (reference and sweep goals)
+/// has one entry per actuated coordinate (or per passive one with `targets: passive`), and the
+/// gains' vectors fit too. Error "<file>:<line>:<col>: field 'reference[0].target': 2 entries:
+/// expected 3 (S1.dx, S1.dy, S1.dL of sv1)". Run before a campaign: bad input is refused before
+/// anything runs.
+[[nodiscard]] Status checkSpecForModel(const ExperimentSpec& spec, const Model& model);
+
 /// Reads and parses a file. A `robot` that is not a built-in name is a robot file, and a relative
 /// path is taken relative to the spec file's folder (so a spec and its robot move together).
 [[nodiscard]] Expected<ExperimentSpec> parseExperimentFile(const std::string& path);
