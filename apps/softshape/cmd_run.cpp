@@ -12,6 +12,7 @@
 #include "softshape/control/control_stack.hpp"
 #include "softshape/control/controller.hpp"
 #include "softshape/control/reference.hpp"
+#include "softshape/experiment/spec.hpp"
 #include "softshape/hw/serial/posix_serial_port.hpp"
 #include "softshape/rig/rig_config.hpp"
 #include "softshape/rig/rig_runner.hpp"
@@ -188,7 +189,7 @@ void addRunCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--passive-target", args->passive_target, "passive target q̄_u (rad)");
   cmd->add_option("--duration", args->duration, "run time [s], > 0")
       ->capture_default_str()
-      ->check(numberIn(0.0, kInf, "s", true));
+      ->check(numberIn(0.0, experiment::kMaxDuration, "s", true));
   cmd->add_option("--devices", args->devices, "rig.yaml (ports, IDs, IMU mounts, limits)");
   cmd->add_flag("--virtual", args->virtual_rig, "start the emulated rig in-process");
   cmd->add_option("--rate", args->rate, "control rate [Hz] (overrides rig.yaml; 1..1000)")

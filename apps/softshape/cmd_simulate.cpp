@@ -246,7 +246,7 @@ void addSimulateCommand(CLI::App& app, int& exit_code) {
       "--passive-target", args->passive_target, "passive target q̄_u (rad), e.g. 0.3,0 for SV2");
   cmd->add_option("--duration", args->duration, "simulated time [s], > 0")
       ->capture_default_str()
-      ->check(numberIn(0.0, 1e6, "s", true));
+      ->check(numberIn(0.0, ex::kMaxDuration, "s", true));
   cmd->add_option("--rate", args->rate, "control rate [Hz] (zero-order hold)")
       ->capture_default_str()
       ->check(numberIn(1.0, 10000.0, "Hz"));

@@ -8,6 +8,7 @@
 
 #include "softshape/control/controller.hpp"
 #include "softshape/control/reference.hpp"
+#include "softshape/experiment/spec.hpp"
 #include "softshape/ident/tuning.hpp"
 #include "softshape/loop/backend.hpp"
 
@@ -238,7 +239,7 @@ void addTuneCommand(CLI::App& app, int& exit_code) {
       ->check(oneOf({"torque", "stack"}));
   cmd->add_option("--duration", args->duration, "simulated time per evaluation [s], > 0")
       ->capture_default_str()
-      ->check(numberIn(0.0, kInf, "s", true));
+      ->check(numberIn(0.0, experiment::kMaxDuration, "s", true));
   cmd->add_option("--max-evals", args->max_evaluations, "NLopt evaluation budget, ≥ 1")
       ->capture_default_str()
       ->check(integerIn(1));

@@ -249,6 +249,9 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
           t == "passive" ? TargetCoordinates::kPassive : TargetCoordinates::kActuated;
   }
   optDouble(r, m, "duration", Bound::kPositive, s.duration);
+  if (s.duration > kMaxDuration)
+    r.failValue(
+        root["duration"], "duration", fmt::format("a duration in (0, {:g}] s", kMaxDuration));
   optDouble(r, m, "control_rate", Bound::kPositive, s.control_rate);
   if (s.control_rate > 0.0 && (s.control_rate < 1.0 || s.control_rate > 10000.0)) {
     r.failValue(root["control_rate"], "control_rate", "a rate in [1, 10000] Hz");

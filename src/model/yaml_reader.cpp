@@ -70,10 +70,25 @@ std::string renderBrief(const YAML::Node& node) {
 
 Reader::Reader(std::string source, ReaderStyle style) : source_(std::move(source)), style_(style) {}
 
+namespace {
+/// At most `n` bytes of quoted input (cut at a character boundary, "…" appended, one line): a
+/// field path or a value can be a whole multi-line block of a broken file.
+std::string excerpt(std::string_view text, std::size_t n) {
+  std::string out;
+  for (const char c : text) out += c == '\n' || c == '\r' ? ' ' : c;
+  if (out.size() <= n) return out;
+  std::size_t cut = n;
+  while (cut > 0 && (static_cast<unsigned char>(out[cut]) & 0xC0U) == 0x80U) --cut;
+  return out.substr(0, cut) + "…";
+}
+}  // namespace
+
 void Reader::fail(const YAML::Mark& mark,
-                  std::string_view path,
-                  std::string_view what,
+                  std::string_view path_in,
+                  std::string_view what_in,
                   std::string_view expectation) {
+  const std::string path = excerpt(path_in, 80);
+  const std::string what = excerpt(what_in, 100);
   ++count_;
   if (errors_.size() >= style_.max_reported) return;
   const int line = mark.line >= 0 ? mark.line + 1 : 1;

@@ -259,3 +259,6 @@ softshape_cli_test(experiment_wrong_target_length 2
 softshape_cli_test(simulate_wrong_target_length 2
   "wrong_target_length_spec\\.yaml:5:25: field 'reference\\[0\\]\\.target': 2 entries"
   simulate --spec ${CMAKE_CURRENT_SOURCE_DIR}/wrong_target_length_spec.yaml)
+softshape_cli_test(run_duration_bounded 2
+  "^softshape run: option --duration: value '1e300': expected a number in 0..1e\\+06 s \\(> 0\\)$"
+  run --virtual --target 0.1,0,0 --duration 1e300)

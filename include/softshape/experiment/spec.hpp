@@ -37,6 +37,10 @@ enum class TargetCoordinates {
   kPassive,   ///< q̄_u (numUnactuated); q̄_a is solved by the underactuated reference solver
 };
 
+/// Longest simulated or rig run [s] a spec or a flag may ask for (11.6 days; at 100 Hz 10⁸ ticks,
+/// above the loop's own tick limit loop::LoopOptions::max_ticks, which refuses the run clearly).
+inline constexpr double kMaxDuration = 1e6;
+
 /// A set-point: `target` is active from `time` [s] until the next one.
 struct SetpointSpec {
   double time{0.0};
