@@ -29,6 +29,11 @@ void SteadyClock::sleepUntil(TimePoint deadline) noexcept {
   }
 }
 
+Clock& steadyClock() noexcept {
+  static SteadyClock clock;
+  return clock;
+}
+
 void FakeClock::sleepUntil(TimePoint deadline) noexcept {
   auto current = ns_.load();
   const auto target = deadline.time_since_epoch().count();

@@ -41,4 +41,7 @@ class FakeClock final : public Clock {
   std::atomic<Duration::rep> ns_{0};
 };
 
+/// The process-wide SteadyClock: the default clock of every device driver and serial port.
+[[nodiscard]] Clock& steadyClock() noexcept;
+
 }  // namespace softshape

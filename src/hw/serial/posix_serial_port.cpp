@@ -96,11 +96,12 @@ IoStatus writeAll(int fd, std::span<const std::uint8_t> bytes) noexcept {
 IoStatus readSome(int fd,
                   std::span<std::uint8_t> buffer,
                   std::chrono::nanoseconds timeout,
-                  std::size_t& bytes_read) noexcept {
+                  std::size_t& bytes_read,
+                  const Clock& clock) noexcept {
   bytes_read = 0;
   if (fd < 0) return IoStatus::kClosed;
   if (buffer.empty()) return IoStatus::kOk;
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  const Clock::TimePoint deadline = clock.now() + timeout;
   bool poll_said_readable = false;
   for (;;) {
     const ssize_t n = ::read(fd, buffer.data(), buffer.size());
@@ -118,7 +119,7 @@ IoStatus readSome(int fd,
       if (errno != EAGAIN && errno != EWOULDBLOCK) return IoStatus::kIoError;
     }
     // ppoll() waits the exact remaining time (poll() would round to milliseconds).
-    const auto left = deadline - std::chrono::steady_clock::now();
+    const auto left = deadline - clock.now();
     if (left <= std::chrono::nanoseconds::zero()) return IoStatus::kTimeout;
     const auto left_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(left).count();
     timespec ts{static_cast<time_t>(left_ns / 1'000'000'000),
@@ -149,7 +150,7 @@ IoStatus FdSerialPort::write(std::span<const std::uint8_t> bytes) noexcept {
 IoStatus FdSerialPort::read(std::span<std::uint8_t> buffer,
                             std::chrono::nanoseconds timeout,
                             std::size_t& bytes_read) noexcept {
-  return readSome(fd_, buffer, timeout, bytes_read);
+  return readSome(fd_, buffer, timeout, bytes_read, *clock_);
 }
 
 void FdSerialPort::flushInput() noexcept {
@@ -169,7 +170,8 @@ std::optional<int> readFtdiLatencyTimerMs(const std::string& device_path) {
 }
 
 Expected<std::unique_ptr<PosixSerialPort>> PosixSerialPort::open(const std::string& path,
-                                                                 std::uint32_t baud) {
+                                                                 std::uint32_t baud,
+                                                                 const Clock& clock) {
   if (baud == 0) return Error{"serial port '" + path + "': baud rate 0 is not valid"};
   const int fd = ::open(path.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
   if (fd < 0) return openError(path, "open()", errno);
@@ -208,7 +210,7 @@ Expected<std::unique_ptr<PosixSerialPort>> PosixSerialPort::open(const std::stri
     }
   }
   ::tcflush(fd, TCIOFLUSH);
-  auto port = std::unique_ptr<PosixSerialPort>(new PosixSerialPort(fd, path, baud));
+  auto port = std::unique_ptr<PosixSerialPort>(new PosixSerialPort(fd, path, baud, clock));
   port->custom_baud_ = custom;
   port->latency_timer_ms_ = readFtdiLatencyTimerMs(path);
   serial_struct ss{};
@@ -217,7 +219,7 @@ Expected<std::unique_ptr<PosixSerialPort>> PosixSerialPort::open(const std::stri
   return port;
 }
 
-PosixSerialPort::PosixSerialPort(int fd, std::string path, std::uint32_t baud)
-    : FdSerialPort(fd, baud), path_(std::move(path)) {}
+PosixSerialPort::PosixSerialPort(int fd, std::string path, std::uint32_t baud, const Clock& clock)
+    : FdSerialPort(fd, baud, clock), path_(std::move(path)) {}
 
 }  // namespace softshape::hw

@@ -67,7 +67,9 @@ PseudoTerminal::PseudoTerminal(int master_fd,
                                int slave_fd,
                                std::string slave_path,
                                std::uint32_t baud)
-    : FdSerialPort(master_fd, baud), slave_fd_(slave_fd), slave_path_(std::move(slave_path)) {}
+    : FdSerialPort(master_fd, baud, steadyClock()),
+      slave_fd_(slave_fd),
+      slave_path_(std::move(slave_path)) {}
 
 PseudoTerminal::~PseudoTerminal() {
   if (slave_fd_ >= 0) ::close(slave_fd_);

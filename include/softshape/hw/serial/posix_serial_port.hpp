@@ -1,5 +1,5 @@
 #pragma once
-// A POSIX serial port (termios raw mode, O_NONBLOCK, poll() with monotonic deadlines).
+// A POSIX serial port (termios raw mode, O_NONBLOCK, ppoll() up to a deadline on a Clock).
 
 #include <chrono>
 #include <cstddef>
@@ -9,6 +9,7 @@
 #include <span>
 #include <string>
 
+#include "softshape/core/clock.hpp"
 #include "softshape/core/expected.hpp"
 #include "softshape/hw/serial/serial_port.hpp"
 
@@ -19,12 +20,15 @@ namespace posix {
 /// Writes every byte to a non-blocking fd, polling for POLLOUT when the kernel queue is full.
 [[nodiscard]] IoStatus writeAll(int fd, std::span<const std::uint8_t> bytes) noexcept;
 
-/// Reads at most buffer.size() bytes from a non-blocking fd, waiting up to `timeout` (monotonic
-/// deadline, poll() re-armed after EINTR) for at least one byte. EOF/EIO/POLLHUP → kClosed.
+/// Reads at most buffer.size() bytes from a non-blocking fd, waiting up to `timeout` for at least
+/// one byte. The deadline is `clock.now() + timeout`; ppoll() waits the time left on that clock and
+/// is re-armed after EINTR, so the wait ends at the deadline (or, on a clock that does not move by
+/// itself, after one wait of the time left). EOF/EIO/POLLHUP → kClosed.
 [[nodiscard]] IoStatus readSome(int fd,
                                 std::span<std::uint8_t> buffer,
                                 std::chrono::nanoseconds timeout,
-                                std::size_t& bytes_read) noexcept;
+                                std::size_t& bytes_read,
+                                const Clock& clock) noexcept;
 
 /// The Bxxx speed_t constant for a standard rate, 0 when `baud` has none.
 [[nodiscard]] unsigned int standardBaudConstant(std::uint32_t baud) noexcept;
@@ -34,8 +38,8 @@ namespace posix {
 [[nodiscard]] int setCustomBaud(int fd, std::uint32_t baud) noexcept;
 
 /// A SerialPort over one non-blocking file descriptor it owns (closed by the destructor): write()
-/// is writeAll(), read() is readSome(), flushInput() is tcflush(TCIFLUSH). The base of
-/// PosixSerialPort and PseudoTerminal (its master side).
+/// is writeAll(), read() is readSome() on the port's clock, flushInput() is tcflush(TCIFLUSH). The
+/// base of PosixSerialPort and PseudoTerminal (its master side, always on steadyClock()).
 class FdSerialPort : public SerialPort {
  public:
   ~FdSerialPort() override;
@@ -48,13 +52,16 @@ class FdSerialPort : public SerialPort {
   [[nodiscard]] std::uint32_t baudRate() const noexcept override { return baud_; }
 
  protected:
-  /// Takes ownership of `fd` (-1: every call reports kClosed).
-  FdSerialPort(int fd, std::uint32_t baud) noexcept : fd_(fd), baud_(baud) {}
+  /// Takes ownership of `fd` (-1: every call reports kClosed). Read deadlines are on `clock`, which
+  /// must outlive the port.
+  FdSerialPort(int fd, std::uint32_t baud, const Clock& clock) noexcept
+      : fd_(fd), baud_(baud), clock_(&clock) {}
   [[nodiscard]] int ownedFd() const noexcept { return fd_; }
 
  private:
   int fd_{-1};
   std::uint32_t baud_{0};
+  const Clock* clock_;
 };
 
 }  // namespace posix
@@ -64,9 +71,11 @@ class FdSerialPort : public SerialPort {
 /// rate (e.g. 4.5 Mbps) goes through termios2/BOTHER.
 class PosixSerialPort final : public posix::FdSerialPort {
  public:
-  /// Opens `path` at `baud` [bit/s]. The error names the path, the step and the errno text.
+  /// Opens `path` at `baud` [bit/s]; read deadlines are on `clock` (which must outlive the port).
+  /// The error names the path, the step and the errno text.
   static Expected<std::unique_ptr<PosixSerialPort>> open(const std::string& path,
-                                                         std::uint32_t baud);
+                                                         std::uint32_t baud,
+                                                         const Clock& clock = steadyClock());
 
   /// The device path given to open().
   [[nodiscard]] const std::string& path() const noexcept { return path_; }
@@ -82,7 +91,7 @@ class PosixSerialPort final : public posix::FdSerialPort {
   [[nodiscard]] bool usesCustomBaud() const noexcept { return custom_baud_; }
 
  private:
-  PosixSerialPort(int fd, std::string path, std::uint32_t baud);
+  PosixSerialPort(int fd, std::string path, std::uint32_t baud, const Clock& clock);
 
   std::string path_;
   std::optional<int> latency_timer_ms_;
