@@ -23,6 +23,7 @@ struct EmulateArgs {
   std::uint32_t baud{4'000'000};
   std::vector<std::string> faults;
   double usb_latency_ms{0.0};
+  double imu_latency_ms{0.0};
   int return_delay{250};
 };
 
@@ -85,6 +86,8 @@ int runEmulate(const EmulateArgs& a) {
   twin::DigitalTwinOptions o;
   o.bus.wire_baud = a.baud;
   o.bus.usb_latency = std::chrono::microseconds(static_cast<std::int64_t>(a.usb_latency_ms * 1e3));
+  o.imu.reply_latency =
+      std::chrono::microseconds(static_cast<std::int64_t>(a.imu_latency_ms * 1e3));
   o.bus.initial_return_delay = static_cast<std::uint8_t>(a.return_delay);
   for (const auto& item : a.faults)
     if (Status s = applyFault(item, o); !s) return failEmulate(s.message());
@@ -134,7 +137,14 @@ void addEmulateCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--return-delay", args->return_delay, "initial Return Delay Time [2 µs], 0..254")
       ->capture_default_str()
       ->check(integerIn(0, 254, "[2 µs]"));
-  cmd->add_option("--usb-latency-ms", args->usb_latency_ms, "extra delay per reply [ms], 0..1000")
+  cmd->add_option("--usb-latency-ms",
+                  args->usb_latency_ms,
+                  "extra delay per bus reply (USB latency) [ms], 0..1000")
+      ->capture_default_str()
+      ->check(numberIn(0.0, 1000.0, "ms"));
+  cmd->add_option("--imu-latency-ms",
+                  args->imu_latency_ms,
+                  "extra delay per BNO055 reply (USB latency) [ms], 0..1000")
       ->capture_default_str()
       ->check(numberIn(0.0, 1000.0, "ms"));
   cmd->add_option("--faults",

@@ -59,6 +59,7 @@ VirtualBno055::VirtualBno055(std::unique_ptr<PseudoTerminal> pty,
                              OrientationSource source,
                              VirtualBno055Config config)
     : pty_(std::move(pty)), clock_(clock), source_(std::move(source)), config_(config) {
+  setReplyLatency(config_.reply_latency);
   {
     const std::lock_guard lock(mutex_);
     resetLocked(clock_.now());
@@ -89,6 +90,10 @@ void VirtualBno055::setFaults(const VirtualBno055Faults& faults) noexcept {
 void VirtualBno055::setCalibration(const bno055::CalibrationStatus& calibration) noexcept {
   const std::lock_guard lock(mutex_);
   config_.calibration = calibration;
+}
+
+void VirtualBno055::setReplyLatency(std::chrono::nanoseconds latency) noexcept {
+  reply_latency_ns_.store(std::max<std::chrono::nanoseconds::rep>(latency.count(), 0));
 }
 
 void VirtualBno055::setResponding(bool responding) noexcept {
@@ -338,11 +343,12 @@ void VirtualBno055::onByte(std::uint8_t b, Reply& reply) noexcept {
 
 void VirtualBno055::sendReply(const Reply& reply, std::size_t command_size) noexcept {
   if (reply.size == 0) return;
+  std::chrono::nanoseconds delay(reply_latency_ns_.load());
   if (config_.model_wire_time && config_.baud_rate > 0) {
     const auto bits = static_cast<std::int64_t>(10 * (command_size + reply.size));
-    const std::chrono::nanoseconds wire(bits * 1'000'000'000 / config_.baud_rate);
-    real_clock_.sleepUntil(real_clock_.now() + wire);
+    delay += std::chrono::nanoseconds(bits * 1'000'000'000 / config_.baud_rate);
   }
+  if (delay.count() > 0) real_clock_.sleepUntil(real_clock_.now() + delay);
   if (pty_->write(std::span(reply.bytes.data(), reply.size)) == IoStatus::kOk) {
     const std::lock_guard lock(mutex_);
     ++stats_.replies;

@@ -50,6 +50,10 @@ struct VirtualBno055Config {
   std::uint32_t baud_rate{bno055::kBaudRate};
   /// Delay each reply by the wire time of command + reply (a pty does not pace bytes).
   bool model_wire_time{true};
+  /// Extra delay before every reply (USB/FTDI latency of the adapter) [real time], 0 by default;
+  /// changeable with setReplyLatency(). Replies leave in command order, so a command sent while an
+  /// earlier reply is held back is answered after it.
+  std::chrono::nanoseconds reply_latency{0};
   /// After a reset the chip ignores every byte for this long [device clock] (data sheet: 650 ms).
   std::chrono::nanoseconds boot_time{std::chrono::milliseconds(650)};
   /// Gap between two bytes of one command that resets the receiver with `EE 0A` [real time].
@@ -75,7 +79,8 @@ struct VirtualBno055Stats {
 ///
 /// Device time (mode switches, the 100 Hz fusion clock, boot time) runs on the injected clock, so a
 /// FakeClock makes fusion samples deterministic: the quaternion registers change only when the
-/// clock crosses a fusion period. Wire time and the inter-byte timeout are real time.
+/// clock crosses a fusion period. Wire time, reply latency and the inter-byte timeout are real time
+/// (the emulator thread models a device on the wall clock).
 class VirtualBno055 {
  public:
   /// Opens a pseudo-terminal and starts the emulator thread. The clock must outlive the emulator.
@@ -101,6 +106,8 @@ class VirtualBno055 {
   void setCalibration(const bno055::CalibrationStatus& calibration) noexcept;
   /// Stops answering at all (a dead or unplugged device) until set back to true.
   void setResponding(bool responding) noexcept;
+  /// Replaces VirtualBno055Config::reply_latency (negative values count as 0).
+  void setReplyLatency(std::chrono::nanoseconds latency) noexcept;
   /// The mode in effect at the current device time (a switch completes after Table 3-6 times).
   [[nodiscard]] bno055::OperatingMode operatingMode() const noexcept;
   /// Copy of the register file of page 0 (device time: now).
@@ -136,6 +143,7 @@ class VirtualBno055 {
   OrientationSource source_;
   VirtualBno055Config config_;
   SteadyClock real_clock_;
+  std::atomic<std::chrono::nanoseconds::rep> reply_latency_ns_{0};
 
   mutable std::mutex mutex_;  // guards everything below (held while one command executes)
   std::array<std::uint8_t, bno055::kPageSize> page0_{};
