@@ -138,21 +138,24 @@ TEST(DynamixelBusUnitTest, IgnoresRepliesFromOtherIdsAndDuplicates) {
   EXPECT_EQ(bus.states()[1].current_lsb, 2);
 }
 
-TEST(DynamixelBusUnitTest, WrongReplySizeIsMalformedAndDeviceErrorIsTyped) {
+TEST(DynamixelBusUnitTest, WrongReplySizeIsDiscardedAndDeviceErrorIsTyped) {
   ScriptedPort port;
   port.respond = [](const Bytes& req) {
     if (req[7] != 0x82) return Bytes{};      // only the sync read is answered
-    Bytes r = status(1, 0, Bytes{1, 2, 3});  // 3 bytes instead of 10
+    Bytes r = status(1, 0, Bytes{1, 2, 3});  // 3 bytes instead of 10: not an answer to this read
     const Bytes s = status(2, 0x80 | 0x01, stateBlock(0, 0, 0));
     r.insert(r.end(), s.begin(), s.end());
     return r;
   };
   DynamixelBus bus(port, options({1, 2}));
   // Motor 2 has the Alert bit: the driver asks for Hardware Error Status, which gets no reply here.
-  EXPECT_EQ(bus.syncReadState(), IoStatus::kMalformed);
-  EXPECT_EQ(bus.states()[0].status, IoStatus::kMalformed);
+  EXPECT_EQ(bus.syncReadState(), IoStatus::kTimeout);
+  EXPECT_EQ(bus.states()[0].status, IoStatus::kTimeout);
+  EXPECT_EQ(bus.states()[0].updates, 0u);
   EXPECT_EQ(bus.states()[1].status, IoStatus::kDeviceError);
-  EXPECT_EQ(bus.counters().malformed, 1u);
+  EXPECT_EQ(bus.counters().stale_replies, 1u);
+  EXPECT_EQ(bus.counters().malformed, 0u);
+  EXPECT_EQ(bus.counters().timeouts, 2u);  // motor 1 in the sync read, then the follow-up read
   EXPECT_EQ(bus.counters().device_errors, 1u);
   EXPECT_EQ(bus.counters().alerts, 1u);
   EXPECT_EQ(port.written.back()[7], 0x02);  // the follow-up Read of address 70

@@ -59,53 +59,94 @@ void Bno055::sleepFor(std::chrono::nanoseconds d) noexcept {
   if (d.count() > 0) clock_.sleepUntil(clock_.now() + d);
 }
 
+void Bno055::settleLine() noexcept {
+  if (guard_pending_) {
+    guard_pending_ = false;
+    for (;;) {
+      const Clock::TimePoint now = clock_.now();
+      if (now >= guard_until_) break;
+      std::size_t n = 0;
+      if (port_.read(rx_, guard_until_ - now, n) != IoStatus::kOk) break;  // quiet until the end
+      if (n > 0) ++counters_.stale_replies;
+    }
+  }
+  port_.flushInput();
+}
+
 IoStatus Bno055::transactOnce(const bno055::CommandFrame& command,
                               Expect expect,
                               std::span<std::uint8_t> out,
                               bool& retry) noexcept {
   retry = false;
-  port_.flushInput();
+  settleLine();
   ++counters_.transactions;
   const IoStatus ws = port_.write(command.view());
   if (ws != IoStatus::kOk) return ws;
 
-  const auto deadline = std::chrono::steady_clock::now() + config_.reply_timeout;
+  const Clock::TimePoint deadline = clock_.now() + config_.reply_timeout;
   std::size_t have = 0;
+  const auto unanswered = [this](IoStatus s) {
+    guard_until_ = clock_.now() + config_.late_reply_guard;
+    guard_pending_ = true;
+    return s;
+  };
   for (;;) {
     const std::span<const std::uint8_t> got(rx_.data(), have);
     const bno055::Reply reply = expect == Expect::kRead ? bno055::decodeReadReply(got, out.size())
                                                         : bno055::decodeWriteReply(got);
-    switch (reply.kind) {
-      case ReplyKind::kData:
-        std::copy(reply.data.begin(), reply.data.end(), out.begin());
-        return IoStatus::kOk;
-      case ReplyKind::kStatus:
-        if (expect == Expect::kWrite && reply.status == ResponseStatus::kWriteSuccess) {
+    // A reply that cannot answer this command is the late answer to an earlier one: drop it.
+    std::size_t stale_frame = 0;
+    if (expect == Expect::kRead && reply.kind == ReplyKind::kStatus &&
+        reply.status == ResponseStatus::kWriteSuccess) {
+      stale_frame = 2;
+    } else if (expect == Expect::kWrite && reply.kind == ReplyKind::kInvalid &&
+               reply.error == bno055::DecodeError::kUnexpectedData &&
+               (have < 2 || (rx_[1] > 0 && rx_[1] <= bno055::kMaxPayload))) {
+      stale_frame = have < 2 ? 2 : 2 + std::size_t{rx_[1]};  // BB len data: a read's reply
+    }
+    if (stale_frame > 0 && have >= stale_frame && have >= 2) {
+      ++counters_.stale_replies;
+      std::copy(rx_.begin() + static_cast<std::ptrdiff_t>(stale_frame),
+                rx_.begin() + static_cast<std::ptrdiff_t>(have),
+                rx_.begin());
+      have -= stale_frame;
+      continue;
+    }
+    if (stale_frame == 0) {
+      switch (reply.kind) {
+        case ReplyKind::kData:
+          std::copy(reply.data.begin(), reply.data.end(), out.begin());
           return IoStatus::kOk;
-        }
-        last_device_status_ = reply.status;
-        retry = reply.status == ResponseStatus::kBusOverRunError ||
-                reply.status == ResponseStatus::kReceiveCharacterTimeout;
-        return IoStatus::kDeviceError;
-      case ReplyKind::kInvalid:
-        last_decode_error_ = reply.error;
-        return IoStatus::kMalformed;
-      case ReplyKind::kIncomplete:
-        break;
+        case ReplyKind::kStatus:
+          if (expect == Expect::kWrite && reply.status == ResponseStatus::kWriteSuccess) {
+            return IoStatus::kOk;
+          }
+          last_device_status_ = reply.status;
+          retry = reply.status == ResponseStatus::kBusOverRunError ||
+                  reply.status == ResponseStatus::kReceiveCharacterTimeout;
+          return IoStatus::kDeviceError;
+        case ReplyKind::kInvalid:
+          last_decode_error_ = reply.error;
+          return unanswered(IoStatus::kMalformed);
+        case ReplyKind::kIncomplete:
+          break;
+      }
     }
     // Ask for exactly the rest of the frame, so that nothing after it is consumed.
     std::size_t want = 1;
-    if (reply.expected_size > have) {
+    if (stale_frame > have) {
+      want = stale_frame - have;
+    } else if (reply.expected_size > have) {
       want = reply.expected_size - have;
     } else if (have < 2) {
       want = 2 - have;
     }
     want = std::min(want, rx_.size() - have);
-    const auto now = std::chrono::steady_clock::now();
-    if (now >= deadline) return IoStatus::kTimeout;
+    const Clock::TimePoint now = clock_.now();
+    if (now >= deadline) return unanswered(IoStatus::kTimeout);
     std::size_t n = 0;
     const IoStatus rs = port_.read(std::span(rx_.data() + have, want), deadline - now, n);
-    if (rs == IoStatus::kTimeout) return IoStatus::kTimeout;
+    if (rs == IoStatus::kTimeout) return unanswered(IoStatus::kTimeout);
     if (rs != IoStatus::kOk) return rs;
     have += n;
   }

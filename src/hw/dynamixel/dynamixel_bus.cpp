@@ -1,6 +1,7 @@
 #include "softshape/hw/dynamixel/dynamixel_bus.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <string>
 
@@ -59,8 +60,8 @@ constexpr std::size_t kMaxSingleWrite = 64;
 
 }  // namespace
 
-DynamixelBus::DynamixelBus(SerialPort& port, DynamixelBusOptions options)
-    : port_(port), options_(std::move(options)) {
+DynamixelBus::DynamixelBus(SerialPort& port, DynamixelBusOptions options, const Clock& clock)
+    : port_(port), clock_(clock), options_(std::move(options)) {
   if (options_.ids.empty())
     throw SetupError("DynamixelBus: ids is empty, expected at least one motor ID");
   for (std::size_t i = 0; i < options_.ids.size(); ++i) {
@@ -78,6 +79,12 @@ DynamixelBus::DynamixelBus(SerialPort& port, DynamixelBusOptions options)
   if (options_.retries < 0)
     throw SetupError("DynamixelBus: retries = " + std::to_string(options_.retries) +
                      ", expected >= 0");
+  if (options_.reply_timeout.count() < 0)
+    throw SetupError("DynamixelBus: reply_timeout = " +
+                     std::to_string(options_.reply_timeout.count()) + " ns, expected >= 0 ns");
+  if (options_.late_reply_guard.count() < 0)
+    throw SetupError("DynamixelBus: late_reply_guard = " +
+                     std::to_string(options_.late_reply_guard.count()) + " ns, expected >= 0 ns");
   const std::size_t n = options_.ids.size();
   states_.resize(n);
   // Largest request: a sync write of 4 bytes per motor, or a single write of kMaxSingleWrite bytes.
@@ -102,12 +109,49 @@ DynamixelBus::TimePoint DynamixelBus::deadlineFor(std::size_t request_bytes,
   const double wire_s = 10.0 * static_cast<double>(request_bytes + reply_bytes) / baud;
   const double delay_s =
       static_cast<double>(replies) * assumed_return_delay_ * xh430::kReturnDelayUnitSeconds;
-  const auto wire = std::chrono::nanoseconds(static_cast<std::int64_t>((wire_s + delay_s) * 1e9));
-  return std::chrono::steady_clock::now() + wire + options_.reply_timeout;
+  const auto wire = std::chrono::nanoseconds(std::llround((wire_s + delay_s) * 1e9));
+  return clock_.now() + wire + options_.reply_timeout;
+}
+
+void DynamixelBus::armLateReplyGuard() noexcept {
+  guard_until_ = clock_.now() + options_.late_reply_guard;
+  guard_pending_ = true;
+}
+
+void DynamixelBus::waitOutLateReplyGuard() noexcept {
+  guard_pending_ = false;
+  rx_begin_ = rx_end_ = 0;
+  for (;;) {
+    const TimePoint now = clock_.now();
+    if (now >= guard_until_) break;
+    std::size_t n = 0;
+    const IoStatus st =
+        port_.read(std::span<std::uint8_t>(rx_).subspan(rx_end_), guard_until_ - now, n);
+    if (st != IoStatus::kOk) break;  // kTimeout: the line stayed quiet until the guard ended
+    rx_end_ += n;
+    // Count the complete status packets; keep a partial one at the front for the next read.
+    while (rx_end_ > rx_begin_) {
+      auto avail = std::span<const std::uint8_t>(rx_).subspan(rx_begin_, rx_end_ - rx_begin_);
+      const std::size_t skip = dxl::findHeader(avail);
+      rx_begin_ += skip;
+      avail = avail.subspan(skip);
+      if (avail.size() < 4) break;
+      const auto d = dxl::decodeStatus(avail, params_);
+      if (d.error == dxl::DecodeError::kTruncated) break;
+      if (d.ok()) ++counters_.stale_replies;
+      rx_begin_ += d.wire_size > 0 ? d.wire_size : 1;
+    }
+    const std::size_t left = rx_end_ - rx_begin_;
+    if (left > 0 && rx_begin_ > 0) std::memmove(rx_.data(), rx_.data() + rx_begin_, left);
+    rx_begin_ = 0;
+    rx_end_ = left < rx_.size() ? left : 0;
+  }
+  rx_begin_ = rx_end_ = 0;
 }
 
 IoStatus DynamixelBus::send(std::size_t size) noexcept {
   if (size == 0) return IoStatus::kMalformed;
+  if (guard_pending_) waitOutLateReplyGuard();
   port_.flushInput();
   rx_begin_ = rx_end_ = 0;
   ++counters_.transactions;
@@ -116,7 +160,9 @@ IoStatus DynamixelBus::send(std::size_t size) noexcept {
   return st;
 }
 
-DynamixelBus::Reply DynamixelBus::receive(int want_id, TimePoint deadline) noexcept {
+DynamixelBus::Reply DynamixelBus::receive(int want_id,
+                                          int want_params,
+                                          TimePoint deadline) noexcept {
   bool saw_malformed = false;
   for (;;) {
     while (rx_end_ > rx_begin_) {
@@ -129,7 +175,11 @@ DynamixelBus::Reply DynamixelBus::receive(int want_id, TimePoint deadline) noexc
       if (d.error == dxl::DecodeError::kTruncated) break;
       if (d.ok()) {
         rx_begin_ += d.wire_size;
-        if (want_id >= 0 && d.id != want_id) continue;  // a stale reply from another device
+        if ((want_id >= 0 && d.id != want_id) ||
+            (want_params >= 0 && d.param_count != static_cast<std::size_t>(want_params))) {
+          ++counters_.stale_replies;  // a late answer to an earlier request, or from another device
+          continue;
+        }
         return Reply{IoStatus::kOk, d};
       }
       if (d.error == dxl::DecodeError::kCrc) {
@@ -159,7 +209,7 @@ DynamixelBus::Reply DynamixelBus::receive(int want_id, TimePoint deadline) noexc
       rx_begin_ = rx_end_ = 0;
       saw_malformed = true;
     }
-    const auto now = std::chrono::steady_clock::now();
+    const TimePoint now = clock_.now();
     const IoStatus timeout_status = saw_malformed ? IoStatus::kMalformed : IoStatus::kTimeout;
     if (now >= deadline) {
       if (saw_malformed) ++counters_.malformed;
@@ -191,8 +241,9 @@ IoStatus DynamixelBus::transact(std::size_t request_size,
     if (sent != IoStatus::kOk) return sent;
     if (id == dxl::kBroadcastId) return IoStatus::kOk;
     const auto deadline = deadlineFor(request_size, reply_params + dxl::kStatusOverhead, 1);
-    const Reply r = receive(id, deadline);
+    const Reply r = receive(id, static_cast<int>(reply_params), deadline);
     if (r.status == IoStatus::kTimeout) ++counters_.timeouts;
+    if (r.status == IoStatus::kTimeout || r.status == IoStatus::kMalformed) armLateReplyGuard();
     if (r.status != IoStatus::kOk) {
       result = r.status;
       if (r.status == IoStatus::kClosed || r.status == IoStatus::kIoError) return result;
@@ -204,11 +255,6 @@ IoStatus DynamixelBus::transact(std::size_t request_size,
     if (err.error != dxl::DeviceError::kNone) {
       ++counters_.device_errors;
       return IoStatus::kDeviceError;
-    }
-    if (r.packet.param_count != reply_params) {
-      ++counters_.malformed;
-      result = IoStatus::kMalformed;
-      continue;
     }
     std::copy_n(params_.begin(), std::min(out.size(), reply_params), out.begin());
     return IoStatus::kOk;
@@ -324,18 +370,16 @@ IoStatus DynamixelBus::syncReadStandard() noexcept {
   // `done[k]`: motor k has its outcome for this tick (kept in the status field).
   std::array<bool, 253> done{};
   while (pending > 0) {
-    const Reply r = receive(-1, deadline);
+    const Reply r = receive(-1, xh430::kStateBlockLength, deadline);
     if (r.status == IoStatus::kOk) {
       const int j = indexOf(r.packet.id);
-      if (j < 0 || done[static_cast<std::size_t>(j)]) continue;  // foreign or duplicate
+      if (j < 0 || done[static_cast<std::size_t>(j)]) {  // foreign or duplicate
+        ++counters_.stale_replies;
+        continue;
+      }
       const auto k = static_cast<std::size_t>(j);
       done[k] = true;
       --pending;
-      if (r.packet.param_count != xh430::kStateBlockLength) {
-        ++counters_.malformed;
-        states_[k].status = IoStatus::kMalformed;
-        continue;
-      }
       storeState(k,
                  r.packet.error_byte,
                  std::span<const std::uint8_t>(params_).first(xh430::kStateBlockLength));
@@ -360,6 +404,7 @@ IoStatus DynamixelBus::syncReadStandard() noexcept {
         if (r.status == IoStatus::kTimeout) ++counters_.timeouts;
       }
     }
+    if (r.status == IoStatus::kTimeout || r.status == IoStatus::kMalformed) armLateReplyGuard();
     break;
   }
   IoStatus result = IoStatus::kOk;
@@ -379,10 +424,11 @@ IoStatus DynamixelBus::syncReadFast() noexcept {
   }
   const std::size_t reply_bytes = 8 + n * (xh430::kStateBlockLength + 4);
   const auto deadline = deadlineFor(size, reply_bytes, 1);
-  const Reply r = receive(dxl::kBroadcastId, deadline);
+  const Reply r = receive(dxl::kBroadcastId, -1, deadline);
   if (r.status != IoStatus::kOk) {
     for (auto& s : states_) s.status = r.status;
     if (r.status == IoStatus::kTimeout) counters_.timeouts += n;
+    if (r.status == IoStatus::kTimeout || r.status == IoStatus::kMalformed) armLateReplyGuard();
     return r.status;
   }
   const auto params = std::span<const std::uint8_t>(params_).first(r.packet.param_count);

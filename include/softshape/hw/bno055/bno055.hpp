@@ -33,8 +33,14 @@ struct Bno055Config {
   int chip_id_attempts{100};
   /// Pause between two CHIP_ID polls (on the injected clock).
   std::chrono::milliseconds chip_id_retry_period{10};
-  /// Wait for the whole reply of one command [real monotonic time].
+  /// Wait for the whole reply of one command, on the driver's clock.
   std::chrono::milliseconds reply_timeout{10};
+  /// After a command got no complete reply (timeout, or a frame that failed to decode), the next
+  /// command waits until this long after the deadline, reading and discarding whatever arrives, so
+  /// that the late reply is not taken for its answer. It must cover the late-reply window of the
+  /// line: the USB latency beyond reply_timeout (FTDI latency timer: 16 ms by default) plus the
+  /// chip's turnaround. 0 only flushes the input.
+  std::chrono::milliseconds late_reply_guard{20};
   /// Resends of a command answered with EE 07 (bus over-run) or EE 0A (receive timeout); the
   /// kernel driver uses 5.
   int max_retries{5};
@@ -52,6 +58,10 @@ struct Bno055Counters {
   std::uint64_t quaternion_reads{0};
   std::uint64_t stale_reads{0};      ///< quaternion reads that repeated the previous raw sample
   std::uint64_t resets_detected{0};  ///< quaternion reads that found the chip reset
+  /// Replies discarded because they cannot answer the pending command (EE 01 to a read, BB to a
+  /// write) or arrived while the late-reply guard was waited out; one per frame, or per read of
+  /// the port for bytes that do not form one.
+  std::uint64_t stale_replies{0};
 };
 
 /// Outcome of one quaternion read.
@@ -72,7 +82,13 @@ struct QuaternionReading {
 /// One BNO055 on one serial line (115200 8N1). Not thread-safe; the port and clock must outlive it.
 ///
 /// setup() may allocate (messages); every other call is noexcept and allocation-free. Device delays
-/// (mode switches, CHIP_ID polling) use the injected clock; reply deadlines use the port's timeout.
+/// (mode switches, CHIP_ID polling), reply deadlines and the late-reply guard are on the injected
+/// clock (the port's timeouts should run on the same clock).
+///
+/// The UART protocol carries no request identifier: a read is answered by `BB len data` with len
+/// equal to the length asked (anything else is kMalformed), a write by `EE 01`. A reply that cannot
+/// answer the command (EE 01 to a read, BB to a write) is discarded as stale; after a command went
+/// unanswered the next one first waits out Bno055Config::late_reply_guard.
 class Bno055 {
  public:
   Bno055(SerialPort& port, Clock& clock, Bno055Config config);
@@ -128,6 +144,8 @@ class Bno055 {
   Status waitForChipId();
   Status writeChecked(bno055::Register reg, std::uint8_t value, const char* what);
   void sleepFor(std::chrono::nanoseconds d) noexcept;
+  /// Waits out a pending late-reply guard (reading and discarding input), then flushes the input.
+  void settleLine() noexcept;
 
   SerialPort& port_;
   Clock& clock_;
@@ -141,6 +159,8 @@ class Bno055 {
   bno055::DecodeError last_decode_error_{bno055::DecodeError::kNone};
   bno055::OperatingMode current_mode_{bno055::OperatingMode::kConfig};
   bool ready_{false};
+  Clock::TimePoint guard_until_{};
+  bool guard_pending_{false};
 };
 
 }  // namespace softshape::hw

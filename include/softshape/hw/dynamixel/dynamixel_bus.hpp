@@ -8,6 +8,7 @@
 #include <span>
 #include <vector>
 
+#include "softshape/core/clock.hpp"
 #include "softshape/core/expected.hpp"
 #include "softshape/hw/dynamixel/dynamixel_protocol.hpp"
 #include "softshape/hw/serial/serial_port.hpp"
@@ -19,10 +20,17 @@ struct DynamixelBusOptions {
   /// Motor IDs (0..252, distinct), in motor-index order.
   std::vector<std::uint8_t> ids;
   /// Time allowed beyond the expected wire and return-delay time of a transaction [ns]
-  /// (covers USB latency and firmware turnaround). Measured on the monotonic clock.
+  /// (covers USB latency and firmware turnaround). Measured on the bus's Clock.
   std::chrono::nanoseconds reply_timeout{std::chrono::milliseconds(3)};
+  /// After a reply did not arrive (timeout or framing trouble), the next request waits until this
+  /// long after the deadline, reading and discarding whatever arrives, so that the late reply is
+  /// not taken for the answer to that request [ns]. It must cover the bus's late-reply window: the
+  /// USB latency beyond reply_timeout (FTDI latency timer: 16 ms by default, 1 ms on a tuned rig)
+  /// plus the turnaround of a motor. Default 20 ms; 0 only flushes the input.
+  std::chrono::nanoseconds late_reply_guard{std::chrono::milliseconds(20)};
   /// Extra attempts of single-device transactions (ping, read, write, reboot) after a timeout,
-  /// CRC or framing error. Per-tick calls never retry (the next tick is the retry).
+  /// CRC or framing error (each after the late-reply guard when no reply came). Per-tick calls
+  /// never retry (the next tick is the retry).
   int retries{1};
   /// Use Fast Sync Read (0x8A, one combined reply) instead of Sync Read for syncReadState().
   bool use_fast_sync_read{false};
@@ -45,6 +53,10 @@ struct DynamixelBusCounters {
   std::uint64_t alerts{0};         ///< replies with the Alert bit set
   std::uint64_t retries{0};        ///< repeated single-device transactions
   std::uint64_t io_errors{0};      ///< port write/read failures
+  /// Well-formed status packets discarded because they do not answer the pending request (another
+  /// or an unlisted ID, a parameter count other than requested, a duplicate, or anything read while
+  /// waiting out the late-reply guard).
+  std::uint64_t stale_replies{0};
 };
 
 /// Last known state of one motor, raw and in SI units (motor's own direction).
@@ -63,10 +75,18 @@ struct DynamixelMotorState {
 
 /// Driver of one daisy chain. Owns preallocated buffers: after construction, syncWriteGoalCurrents,
 /// syncReadState, torqueOff and the single-device transactions never allocate or throw.
+///
+/// A status packet is taken as the answer only when it is one (instruction 0x55, valid CRC), comes
+/// from the ID asked (for a sync read: a listed motor not yet answered) and carries the parameter
+/// count the request implies (ping 3, read: the length asked, write 0, sync read the state
+/// block); anything else is discarded and counted in `stale_replies`. Reply deadlines and the
+/// late-reply guard are on the injected Clock (the port's timeouts should run on the same clock).
 class DynamixelBus {
  public:
-  /// Throws SetupError when `ids` is empty, holds an invalid ID (> 252) or a duplicate.
-  DynamixelBus(SerialPort& port, DynamixelBusOptions options);
+  /// Throws SetupError when `ids` is empty, holds an invalid ID (> 252) or a duplicate, or when
+  /// retries, reply_timeout or late_reply_guard is negative. The port and the clock must outlive
+  /// the bus.
+  DynamixelBus(SerialPort& port, DynamixelBusOptions options, const Clock& clock = steadyClock());
 
   /// Start-up: ping every ID (model number must be 1000), check Baud Rate(8) against the port's
   /// rate and Hardware Error Status(70) = 0, then Torque Enable = 0, Operating Mode = 0 (current),
@@ -118,16 +138,21 @@ class DynamixelBus {
   [[nodiscard]] const DynamixelBusOptions& options() const noexcept { return options_; }
 
  private:
-  using TimePoint = std::chrono::steady_clock::time_point;
+  using TimePoint = Clock::TimePoint;
   struct Reply {
     IoStatus status{IoStatus::kTimeout};
     dxl::DecodedPacket packet;
   };
 
+  /// Waits out a pending late-reply guard, flushes the input and writes tx_[0, size).
   [[nodiscard]] IoStatus send(std::size_t size) noexcept;
-  /// Receives the next status packet into params_; skips stale/foreign frames. `want_id` < 0
-  /// accepts any ID.
-  [[nodiscard]] Reply receive(int want_id, TimePoint deadline) noexcept;
+  /// Receives the next status packet into params_; discards (and counts) packets of another ID or
+  /// with another parameter count. `want_id` < 0 accepts any ID, `want_params` < 0 any count.
+  [[nodiscard]] Reply receive(int want_id, int want_params, TimePoint deadline) noexcept;
+  /// A reply did not come: arm the late-reply guard (from now).
+  void armLateReplyGuard() noexcept;
+  /// Reads and discards input until the guard ends (counts the status packets found).
+  void waitOutLateReplyGuard() noexcept;
   [[nodiscard]] TimePoint deadlineFor(std::size_t request_bytes,
                                       std::size_t reply_bytes,
                                       std::size_t replies) const noexcept;
@@ -144,6 +169,7 @@ class DynamixelBus {
   [[nodiscard]] int indexOf(std::uint8_t id) const noexcept;
 
   SerialPort& port_;
+  const Clock& clock_;
   DynamixelBusOptions options_;
   std::vector<DynamixelMotorState> states_;
   std::vector<std::uint8_t> tx_;
@@ -156,6 +182,9 @@ class DynamixelBus {
   std::uint8_t last_error_byte_{0};
   /// Return delay assumed for deadlines [2 µs]: the maximum until checkAndConfigure() set it.
   std::uint8_t assumed_return_delay_{254};
+  /// End of the late-reply guard, when guard_pending_.
+  TimePoint guard_until_{};
+  bool guard_pending_{false};
 };
 
 }  // namespace softshape::hw
