@@ -56,6 +56,9 @@ inline Eigen::VectorXd uniformVector(std::mt19937_64& rng, Eigen::Index n, doubl
 
 /// Number of global operator new calls so far in this process (all threads).
 std::uint64_t allocationCount() noexcept;
+/// Number of global operator new calls (every form: plain, array, nothrow, aligned) made so far by
+/// the calling thread.
+std::uint64_t threadAllocationCount() noexcept;
 
 /// Counts allocations made while alive.
 /// Counts operator new calls while alive. Eigen allocates with malloc, not operator new: where the
@@ -78,6 +81,21 @@ class AllocationCounter {
   [[nodiscard]] std::uint64_t count() const noexcept {
     return allocationCount() - start_;
   }
+
+ private:
+  std::uint64_t start_;
+};
+
+/// Counts the operator new calls of the calling thread only while alive: other threads (device
+/// emulators, log writers) may allocate meanwhile. It does not switch off Eigen's heap (that switch
+/// is process-wide and would abort the other threads): use it for code without dynamic-size Eigen
+/// objects, such as the device drivers.
+class ThreadAllocationCounter {
+ public:
+  ThreadAllocationCounter() : start_(threadAllocationCount()) {}
+  ThreadAllocationCounter(const ThreadAllocationCounter&) = delete;
+  ThreadAllocationCounter& operator=(const ThreadAllocationCounter&) = delete;
+  [[nodiscard]] std::uint64_t count() const noexcept { return threadAllocationCount() - start_; }
 
  private:
   std::uint64_t start_;
