@@ -1,13 +1,20 @@
 // `softshape emulate`: the emulated rig (virtual Dynamixel bus + virtual BNO055s on
 // pseudo-terminals, driven by the simulated robot) until SIGINT/SIGTERM.
 #include <CLI/CLI.hpp>
+#include <cctype>
+#include <cerrno>
 #include <chrono>
+#include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
 
+#include "softshape/hw/dynamixel/dynamixel_protocol.hpp"
 #include "softshape/rt/periodic_loop.hpp"
 #include "softshape/twin/digital_twin_devices.hpp"
 
@@ -32,52 +39,90 @@ int failEmulate(const std::string& message) {
   return 2;
 }
 
-/// Faults: crc=P, drop=P, late=P, silent=ID@T, overload=ID@T, imu-overrun=P, seed=N.
+/// Largest time of a timed fault (silent=ID@T, overload=ID@T) [s]: one day.
+constexpr double kMaxFaultTimeS = 86400.0;
+
+/// The whole of `text` as a finite number, or empty.
+std::optional<double> parseFinite(const std::string& text) {
+  if (text.empty() || std::isspace(static_cast<unsigned char>(text.front())) != 0) return {};
+  char* end = nullptr;
+  errno = 0;
+  const double v = std::strtod(text.c_str(), &end);
+  if (end != text.c_str() + text.size() || errno == ERANGE || !std::isfinite(v)) return {};
+  return v;
+}
+
+/// The whole of `text` as a decimal integer without sign, or empty.
+std::optional<std::uint64_t> parseUnsigned(const std::string& text) {
+  if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos) return {};
+  errno = 0;
+  char* end = nullptr;
+  const unsigned long long v = std::strtoull(text.c_str(), &end, 10);
+  if (errno == ERANGE || end != text.c_str() + text.size()) return {};
+  return static_cast<std::uint64_t>(v);
+}
+
+Error faultError(const std::string& item,
+                 const std::string& what,
+                 const std::string& value,
+                 const std::string& expected) {
+  return Error{"option --faults: item '" + item + "': " + what + " '" + value + "': expected " +
+               expected};
+}
+
+/// Faults: crc=P, drop=P, late=P, imu-overrun=P (probabilities in 0..1), silent=ID@T and
+/// overload=ID@T (motor ID 0..252, time 0..86400 s, "@T" optional: 0), seed=N (0..2^64-1).
 Status applyFault(const std::string& item, twin::DigitalTwinOptions& o) {
   const auto eq = item.find('=');
   if (eq == std::string::npos)
     return Error{"option --faults: item '" + item + "': expected key=value"};
   const std::string key = item.substr(0, eq);
   const std::string value = item.substr(eq + 1);
-  try {
-    auto& f = o.bus.faults;
-    if (key == "crc")
-      f.corrupt_crc_probability = std::stod(value);
-    else if (key == "drop")
-      f.drop_reply_probability = std::stod(value);
-    else if (key == "late")
-      f.late_reply_probability = std::stod(value);
-    else if (key == "seed")
-      f.seed = std::stoull(value);
-    else if (key == "imu-overrun")
-      o.imu.faults.over_run_probability = std::stod(value);
-    else if (key == "silent" || key == "overload") {
-      const auto at = value.find('@');
-      const auto id = static_cast<std::uint8_t>(std::stoi(value.substr(0, at)));
-      const double t = at == std::string::npos ? 0.0 : std::stod(value.substr(at + 1));
-      if (key == "silent") {
-        f.silent_motor_id = id;
-        f.silent_after_s = t;
-      } else {
-        f.overload_motor_id = id;
-        f.overload_after_s = t;
-      }
+  auto& f = o.bus.faults;
+  double* probability = nullptr;
+  if (key == "crc") {
+    probability = &f.corrupt_crc_probability;
+  } else if (key == "drop") {
+    probability = &f.drop_reply_probability;
+  } else if (key == "late") {
+    probability = &f.late_reply_probability;
+  } else if (key == "imu-overrun") {
+    probability = &o.imu.faults.over_run_probability;
+  }
+  if (probability != nullptr) {
+    const auto p = parseFinite(value);
+    if (!p || *p < 0.0 || *p > 1.0)
+      return faultError(item, key + " probability", value, "a number in 0..1");
+    *probability = *p;
+    return Status::ok();
+  }
+  if (key == "seed") {
+    const auto seed = parseUnsigned(value);
+    if (!seed) return faultError(item, "seed", value, "an integer in 0..18446744073709551615");
+    f.seed = *seed;
+    return Status::ok();
+  }
+  if (key == "silent" || key == "overload") {
+    const auto at = value.find('@');
+    const std::string id_text = value.substr(0, at);
+    const std::string t_text = at == std::string::npos ? std::string("0") : value.substr(at + 1);
+    const auto id = parseUnsigned(id_text);
+    if (!id || *id > hw::dxl::kMaxId)
+      return faultError(item, key + " motor ID", id_text, "an integer in 0..252");
+    const auto t = parseFinite(t_text);
+    if (!t || *t < 0.0 || *t > kMaxFaultTimeS)
+      return faultError(item, key + " time", t_text, "a number of seconds in 0..86400");
+    if (key == "silent") {
+      f.silent_motor_id = static_cast<std::uint8_t>(*id);
+      f.silent_after_s = *t;
     } else {
-      return Error{"option --faults: key '" + key +
-                   "': expected crc, drop, late, seed, silent, overload or imu-overrun"};
+      f.overload_motor_id = static_cast<std::uint8_t>(*id);
+      f.overload_after_s = *t;
     }
-  } catch (const std::exception&) {
-    return Error{"option --faults: item '" + item + "': value is not a number"};
+    return Status::ok();
   }
-  const auto& f = o.bus.faults;
-  for (const double p : {f.corrupt_crc_probability,
-                         f.drop_reply_probability,
-                         f.late_reply_probability,
-                         o.imu.faults.over_run_probability}) {
-    if (!(p >= 0.0 && p <= 1.0))
-      return Error{"option --faults: item '" + item + "': expected a probability in 0..1"};
-  }
-  return Status::ok();
+  return Error{"option --faults: key '" + key +
+               "': expected crc, drop, late, seed, silent, overload or imu-overrun"};
 }
 
 int runEmulate(const EmulateArgs& a) {
@@ -149,7 +194,8 @@ void addEmulateCommand(CLI::App& app, int& exit_code) {
       ->check(numberIn(0.0, 1000.0, "ms"));
   cmd->add_option("--faults",
                   args->faults,
-                  "crc=P drop=P late=P seed=N silent=ID@T overload=ID@T imu-overrun=P");
+                  "crc=P drop=P late=P imu-overrun=P (probabilities 0..1), silent=ID@T "
+                  "overload=ID@T (ID 0..252, T 0..86400 s), seed=N");
   cmd->callback([args, &exit_code]() { exit_code = runEmulate(*args); });
 }
 

@@ -193,3 +193,51 @@ foreach(variant 1 2)
     experiment ${PROJECT_SOURCE_DIR}/experiments/m${variant}_si_hardware.yaml --no-plots --no-logs
     --out ${CMAKE_CURRENT_BINARY_DIR}/hardware_gain_spec_m${variant})
 endforeach()
+
+# softshape emulate refuses out-of-range fault specs and latencies before it starts any device.
+softshape_cli_test(emulate_rejects_probability_above_one 2
+  "^softshape emulate: option --faults: item 'crc=5': crc probability '5': expected a number in 0\\.\\.1$"
+  emulate --faults crc=5)
+softshape_cli_test(emulate_rejects_negative_probability 2
+  "item 'crc=-1': crc probability '-1': expected a number in 0\\.\\.1" emulate --faults crc=-1)
+softshape_cli_test(emulate_rejects_nan_probability 2
+  "item 'crc=nan': crc probability 'nan': expected a number in 0\\.\\.1" emulate --faults crc=nan)
+softshape_cli_test(emulate_rejects_infinite_probability 2
+  "item 'drop=inf': drop probability 'inf': expected a number in 0\\.\\.1" emulate --faults drop=inf)
+softshape_cli_test(emulate_rejects_trailing_garbage 2
+  "item 'late=0\\.5x': late probability '0\\.5x': expected a number in 0\\.\\.1"
+  emulate --faults late=0.5x)
+softshape_cli_test(emulate_rejects_imu_probability_above_one 2
+  "item 'imu-overrun=1\\.5': imu-overrun probability '1\\.5': expected a number in 0\\.\\.1"
+  emulate --faults imu-overrun=1.5)
+softshape_cli_test(emulate_rejects_motor_id_above_252 2
+  "item 'silent=300@1': silent motor ID '300': expected an integer in 0\\.\\.252"
+  emulate --faults silent=300@1)
+softshape_cli_test(emulate_rejects_motor_id_253 2
+  "item 'overload=253': overload motor ID '253': expected an integer in 0\\.\\.252"
+  emulate --faults overload=253)
+softshape_cli_test(emulate_rejects_negative_fault_time 2
+  "item 'silent=1@-2': silent time '-2': expected a number of seconds in 0\\.\\.86400"
+  emulate --faults silent=1@-2)
+softshape_cli_test(emulate_rejects_nan_fault_time 2
+  "item 'overload=2@nan': overload time 'nan': expected a number of seconds in 0\\.\\.86400"
+  emulate --faults overload=2@nan)
+softshape_cli_test(emulate_rejects_negative_seed 2
+  "item 'seed=-1': seed '-1': expected an integer in 0\\.\\.18446744073709551615"
+  emulate --faults seed=-1)
+softshape_cli_test(emulate_rejects_negative_usb_latency 2
+  "option --usb-latency-ms: value '-1': expected a number in 0\\.\\.1000 ms"
+  emulate --usb-latency-ms -1)
+softshape_cli_test(emulate_rejects_nan_usb_latency 2
+  "option --usb-latency-ms: value 'nan': expected a number in 0\\.\\.1000 ms"
+  emulate --usb-latency-ms nan)
+softshape_cli_test(emulate_rejects_imu_latency_above_max 2
+  "option --imu-latency-ms: value '2000': expected a number in 0\\.\\.1000 ms"
+  emulate --imu-latency-ms 2000)
+# An accepted spec would start the emulators until Ctrl-C: bound the wait.
+foreach(t probability_above_one negative_probability nan_probability infinite_probability
+          trailing_garbage imu_probability_above_one motor_id_above_252 motor_id_253
+          negative_fault_time nan_fault_time negative_seed negative_usb_latency nan_usb_latency
+          imu_latency_above_max)
+  set_tests_properties(cli.emulate_rejects_${t} PROPERTIES TIMEOUT 20)
+endforeach()
