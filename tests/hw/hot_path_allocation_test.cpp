@@ -71,7 +71,7 @@ struct Bus {
     port = std::move(*p);
     DynamixelBusOptions bo;
     bo.ids = {1, 2, 3, 4};
-    bo.reply_timeout = 25ms;  // a loaded machine must not turn replies into timeouts
+    bo.reply_timeout = 100ms;  // a loaded machine must not turn replies into timeouts
     bo.late_reply_guard = 5ms;
     bo.retries = 0;
     bo.use_fast_sync_read = fast_sync_read;
@@ -114,7 +114,7 @@ TEST(HotPathAllocation, DynamixelFaultPathsTimeoutsCrcGuardAndHardwareErrorRead)
   ASSERT_EQ(rig.bus->syncReadState(), IoStatus::kOk);
   rig.emulator->dropNextReplies(2, 3);
   rig.emulator->corruptNextReplies(3, 3);
-  rig.emulator->delayNextReplies(4, 40ms, 2);
+  rig.emulator->delayNextReplies(4, 150ms, 2);
   rig.emulator->injectHardwareError(1, xh430::HardwareErrorBit::kOverload);
   int failed = 0;
   ThreadAllocationCounter counter;
@@ -146,7 +146,7 @@ TEST(HotPathAllocation, Bno055QuaternionReadsWithAndWithoutTimeouts) {
   auto p = PosixSerialPort::open((*e)->devicePath(), bno055::kBaudRate);
   ASSERT_TRUE(p) << p.error().message;
   Bno055Config c;
-  c.reply_timeout = 50ms;
+  c.reply_timeout = 100ms;
   c.late_reply_guard = 5ms;
   Bno055 imu(**p, clock, c);
   ASSERT_TRUE(imu.setup());

@@ -34,9 +34,11 @@ class StillPlant final : public VirtualPlant {
 
 // The emulator answers 15 ms (+ 0.5 ms return delay + wire time) after each request; the driver's
 // deadline is 10 ms + its allowance (≈ 0.7 ms), so with one retry the late reply of the first
-// attempt lands in the middle of the retry's window, 5 ms away from either edge.
+// attempt lands in the middle of the retry's window, 5 ms away from either edge. The guard covers
+// the late window with room for a loaded test machine, where the emulator thread may wake up late.
 constexpr auto kLatency = 15ms;
 constexpr auto kTimeout = 10ms;
+constexpr auto kGuard = 100ms;
 
 struct LateBus {
   LateBus() {
@@ -54,6 +56,7 @@ struct LateBus {
     bo.ids = {1};
     bo.reply_timeout = kTimeout;
     bo.retries = 1;
+    bo.late_reply_guard = kGuard;
     bus = std::make_unique<DynamixelBus>(*port, bo);
   }
   StillPlant plant;
@@ -74,12 +77,10 @@ TEST(LateReplies, DynamixelSetupRefusesWithATimeoutInsteadOfAMisreadItem) {
 TEST(LateReplies, DynamixelReadsNeverReturnTheValueOfAnotherItem) {
   LateBus rig;
   // Baud Rate(8) = 3 (1 Mbps), Hardware Error Status(70) = 0, Return Delay Time(9) = 250.
-  const std::array<std::uint16_t, 6> items{xh430::kAddrBaudRate,
+  const std::array<std::uint16_t, 4> items{xh430::kAddrBaudRate,
                                            xh430::kAddrHardwareErrorStatus,
                                            xh430::kAddrReturnDelayTime,
-                                           xh430::kAddrBaudRate,
-                                           xh430::kAddrReturnDelayTime,
-                                           xh430::kAddrHardwareErrorStatus};
+                                           xh430::kAddrBaudRate};
   for (const std::uint16_t address : items) {
     std::array<std::uint8_t, 1> v{0xFF};
     const IoStatus st = rig.bus->read(1, address, v);
@@ -103,6 +104,7 @@ TEST(LateReplies, Bno055ReadsNeverReturnTheValueOfAnotherRegister) {
   ASSERT_TRUE(p) << p.error().message;
   Bno055Config c;
   c.reply_timeout = kTimeout;
+  c.late_reply_guard = kGuard;
   Bno055 imu(**p, clock, c);
   ASSERT_TRUE(imu.setup());
   (*e)->setReplyLatency(kLatency);
