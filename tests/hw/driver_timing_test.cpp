@@ -180,6 +180,33 @@ TEST(DynamixelBusTiming, ReplyWithAnotherLengthIsDiscardedAndTheRightOneTaken) {
   EXPECT_EQ(bus.counters().stale_replies, 2u);
 }
 
+TEST(DynamixelBusTiming, ARefusalWithoutDataIsADeviceErrorNotAStaleReply) {
+  FakeClock clock;
+  FakeClockPort port(clock, kBaud);
+  const std::uint8_t access_error = 0x07;
+  port.on_write = [&](const Bytes& req) {
+    if (req[7] == 0x02) port.deliver(100us, status(1, access_error, {}));  // read refused
+    if (req[7] == 0x82) {                                                  // sync read
+      port.deliver(100us, status(1, access_error, {}));
+      Bytes block(xh430::kStateBlockLength, 0);
+      port.deliver(200us, status(2, 0, block));
+    }
+  };
+  auto o = busOptions(0, 3ms, 5ms);
+  o.ids = {1, 2};
+  DynamixelBus bus(port, o, clock);
+  std::array<std::uint8_t, 2> v{};
+  EXPECT_EQ(bus.read(1, xh430::kAddrCurrentLimit, v), IoStatus::kDeviceError);
+  EXPECT_EQ(bus.lastErrorByte(), access_error);
+  EXPECT_EQ(bus.syncReadState(), IoStatus::kDeviceError);
+  EXPECT_EQ(bus.states()[0].status, IoStatus::kDeviceError);
+  EXPECT_EQ(bus.states()[0].error_byte, access_error);
+  EXPECT_EQ(bus.states()[1].status, IoStatus::kOk);
+  EXPECT_EQ(bus.counters().stale_replies, 0u);
+  EXPECT_EQ(bus.counters().timeouts, 0u);
+  EXPECT_EQ(bus.counters().device_errors, 2u);
+}
+
 Bytes stateReply(std::uint8_t id, std::int16_t current) {
   Bytes block(xh430::kStateBlockLength, 0);
   dxl::putU16(block, 0, static_cast<std::uint16_t>(current));

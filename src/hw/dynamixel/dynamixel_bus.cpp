@@ -175,8 +175,12 @@ DynamixelBus::Reply DynamixelBus::receive(int want_id,
       if (d.error == dxl::DecodeError::kTruncated) break;
       if (d.ok()) {
         rx_begin_ += d.wire_size;
+        // A device that refuses a request answers with its error number and no parameters.
+        const bool refusal = d.param_count == 0 &&
+                             dxl::decodeErrorByte(d.error_byte).error != dxl::DeviceError::kNone;
         if ((want_id >= 0 && d.id != want_id) ||
-            (want_params >= 0 && d.param_count != static_cast<std::size_t>(want_params))) {
+            (want_params >= 0 && d.param_count != static_cast<std::size_t>(want_params) &&
+             !refusal)) {
           ++counters_.stale_replies;  // a late answer to an earlier request, or from another device
           continue;
         }
@@ -380,6 +384,12 @@ IoStatus DynamixelBus::syncReadStandard() noexcept {
       const auto k = static_cast<std::size_t>(j);
       done[k] = true;
       --pending;
+      if (r.packet.param_count != xh430::kStateBlockLength) {  // refused: error number, no data
+        states_[k].error_byte = r.packet.error_byte;
+        states_[k].status = IoStatus::kDeviceError;
+        ++counters_.device_errors;
+        continue;
+      }
       storeState(k,
                  r.packet.error_byte,
                  std::span<const std::uint8_t>(params_).first(xh430::kStateBlockLength));

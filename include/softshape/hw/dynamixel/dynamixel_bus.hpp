@@ -79,7 +79,8 @@ struct DynamixelMotorState {
 /// A status packet is taken as the answer only when it is one (instruction 0x55, valid CRC), comes
 /// from the ID asked (for a sync read: a listed motor not yet answered) and carries the parameter
 /// count the request implies (ping 3, read: the length asked, write 0, sync read the state
-/// block); anything else is discarded and counted in `stale_replies`. Reply deadlines and the
+/// block) — or none with an error number (the device refused); anything else is discarded and
+/// counted in `stale_replies`. Reply deadlines and the
 /// late-reply guard are on the injected Clock (the port's timeouts should run on the same clock).
 class DynamixelBus {
  public:
