@@ -7,7 +7,6 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fmt/format.h>
@@ -19,7 +18,6 @@
 #include <sstream>
 #include <string>
 #include <string_view>
-#include <system_error>
 #include <utility>
 #include <vector>
 
@@ -37,9 +35,17 @@ constexpr int kMaxQuadraturePoints = 32;
 constexpr int kMaxMotorId = 252;
 constexpr double kQuaternionNormTolerance = 1e-3;
 
+using yaml_reader::boolean;
+using yaml_reader::Bound;
 using yaml_reader::Entry;
+using yaml_reader::integer;
 using yaml_reader::MapView;
+using yaml_reader::parseInteger;
+using yaml_reader::quantity;
+using yaml_reader::quantityExpectation;
+using yaml_reader::quantityNode;
 using yaml_reader::Reader;
+using yaml_reader::text;
 
 /// Robot files: values shown as written, the first 50 problems listed, key typos get a suggestion.
 constexpr yaml_reader::ReaderStyle kRobotFileStyle{.render = yaml_reader::renderInline,
@@ -48,135 +54,6 @@ constexpr yaml_reader::ReaderStyle kRobotFileStyle{.render = yaml_reader::render
                                                    .name_duplicate_keys = true,
                                                    .report_plain_keys = true,
                                                    .empty_value_at_key = true};
-
-// ---------------------------------------------------------------------------------------------
-// Scalars
-
-enum class Bound { kAny, kPositive, kNonNegative, kNonPositive };
-
-std::string quantityExpectation(Dimension dimension, Bound bound) {
-  const std::string noun = dimensionNoun(dimension);
-  const std::string unit = siUnit(dimension);
-  const std::string zero = unit.empty() ? "0" : "0 " + unit;
-  switch (bound) {
-    case Bound::kPositive:
-      return fmt::format("{} > {}", noun, zero);
-    case Bound::kNonNegative:
-      return fmt::format("{} >= {}", noun, zero);
-    case Bound::kNonPositive:
-      return fmt::format("{} <= {}", noun, zero);
-    case Bound::kAny:
-      break;
-  }
-  return unit.empty() ? noun : fmt::format("{} [{}]", noun, unit);
-}
-
-bool satisfies(double value, Bound bound) {
-  switch (bound) {
-    case Bound::kPositive:
-      return value > 0.0;
-    case Bound::kNonNegative:
-      return value >= 0.0;
-    case Bound::kNonPositive:
-      return value <= 0.0;
-    case Bound::kAny:
-      break;
-  }
-  return true;
-}
-
-std::optional<double> quantityNode(Reader& reader,
-                                   const YAML::Node& node,
-                                   const std::string& path,
-                                   Dimension dimension,
-                                   Bound bound) {
-  const std::string expectation = quantityExpectation(dimension, bound);
-  if (!node.IsScalar()) {
-    reader.failValue(node, path, expectation);
-    return std::nullopt;
-  }
-  auto value = parseQuantityAs(node.Scalar(), dimension);
-  if (!value) {
-    reader.failValue(node, path, fmt::format("{} ({})", expectation, value.error().message));
-    return std::nullopt;
-  }
-  if (!satisfies(*value, bound)) {
-    reader.failValue(node, path, expectation);
-    return std::nullopt;
-  }
-  return *value;
-}
-
-std::optional<double> quantity(Reader& reader,
-                               const MapView& map,
-                               std::string_view key,
-                               Dimension dimension,
-                               Bound bound,
-                               bool required = true) {
-  const Entry* e = map.lookup(key, required, quantityExpectation(dimension, bound));
-  if (e == nullptr) return std::nullopt;
-  return quantityNode(reader, e->value, map.childPath(key), dimension, bound);
-}
-
-std::optional<long long> parseInteger(std::string_view text) {
-  long long value = 0;
-  const char* first = text.data();
-  const char* last = text.data() + text.size();
-  if (first != last && *first == '+') ++first;
-  const auto [ptr, ec] = std::from_chars(first, last, value);
-  if (ec != std::errc{} || ptr != last || first == last) return std::nullopt;
-  return value;
-}
-
-std::optional<long long> integerNode(
-    Reader& reader, const YAML::Node& node, const std::string& path, long long lo, long long hi) {
-  const std::string expectation = fmt::format("an integer in {}..{}", lo, hi);
-  std::optional<long long> value;
-  if (node.IsScalar()) value = parseInteger(node.Scalar());
-  if (!value || *value < lo || *value > hi) {
-    reader.failValue(node, path, expectation);
-    return std::nullopt;
-  }
-  return value;
-}
-
-std::optional<long long> integer(Reader& reader,
-                                 const MapView& map,
-                                 std::string_view key,
-                                 long long lo,
-                                 long long hi,
-                                 bool required = true) {
-  const Entry* e = map.lookup(key, required, fmt::format("an integer in {}..{}", lo, hi));
-  if (e == nullptr) return std::nullopt;
-  return integerNode(reader, e->value, map.childPath(key), lo, hi);
-}
-
-std::optional<std::string> text(Reader& reader,
-                                const MapView& map,
-                                std::string_view key,
-                                bool required) {
-  constexpr std::string_view kExpectation = "a non-empty text";
-  const Entry* e = map.lookup(key, required, kExpectation);
-  if (e == nullptr) return std::nullopt;
-  if (!e->value.IsScalar() || e->value.Scalar().empty()) {
-    reader.failValue(e->value, map.childPath(key), kExpectation);
-    return std::nullopt;
-  }
-  return e->value.Scalar();
-}
-
-std::optional<bool> boolean(Reader& reader, const MapView& map, std::string_view key) {
-  constexpr std::string_view kExpectation = "true or false";
-  const Entry* e = map.lookup(key, true, kExpectation);
-  if (e == nullptr) return std::nullopt;
-  if (e->value.IsScalar()) {
-    const std::string& s = e->value.Scalar();
-    if (s == "true" || s == "True" || s == "TRUE") return true;
-    if (s == "false" || s == "False" || s == "FALSE") return false;
-  }
-  reader.failValue(e->value, map.childPath(key), kExpectation);
-  return std::nullopt;
-}
 
 // ---------------------------------------------------------------------------------------------
 // Vectors, rotations, transforms

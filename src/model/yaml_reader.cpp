@@ -1,10 +1,13 @@
-// YAML reading and validation helpers shared by the robot file and experiment spec readers.
+// The one strict YAML reader: robot files, experiment specs and rig files (yaml_reader.hpp).
 #include "softshape/model/yaml_reader.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <fmt/format.h>
+#include <system_error>
 #include <utility>
 
+#include "softshape/core/assert.hpp"
 #include "softshape/core/suggest.hpp"
 
 namespace softshape::yaml_reader {
@@ -120,8 +123,9 @@ std::string join(std::span<const std::string_view> names) {
 MapView::MapView(Reader& reader,
                  const YAML::Node& node,
                  std::string path,
-                 std::initializer_list<std::string_view> allowed)
-    : reader_(&reader), node_(node), path_(std::move(path)), allowed_(allowed) {
+                 std::initializer_list<std::string_view> allowed,
+                 std::initializer_list<KeyHint> hints)
+    : reader_(&reader), node_(node), path_(std::move(path)), allowed_(allowed), hints_(hints) {
   if (!node.IsMap()) {
     reader.failValue(node, path_, fmt::format("a map with keys {}", join(allowed_)));
     return;
@@ -139,6 +143,13 @@ MapView::MapView(Reader& reader,
     Entry entry{kv.first.IsScalar() ? kv.first.Scalar() : std::string("?"), kv.first, kv.second};
     const std::string child = childPath(entry.key);
     if (std::find(allowed_.begin(), allowed_.end(), entry.key) == allowed_.end()) {
+      const auto hint = std::find_if(
+          hints_.begin(), hints_.end(), [&](const KeyHint& h) { return h.key == entry.key; });
+      if (hint != hints_.end()) {
+        reader.fail(
+            kv.first.Mark(), child, fmt::format("unknown key '{}'", entry.key), hint->expectation);
+        continue;
+      }
       std::string expectation = fmt::format("one of {}", join(allowed_));
       if (style.suggest_keys) expectation += suggestion(entry.key, allowed_);
       reader.fail(kv.first.Mark(), child, fmt::format("unknown key '{}'", entry.key), expectation);
@@ -188,6 +199,181 @@ const Entry* MapView::lookup(std::string_view key,
 YAML::Node MapView::get(std::string_view key, bool required, std::string_view expectation) const {
   const Entry* e = lookup(key, required, expectation);
   return e == nullptr ? YAML::Node(YAML::NodeType::Undefined) : e->value;
+}
+
+std::optional<YAML::Node> load(Reader& reader, const std::string& text) {
+  try {
+    return YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    reader.fail(e.mark, "", fmt::format("YAML syntax error ({})", e.msg), "valid YAML");
+  } catch (const YAML::Exception& e) {
+    reader.fail(e.mark, "", fmt::format("unreadable YAML ({})", e.msg), "valid YAML");
+  }
+  return std::nullopt;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Typed readers
+
+std::string quantityExpectation(Dimension dimension, Bound bound) {
+  const std::string noun = dimensionNoun(dimension);
+  const std::string unit = siUnit(dimension);
+  const std::string zero = unit.empty() ? "0" : "0 " + unit;
+  switch (bound) {
+    case Bound::kPositive:
+      return fmt::format("{} > {}", noun, zero);
+    case Bound::kNonNegative:
+      return fmt::format("{} >= {}", noun, zero);
+    case Bound::kNonPositive:
+      return fmt::format("{} <= {}", noun, zero);
+    case Bound::kAny:
+      break;
+  }
+  return unit.empty() ? noun : fmt::format("{} [{}]", noun, unit);
+}
+
+namespace {
+
+bool satisfies(double value, Bound bound) {
+  switch (bound) {
+    case Bound::kPositive:
+      return value > 0.0;
+    case Bound::kNonNegative:
+      return value >= 0.0;
+    case Bound::kNonPositive:
+      return value <= 0.0;
+    case Bound::kAny:
+      break;
+  }
+  return true;
+}
+
+}  // namespace
+
+std::optional<double> quantityNode(Reader& reader,
+                                   const YAML::Node& node,
+                                   const std::string& path,
+                                   Dimension dimension,
+                                   Bound bound) {
+  const std::string expectation = quantityExpectation(dimension, bound);
+  if (!node.IsScalar()) {
+    reader.failValue(node, path, expectation);
+    return std::nullopt;
+  }
+  auto value = parseQuantityAs(node.Scalar(), dimension);
+  if (!value) {
+    reader.failValue(node, path, fmt::format("{} ({})", expectation, value.error().message));
+    return std::nullopt;
+  }
+  if (!satisfies(*value, bound)) {
+    reader.failValue(node, path, expectation);
+    return std::nullopt;
+  }
+  return *value;
+}
+
+std::optional<double> quantity(Reader& reader,
+                               const MapView& map,
+                               std::string_view key,
+                               Dimension dimension,
+                               Bound bound,
+                               bool required) {
+  const Entry* e = map.lookup(key, required, quantityExpectation(dimension, bound));
+  if (e == nullptr) return std::nullopt;
+  return quantityNode(reader, e->value, map.childPath(key), dimension, bound);
+}
+
+std::optional<double> quantityIn(Reader& reader,
+                                 const MapView& map,
+                                 std::string_view key,
+                                 Dimension dimension,
+                                 std::string_view lo,
+                                 std::string_view hi,
+                                 bool required) {
+  const auto lo_si = parseQuantityAs(lo, dimension);
+  const auto hi_si = parseQuantityAs(hi, dimension);
+  SOFTSHAPE_DEMAND(lo_si && hi_si && *lo_si <= *hi_si);
+  const std::string expectation = fmt::format("{} in {} .. {}", dimensionNoun(dimension), lo, hi);
+  const Entry* e = map.lookup(key, required, expectation);
+  if (e == nullptr) return std::nullopt;
+  const std::string path = map.childPath(key);
+  if (!e->value.IsScalar()) {
+    reader.failValue(e->value, path, expectation);
+    return std::nullopt;
+  }
+  auto value = parseQuantityAs(e->value.Scalar(), dimension);
+  if (!value) {
+    reader.failValue(e->value, path, fmt::format("{} ({})", expectation, value.error().message));
+    return std::nullopt;
+  }
+  if (!(*value >= *lo_si && *value <= *hi_si)) {
+    reader.failValue(e->value, path, expectation);
+    return std::nullopt;
+  }
+  return *value;
+}
+
+std::optional<long long> parseInteger(std::string_view text) {
+  long long value = 0;
+  const char* first = text.data();
+  const char* last = text.data() + text.size();
+  if (first != last && *first == '+') ++first;
+  const auto [ptr, ec] = std::from_chars(first, last, value);
+  if (ec != std::errc{} || ptr != last || first == last) return std::nullopt;
+  return value;
+}
+
+std::optional<long long> integerNode(
+    Reader& reader, const YAML::Node& node, const std::string& path, long long lo, long long hi) {
+  const std::string expectation = fmt::format("an integer in {}..{}", lo, hi);
+  std::optional<long long> value;
+  if (node.IsScalar()) value = parseInteger(node.Scalar());
+  if (!value || *value < lo || *value > hi) {
+    reader.failValue(node, path, expectation);
+    return std::nullopt;
+  }
+  return value;
+}
+
+std::optional<long long> integer(Reader& reader,
+                                 const MapView& map,
+                                 std::string_view key,
+                                 long long lo,
+                                 long long hi,
+                                 bool required) {
+  const Entry* e = map.lookup(key, required, fmt::format("an integer in {}..{}", lo, hi));
+  if (e == nullptr) return std::nullopt;
+  return integerNode(reader, e->value, map.childPath(key), lo, hi);
+}
+
+std::optional<std::string> text(Reader& reader,
+                                const MapView& map,
+                                std::string_view key,
+                                bool required) {
+  constexpr std::string_view kExpectation = "a non-empty text";
+  const Entry* e = map.lookup(key, required, kExpectation);
+  if (e == nullptr) return std::nullopt;
+  if (!e->value.IsScalar() || e->value.Scalar().empty()) {
+    reader.failValue(e->value, map.childPath(key), kExpectation);
+    return std::nullopt;
+  }
+  return e->value.Scalar();
+}
+
+std::optional<bool> boolean(Reader& reader,
+                            const MapView& map,
+                            std::string_view key,
+                            bool required) {
+  constexpr std::string_view kExpectation = "true or false";
+  const Entry* e = map.lookup(key, required, kExpectation);
+  if (e == nullptr) return std::nullopt;
+  if (e->value.IsScalar()) {
+    const std::string& s = e->value.Scalar();
+    if (s == "true" || s == "True" || s == "TRUE") return true;
+    if (s == "false" || s == "False" || s == "FALSE") return false;
+  }
+  reader.failValue(e->value, map.childPath(key), kExpectation);
+  return std::nullopt;
 }
 
 }  // namespace softshape::yaml_reader

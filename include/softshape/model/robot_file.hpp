@@ -32,6 +32,7 @@ inline constexpr Dimension kMass{0, 1, 0, 0, 0};                   ///< kg
 inline constexpr Dimension kTime{0, 0, 1, 0, 0};                   ///< s
 inline constexpr Dimension kCurrent{0, 0, 0, 1, 0};                ///< A
 inline constexpr Dimension kAngle{0, 0, 0, 0, 1};                  ///< rad
+inline constexpr Dimension kFrequency{0, 0, -1, 0, 0};             ///< Hz (1/s)
 inline constexpr Dimension kAngularVelocity{0, 0, -1, 0, 1};       ///< rad/s
 inline constexpr Dimension kAcceleration{1, 0, -2, 0, 0};          ///< m/s^2
 inline constexpr Dimension kForce{1, 1, -2, 0, 0};                 ///< N
@@ -52,7 +53,7 @@ struct Quantity {
 };
 
 /// Parses "<number> <unit>" (space optional), e.g. "95 mm", "0.367 MPa", "32 rpm", "2.6 N*m/A",
-/// "9.81 m/s^2", into SI. Units: m, g, s, A, N, Pa, rad with SI prefixes u/µ, m, c, k, M, G
+/// "9.81 m/s^2", into SI. Units: m, g, s, A, N, Pa, rad, Hz with SI prefixes u/µ, m, c, k, M, G
 /// (kg = k+g), plus deg, rpm, min; products with '*' (or '·'), one '/' (everything after it is in
 /// the denominator), integer powers with '^'. A bare number has the dimensionless dimension.
 /// The error message gives only the reason (no file context), e.g. "unknown unit 'mmm'".

@@ -1,13 +1,16 @@
 #pragma once
-// Internal, not part of the public API: the YAML reading and validation helpers shared by the robot
-// file reader (src/model/robot_file.cpp) and the experiment spec reader (src/experiment/spec.cpp).
-// Every problem becomes one line "<source>:<line>:<col>: field '<path>': <what>: expected <what>";
-// the typed readers (quantities with units, integers, ...) stay with each format. Including this
-// header needs yaml-cpp (the model and experiment modules link it privately).
+// Internal, not part of the public API: the one strict YAML reader of the project's files — the
+// robot file (src/model/robot_file.cpp), the experiment spec (src/experiment/spec.cpp) and the rig
+// file (src/rig/rig_config.cpp). Every problem becomes one line
+// "<source>:<line>:<col>: field '<path>': <what>: expected <what>". Maps refuse unknown and
+// duplicate keys; the typed readers below take quantities with their unit ("3 ms", "1.5 A"),
+// integers that are integers, texts and booleans. Including this header needs yaml-cpp (the
+// modules that read YAML link it privately).
 
 #include <cstddef>
 #include <initializer_list>
 #include <limits>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -16,6 +19,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "softshape/core/expected.hpp"
+#include "softshape/model/robot_file.hpp"
 
 namespace softshape::yaml_reader {
 
@@ -83,15 +87,23 @@ struct Entry {
   YAML::Node value;
 };
 
+/// What to say about a key that is not allowed but known: a key of an earlier version of the
+/// format (renamed, or its unit moved into the value), or one that belongs elsewhere.
+struct KeyHint {
+  std::string_view key;
+  std::string_view expectation;  ///< replaces "one of <allowed keys>"
+};
+
 /// A YAML map with its keys checked against `allowed`: a node that is not a map, unknown and
-/// duplicate keys (and, by the style, non-scalar keys) are reported at construction. `reader` must
-/// outlive the view.
+/// duplicate keys (and, by the style, non-scalar keys) are reported at construction; an unknown key
+/// with a hint is reported with the hint's expectation. `reader` must outlive the view.
 class MapView {
  public:
   MapView(Reader& reader,
           const YAML::Node& node,
           std::string path,
-          std::initializer_list<std::string_view> allowed);
+          std::initializer_list<std::string_view> allowed,
+          std::initializer_list<KeyHint> hints = {});
 
   /// False when the node is not a map (then every lookup finds nothing).
   [[nodiscard]] bool valid() const { return valid_; }
@@ -116,8 +128,69 @@ class MapView {
   YAML::Node node_;
   std::string path_;
   std::vector<std::string_view> allowed_;
+  std::vector<KeyHint> hints_;
   std::vector<Entry> entries_;
   bool valid_{false};
 };
+
+/// The document of `text`, or nothing when it is not valid YAML (reported at the error's position
+/// as "YAML syntax error (<reason>)").
+[[nodiscard]] std::optional<YAML::Node> load(Reader& reader, const std::string& text);
+
+// ---------------------------------------------------------------------------------------------
+// Typed readers: each reports its problem (value, path, expectation) and returns nothing.
+
+enum class Bound { kAny, kPositive, kNonNegative, kNonPositive };
+
+/// "a length > 0 m", "a time >= 0 s", "an angle [rad]", ...
+[[nodiscard]] std::string quantityExpectation(Dimension dimension, Bound bound);
+
+/// A scalar "<number> <unit>" of `dimension` (robot_file.hpp: parseQuantityAs), in SI; a bare
+/// number is refused unless the dimension is dimensionless.
+[[nodiscard]] std::optional<double> quantityNode(Reader& reader,
+                                                 const YAML::Node& node,
+                                                 const std::string& path,
+                                                 Dimension dimension,
+                                                 Bound bound);
+[[nodiscard]] std::optional<double> quantity(Reader& reader,
+                                             const MapView& map,
+                                             std::string_view key,
+                                             Dimension dimension,
+                                             Bound bound,
+                                             bool required = true);
+
+/// A quantity of `dimension` in [lo, hi], the bounds given as quantities ("1 ms", "10 s") and
+/// named so in the message: "value 20 s: expected a time in 1 ms .. 10 s".
+[[nodiscard]] std::optional<double> quantityIn(Reader& reader,
+                                               const MapView& map,
+                                               std::string_view key,
+                                               Dimension dimension,
+                                               std::string_view lo,
+                                               std::string_view hi,
+                                               bool required = false);
+
+/// A decimal integer as written (optional '+'): "1.0", "1e3", "0x10" and "2.5" are not integers.
+[[nodiscard]] std::optional<long long> parseInteger(std::string_view text);
+[[nodiscard]] std::optional<long long> integerNode(
+    Reader& reader, const YAML::Node& node, const std::string& path, long long lo, long long hi);
+/// An integer in lo..hi.
+[[nodiscard]] std::optional<long long> integer(Reader& reader,
+                                               const MapView& map,
+                                               std::string_view key,
+                                               long long lo,
+                                               long long hi,
+                                               bool required = true);
+
+/// A non-empty scalar.
+[[nodiscard]] std::optional<std::string> text(Reader& reader,
+                                              const MapView& map,
+                                              std::string_view key,
+                                              bool required);
+
+/// true / True / TRUE or false / False / FALSE.
+[[nodiscard]] std::optional<bool> boolean(Reader& reader,
+                                          const MapView& map,
+                                          std::string_view key,
+                                          bool required = true);
 
 }  // namespace softshape::yaml_reader
