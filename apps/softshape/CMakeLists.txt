@@ -26,7 +26,7 @@ foreach(extra actuation sensing hw rt twin rig ident vision)
   endif()
 endforeach()
 target_link_libraries(softshape PRIVATE ${app_libs} softshape::buildinfo
-                      CLI11::CLI11 yaml-cpp
+                      CLI11::CLI11
                       nlohmann_json::nlohmann_json fmt::fmt)
 softshape_target_warnings(softshape)
 # CLI11 2.1 templates trip GCC 12 -Wnull-dereference false positives inside std::string.

@@ -1,91 +1,275 @@
+// rig.yaml reader (rig_config.hpp; format reference docs/rig.md) on the project's one strict YAML
+// reader (softshape/model/yaml_reader.hpp): every problem of the file is reported at once, one line
+// "<file>:<line>:<col>: field '<path>': <what>: expected <what>"; duplicate and unknown keys are
+// refused, integers must be integers, every physical quantity carries its unit and is
+// range-checked.
 #include "softshape/rig/rig_config.hpp"
 
 #include <cmath>
 #include <fmt/format.h>
 #include <fstream>
-#include <set>
+#include <optional>
 #include <sstream>
+#include <string_view>
 #include <vector>
 
 #include <yaml-cpp/yaml.h>
 
 #include "softshape/core/suggest.hpp"
+#include "softshape/model/robot_file.hpp"
+#include "softshape/model/yaml_reader.hpp"
 
 namespace softshape::rig {
 
 namespace {
 
-struct Ctx {
-  std::string source;
-  Error err(const std::string& field, const std::string& what) const {
-    return Error{source + ": " + field + ": " + what};
+using yaml_reader::boolean;
+using yaml_reader::Bound;
+using yaml_reader::Entry;
+using yaml_reader::integer;
+using yaml_reader::MapView;
+using yaml_reader::quantityIn;
+using yaml_reader::quantityNode;
+using yaml_reader::Reader;
+using yaml_reader::text;
+
+/// Rig files are worded like robot files: values shown as written, key typos get a suggestion.
+constexpr yaml_reader::ReaderStyle kRigFileStyle{.render = yaml_reader::renderInline,
+                                                 .max_reported = 50,
+                                                 .suggest_keys = true,
+                                                 .name_duplicate_keys = true,
+                                                 .report_plain_keys = true,
+                                                 .empty_value_at_key = true};
+
+constexpr int kMaxMotorId = 252;
+constexpr double kQuaternionNormTolerance = 1e-3;
+/// Return Delay Time(9) counts in steps of 2 µs, 0..254.
+constexpr double kReturnDelayStep = 2e-6;
+constexpr int kMaxReturnDelaySteps = 254;
+
+/// Keys of the earlier rig format, whose number had no unit.
+constexpr std::string_view kReplyTimeoutHint =
+    "'reply_timeout' with a unit, e.g. 'reply_timeout: 3 ms' (the unit is in the value)";
+constexpr std::string_view kImuReplyTimeoutHint =
+    "'imu_reply_timeout' with a unit, e.g. 'imu_reply_timeout: 10 ms' (the unit is in the value)";
+constexpr std::string_view kBendingMarginHint =
+    "'bending_margin' with a unit, e.g. 'bending_margin: 0.1 rad' (the unit is in the value)";
+constexpr std::string_view kElongationMarginHint =
+    "'elongation_margin' with a unit, e.g. 'elongation_margin: 5 mm' (the unit is in the value)";
+constexpr std::string_view kCurrentLimitHint =
+    "'current_limit_lsb', the Current Limit(38) register in LSB of 2.69 mA, e.g. "
+    "'current_limit_lsb: 648'";
+constexpr std::string_view kSignHint =
+    "no sign: the sign between device current and tendon pull is the robot file's "
+    "motors[].direction (a rig file sets devices, not the physics)";
+
+/// Index of `name` in `names`, or reported as "not a <kind> of robot '<robot>'".
+std::optional<std::size_t> robotItem(Reader& reader,
+                                     const Entry& entry,
+                                     const std::string& path,
+                                     const std::vector<std::string_view>& names,
+                                     std::string_view kind,
+                                     const std::string& robot) {
+  const std::string& name = entry.value.Scalar();
+  for (std::size_t j = 0; j < names.size(); ++j)
+    if (names[j] == name) return j;
+  std::string expectation =
+      fmt::format("a {} of robot '{}' ({})", kind, robot, yaml_reader::join(names));
+  if (const auto best = closestMatch(name, names))
+    expectation += fmt::format(" (did you mean '{}'?)", *best);
+  reader.failValue(entry.value, path, expectation);
+  return std::nullopt;
+}
+
+/// [w, x, y, z], bare numbers of unit norm (within 1e-3), normalised.
+std::optional<Quaternion> mountQuaternion(Reader& reader,
+                                          const YAML::Node& node,
+                                          const std::string& path) {
+  if (!node.IsSequence() || node.size() != 4) {
+    reader.failValue(node, path, "a unit quaternion [w, x, y, z]");
+    return std::nullopt;
   }
-};
-
-template <class T>
-Expected<T> scalar(const Ctx& c, const YAML::Node& node, const std::string& field) {
-  try {
-    return node.as<T>();
-  } catch (const YAML::Exception&) {
-    return c.err(field,
-                 "value '" + (node.IsScalar() ? node.Scalar() : std::string("<not a scalar>")) +
-                     "': expected a number");
+  double w[4] = {0.0, 0.0, 0.0, 0.0};
+  bool ok = true;
+  for (std::size_t e = 0; e < 4; ++e) {
+    const auto v = quantityNode(
+        reader, node[e], fmt::format("{}[{}]", path, e), dims::kDimensionless, Bound::kAny);
+    ok = ok && v.has_value();
+    w[e] = v.value_or(0.0);
   }
-}
-
-Expected<std::string> text(const Ctx& c, const YAML::Node& node, const std::string& field) {
-  if (!node || !node.IsScalar()) return c.err(field, "missing or not a string");
-  return node.Scalar();
-}
-
-Expected<double> number(const Ctx& c,
-                        const YAML::Node& parent,
-                        const std::string& key,
-                        const std::string& field,
-                        double fallback,
-                        double lo,
-                        double hi) {
-  const YAML::Node n = parent[key];
-  if (!n) return fallback;
-  auto v = scalar<double>(c, n, field);
-  if (!v) return v.error();
-  if (!std::isfinite(*v) || *v < lo || *v > hi)
-    return c.err(field,
-                 "value " + n.Scalar() + ": expected " + fmt::format("{:g} .. {:g}", lo, hi));
-  return *v;
-}
-
-Expected<bool> boolean(const Ctx& c,
-                       const YAML::Node& parent,
-                       const std::string& key,
-                       const std::string& field,
-                       bool fallback) {
-  const YAML::Node n = parent[key];
-  if (!n) return fallback;
-  try {
-    return n.as<bool>();
-  } catch (const YAML::Exception&) {
-    return c.err(field, "value '" + n.Scalar() + "': expected true or false");
+  if (!ok) return std::nullopt;
+  const double norm = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2] + w[3] * w[3]);
+  if (!(std::abs(norm - 1.0) <= kQuaternionNormTolerance)) {
+    reader.failValue(node,
+                     path,
+                     fmt::format("a unit quaternion [w, x, y, z] (norm {:.6g}, allowed 1 +- {})",
+                                 norm,
+                                 kQuaternionNormTolerance));
+    return std::nullopt;
   }
+  return Quaternion(w[0], w[1], w[2], w[3]).normalized();
 }
 
-Status checkKeys(const Ctx& c,
-                 const YAML::Node& map,
-                 const std::string& where,
-                 const std::set<std::string>& allowed) {
-  for (const auto& kv : map) {
-    const std::string key = kv.first.as<std::string>();
-    if (!allowed.contains(key)) {
-      std::string list;
-      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      const std::vector<std::string> candidates(allowed.begin(), allowed.end());
-      const auto best = closestMatch(key, candidates);
-      return c.err(where + key,
-                   "unknown key: expected one of " + list +
-                       (best ? " (did you mean '" + *best + "'?)" : std::string()));
+void parseBus(Reader& reader, const YAML::Node& node, RigConfig& cfg) {
+  const MapView bus(
+      reader,
+      node,
+      "bus",
+      {"port", "baud", "return_delay_time", "current_limit_lsb", "fast_sync_read", "reply_timeout"},
+      {{"reply_timeout_ms", kReplyTimeoutHint}, {"current_limit", kCurrentLimitHint}});
+  if (!bus.valid()) return;
+  if (auto v = text(reader, bus, "port", true)) cfg.bus_port = *v;
+  if (auto v = integer(reader, bus, "baud", 9600, 4'500'000, false))
+    cfg.bus_baud = static_cast<std::uint32_t>(*v);
+  if (auto v = quantityIn(reader, bus, "return_delay_time", dims::kTime, "0 us", "508 us")) {
+    const double steps = *v / kReturnDelayStep;
+    const long rounded = std::lround(steps);
+    if (std::abs(steps - static_cast<double>(rounded)) > 1e-6 || rounded > kMaxReturnDelaySteps) {
+      reader.failValue(bus.find("return_delay_time")->value,
+                       bus.childPath("return_delay_time"),
+                       "a time in 0 us .. 508 us in steps of 2 us (the register's unit)");
+    } else {
+      cfg.return_delay_time = static_cast<std::uint8_t>(rounded);
     }
   }
-  return Status::ok();
+  if (auto v = integer(reader, bus, "current_limit_lsb", 1, 648, false))
+    cfg.current_limit_lsb = static_cast<std::uint16_t>(*v);
+  if (auto v = boolean(reader, bus, "fast_sync_read", false)) cfg.fast_sync_read = *v;
+  if (auto v = quantityIn(reader, bus, "reply_timeout", dims::kTime, "0.1 ms", "100 ms"))
+    cfg.reply_timeout_ms = *v * 1e3;
+}
+
+void parseMotors(Reader& reader, const YAML::Node& node, const Model& model, RigConfig& cfg) {
+  const std::string expectation =
+      fmt::format("a list of {} {{name, id}}, one per robot motor", model.motors.size());
+  if (!node.IsSequence() || node.size() == 0) {
+    reader.failValue(node, "motors", expectation);
+    return;
+  }
+  std::vector<std::string_view> names;
+  for (const auto& m : model.motors) names.emplace_back(m.name);
+  cfg.motors.resize(model.motors.size());
+  std::vector<int> listed_at(model.motors.size(), -1);
+  std::vector<int> id_at(kMaxMotorId + 1, -1);
+  for (std::size_t i = 0; i < node.size(); ++i) {
+    const std::string path = fmt::format("motors[{}]", i);
+    const MapView m(reader, node[i], path, {"name", "id"}, {{"sign", kSignHint}});
+    if (!m.valid()) continue;
+    std::optional<std::size_t> k;
+    if (const Entry* e = m.lookup("name", true, "a motor name of the robot file");
+        e != nullptr && e->value.IsScalar()) {
+      k = robotItem(reader, *e, m.childPath("name"), names, "motor", model.name);
+      if (k && listed_at[*k] >= 0) {
+        reader.failValue(e->value,
+                         m.childPath("name"),
+                         fmt::format("each motor once (motors[{}])", listed_at[*k]));
+        k.reset();
+      }
+    } else if (e != nullptr) {
+      reader.failValue(e->value, m.childPath("name"), "a motor name of the robot file");
+    }
+    if (k) listed_at[*k] = static_cast<int>(i);
+    // Without an id the robot file's motors[].id.
+    std::optional<long long> id = integer(reader, m, "id", 0, kMaxMotorId, false);
+    if (!id && m.find("id") == nullptr && k) id = model.motors[*k].id;
+    if (!id || !k) continue;
+    if (id_at[static_cast<std::size_t>(*id)] >= 0) {
+      const Entry* e = m.find("id");
+      reader.failValue(e != nullptr ? e->value : m.node(),
+                       m.childPath("id"),
+                       fmt::format("a bus ID not used by another motor (motors[{}] has ID {})",
+                                   id_at[static_cast<std::size_t>(*id)],
+                                   *id));
+      continue;
+    }
+    id_at[static_cast<std::size_t>(*id)] = static_cast<int>(i);
+    cfg.motors[*k] = {model.motors[*k].name, static_cast<std::uint8_t>(*id)};
+  }
+  for (std::size_t k = 0; k < listed_at.size(); ++k)
+    if (listed_at[k] < 0)
+      reader.fail(node.Mark(),
+                  "motors",
+                  fmt::format("robot motor '{}' is not listed", model.motors[k].name),
+                  expectation);
+}
+
+void parseImus(Reader& reader, const YAML::Node& node, const Model& model, RigConfig& cfg) {
+  const std::string expectation =
+      fmt::format("a list of {} {{name, port, mount}}, one per robot IMU", model.imus.size());
+  if (!node.IsSequence() || (node.size() == 0 && !model.imus.empty())) {
+    reader.failValue(node, "imus", expectation);
+    return;
+  }
+  std::vector<std::string_view> names;
+  for (const auto& imu : model.imus) names.emplace_back(imu.name);
+  cfg.imus.resize(model.imus.size());
+  std::vector<int> listed_at(model.imus.size(), -1);
+  for (std::size_t i = 0; i < node.size(); ++i) {
+    const std::string path = fmt::format("imus[{}]", i);
+    const MapView m(reader, node[i], path, {"name", "port", "mount"});
+    if (!m.valid()) continue;
+    std::optional<std::size_t> k;
+    if (const Entry* e = m.lookup("name", true, "an IMU name of the robot file");
+        e != nullptr && e->value.IsScalar()) {
+      k = robotItem(reader, *e, m.childPath("name"), names, "IMU", model.name);
+      if (k && listed_at[*k] >= 0) {
+        reader.failValue(
+            e->value, m.childPath("name"), fmt::format("each IMU once (imus[{}])", listed_at[*k]));
+        k.reset();
+      }
+    } else if (e != nullptr) {
+      reader.failValue(e->value, m.childPath("name"), "an IMU name of the robot file");
+    }
+    if (k) listed_at[*k] = static_cast<int>(i);
+    const auto port = text(reader, m, "port", true);
+    std::optional<Quaternion> mount;
+    if (const Entry* e = m.lookup("mount", false, "a unit quaternion [w, x, y, z]"))
+      mount = mountQuaternion(reader, e->value, m.childPath("mount"));
+    if (k && port) cfg.imus[*k] = {model.imus[*k].name, *port, mount};
+  }
+  for (std::size_t k = 0; k < listed_at.size(); ++k)
+    if (listed_at[k] < 0)
+      reader.fail(node.Mark(),
+                  "imus",
+                  fmt::format("robot IMU '{}' is not listed", model.imus[k].name),
+                  expectation);
+}
+
+void parseLoop(Reader& reader, const YAML::Node& node, RigConfig& cfg) {
+  const MapView loop(reader, node, "loop", {"rate", "sched_fifo_priority", "lock_memory"});
+  if (!loop.valid()) return;
+  if (auto v = quantityIn(reader, loop, "rate", dims::kFrequency, "1 Hz", "1000 Hz"))
+    cfg.rate_hz = *v;
+  if (auto v = integer(reader, loop, "sched_fifo_priority", 0, 99, false))
+    cfg.sched_fifo_priority = static_cast<int>(*v);
+  if (auto v = boolean(reader, loop, "lock_memory", false)) cfg.lock_memory = *v;
+}
+
+void parseSafety(Reader& reader, const YAML::Node& node, RigSafety& s) {
+  const MapView safety(reader,
+                       node,
+                       "safety",
+                       {"max_current",
+                        "max_sensor_age",
+                        "max_consecutive_bus_errors",
+                        "ramp_down_ticks",
+                        "bending_margin",
+                        "elongation_margin"},
+                       {{"workspace_margin_rad", kBendingMarginHint},
+                        {"workspace_margin_m", kElongationMarginHint}});
+  if (!safety.valid()) return;
+  if (auto v = quantityIn(reader, safety, "max_current", dims::kCurrent, "0 A", "10 A"))
+    s.max_current_a = *v;
+  if (auto v = quantityIn(reader, safety, "max_sensor_age", dims::kTime, "1 ms", "10 s"))
+    s.max_sensor_age_s = *v;
+  if (auto v = integer(reader, safety, "max_consecutive_bus_errors", 0, 1000, false))
+    s.max_consecutive_bus_errors = static_cast<std::uint32_t>(*v);
+  if (auto v = integer(reader, safety, "ramp_down_ticks", 1, 10000, false))
+    s.ramp_down_ticks = static_cast<std::uint32_t>(*v);
+  if (auto v = quantityIn(reader, safety, "bending_margin", dims::kAngle, "0 rad", "3 rad"))
+    s.workspace_margin_rad = *v;
+  if (auto v = quantityIn(reader, safety, "elongation_margin", dims::kLength, "0 m", "1 m"))
+    s.workspace_margin_m = *v;
 }
 
 }  // namespace
@@ -108,210 +292,43 @@ RigConfig defaultRigConfig(const Model& model,
 Expected<RigConfig> parseRigYaml(const std::string& yaml_text,
                                  const Model& model,
                                  const std::string& source) {
-  const Ctx c{source};
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    return Error{source + ": YAML syntax error: " + e.what()};
-  }
-  if (!root || !root.IsMap()) return c.err("(top level)", "expected a mapping");
-  if (Status s = checkKeys(
-          c, root, "", {"bus", "motors", "imus", "imu_reply_timeout_ms", "loop", "safety"});
-      !s)
-    return Error{s.message()};
-
+  Reader reader(source, kRigFileStyle);
+  const std::optional<YAML::Node> root = yaml_reader::load(reader, yaml_text);
+  if (!root) return reader.error();
   RigConfig cfg;
   cfg.source = source;
-
-  // bus
-  const YAML::Node bus = root["bus"];
-  if (!bus || !bus.IsMap()) return c.err("bus", "missing: expected a mapping with port and baud");
-  if (Status s = checkKeys(c,
-                           bus,
-                           "bus.",
-                           {"port",
-                            "baud",
-                            "return_delay_time",
-                            "current_limit",
-                            "fast_sync_read",
-                            "reply_timeout_ms"});
-      !s)
-    return Error{s.message()};
-  auto port = text(c, bus["port"], "bus.port");
-  if (!port) return port.error();
-  cfg.bus_port = *port;
-  auto baud = number(c, bus, "baud", "bus.baud", 4'000'000, 9600, 4'500'000);
-  if (!baud) return baud.error();
-  cfg.bus_baud = static_cast<std::uint32_t>(*baud);
-  auto rdt = number(c, bus, "return_delay_time", "bus.return_delay_time", 0, 0, 254);
-  if (!rdt) return rdt.error();
-  cfg.return_delay_time = static_cast<std::uint8_t>(*rdt);
-  auto climit = number(c, bus, "current_limit", "bus.current_limit", 648, 1, 648);
-  if (!climit) return climit.error();
-  cfg.current_limit_lsb = static_cast<std::uint16_t>(*climit);
-  auto fast = boolean(c, bus, "fast_sync_read", "bus.fast_sync_read", false);
-  if (!fast) return fast.error();
-  cfg.fast_sync_read = *fast;
-  auto rto = number(c, bus, "reply_timeout_ms", "bus.reply_timeout_ms", 3.0, 0.1, 100.0);
-  if (!rto) return rto.error();
-  cfg.reply_timeout_ms = *rto;
-
-  // motors: one entry per robot motor
-  const auto& robot_motors = model.motors;
-  const YAML::Node motors = root["motors"];
-  if (!motors || !motors.IsSequence())
-    return c.err("motors",
-                 "missing: expected a list with one entry per robot motor (" +
-                     std::to_string(robot_motors.size()) + ")");
-  cfg.motors.resize(robot_motors.size());
-  std::vector<bool> seen(robot_motors.size(), false);
-  std::set<int> ids;
-  for (std::size_t i = 0; i < motors.size(); ++i) {
-    const std::string f = "motors[" + std::to_string(i) + "]";
-    const YAML::Node m = motors[i];
-    if (!m.IsMap()) return c.err(f, "expected a mapping {name, id}");
-    if (m["sign"])
-      return c.err(f + ".sign",
-                   "not a rig setting: the sign between device current and tendon pull is the "
-                   "robot file's motors[].direction (a rig file sets devices, not the physics)");
-    if (Status s = checkKeys(c, m, f + ".", {"name", "id"}); !s) return Error{s.message()};
-    auto name = text(c, m["name"], f + ".name");
-    if (!name) return name.error();
-    std::size_t k = robot_motors.size();
-    for (std::size_t j = 0; j < robot_motors.size(); ++j)
-      if (robot_motors[j].name == *name) k = j;
-    if (k == robot_motors.size())
-      return c.err(f + ".name", "value '" + *name + "': not a motor of robot '" + model.name + "'");
-    if (seen[k]) return c.err(f + ".name", "value '" + *name + "': listed twice");
-    seen[k] = true;
-    auto id = number(c, m, "id", f + ".id", robot_motors[k].id, 0, 252);
-    if (!id) return id.error();
-    if (!ids.insert(static_cast<int>(*id)).second)
-      return c.err(f + ".id", "value " + std::to_string(static_cast<int>(*id)) + ": duplicate ID");
-    cfg.motors[k] = {*name, static_cast<std::uint8_t>(*id)};
-  }
-  for (std::size_t k = 0; k < seen.size(); ++k)
-    if (!seen[k])
-      return c.err("motors", "robot motor '" + robot_motors[k].name + "' is not listed");
-
-  // imus
-  const auto& robot_imus = model.imus;
-  const YAML::Node imus = root["imus"];
-  if (robot_imus.empty() && !imus) {
-    // nothing
-  } else {
-    if (!imus || !imus.IsSequence())
-      return c.err("imus",
-                   "missing: expected a list with one entry per robot IMU (" +
-                       std::to_string(robot_imus.size()) + ")");
-    cfg.imus.resize(robot_imus.size());
-    std::vector<bool> seen_imu(robot_imus.size(), false);
-    for (std::size_t i = 0; i < imus.size(); ++i) {
-      const std::string f = "imus[" + std::to_string(i) + "]";
-      const YAML::Node m = imus[i];
-      if (!m.IsMap()) return c.err(f, "expected a mapping {name, port, mount}");
-      if (Status s = checkKeys(c, m, f + ".", {"name", "port", "mount"}); !s)
-        return Error{s.message()};
-      auto name = text(c, m["name"], f + ".name");
-      if (!name) return name.error();
-      std::size_t k = robot_imus.size();
-      for (std::size_t j = 0; j < robot_imus.size(); ++j)
-        if (robot_imus[j].name == *name) k = j;
-      if (k == robot_imus.size())
-        return c.err(f + ".name",
-                     "value '" + *name + "': not an IMU of robot '" + model.name + "'");
-      if (seen_imu[k]) return c.err(f + ".name", "value '" + *name + "': listed twice");
-      seen_imu[k] = true;
-      auto p = text(c, m["port"], f + ".port");
-      if (!p) return p.error();
-      RigImu imu{*name, *p, {}};
-      if (const YAML::Node mount = m["mount"]) {
-        if (!mount.IsSequence() || mount.size() != 4)
-          return c.err(f + ".mount", "expected a quaternion [w, x, y, z]");
-        double w[4];
-        for (std::size_t e = 0; e < 4; ++e) {
-          auto v = scalar<double>(c, mount[e], f + ".mount[" + std::to_string(e) + "]");
-          if (!v) return v.error();
-          w[e] = *v;
-        }
-        const double norm = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2] + w[3] * w[3]);
-        if (!(std::abs(norm - 1.0) < 1e-3))
-          return c.err(f + ".mount",
-                       "norm " + std::to_string(norm) + ": expected a unit quaternion");
-        imu.mount = Quaternion(w[0], w[1], w[2], w[3]).normalized();
-      }
-      cfg.imus[k] = imu;
-    }
-    for (std::size_t k = 0; k < seen_imu.size(); ++k)
-      if (!seen_imu[k])
-        return c.err("imus", "robot IMU '" + robot_imus[k].name + "' is not listed");
-  }
-
-  auto imu_timeout =
-      number(c, root, "imu_reply_timeout_ms", "imu_reply_timeout_ms", 10.0, 1.0, 1000.0);
-  if (!imu_timeout) return imu_timeout.error();
-  cfg.imu_reply_timeout_ms = *imu_timeout;
-
-  // loop
-  if (const YAML::Node loop = root["loop"]) {
-    if (!loop.IsMap()) return c.err("loop", "expected a mapping");
-    if (Status s = checkKeys(c, loop, "loop.", {"rate", "sched_fifo_priority", "lock_memory"}); !s)
-      return Error{s.message()};
-    auto rate = number(c, loop, "rate", "loop.rate", 100.0, 1.0, 1000.0);
-    if (!rate) return rate.error();
-    cfg.rate_hz = *rate;
-    auto prio = number(c, loop, "sched_fifo_priority", "loop.sched_fifo_priority", 0, 0, 99);
-    if (!prio) return prio.error();
-    cfg.sched_fifo_priority = static_cast<int>(*prio);
-    auto lock = boolean(c, loop, "lock_memory", "loop.lock_memory", false);
-    if (!lock) return lock.error();
-    cfg.lock_memory = *lock;
-  }
-
-  // safety
-  if (const YAML::Node s = root["safety"]) {
-    if (!s.IsMap()) return c.err("safety", "expected a mapping");
-    if (Status st = checkKeys(c,
-                              s,
-                              "safety.",
-                              {"max_current",
-                               "max_sensor_age",
-                               "max_consecutive_bus_errors",
-                               "ramp_down_ticks",
-                               "workspace_margin_rad",
-                               "workspace_margin_m"});
-        !st)
-      return Error{st.message()};
-    RigSafety& r = cfg.safety;
-    auto a = number(c, s, "max_current", "safety.max_current [A]", 0.0, 0.0, 10.0);
-    if (!a) return a.error();
-    r.max_current_a = *a;
-    auto age = number(c, s, "max_sensor_age", "safety.max_sensor_age [s]", 0.05, 1e-3, 10.0);
-    if (!age) return age.error();
-    r.max_sensor_age_s = *age;
-    auto be =
-        number(c, s, "max_consecutive_bus_errors", "safety.max_consecutive_bus_errors", 2, 0, 1000);
-    if (!be) return be.error();
-    r.max_consecutive_bus_errors = static_cast<std::uint32_t>(*be);
-    auto rd = number(c, s, "ramp_down_ticks", "safety.ramp_down_ticks", 10, 1, 10000);
-    if (!rd) return rd.error();
-    r.ramp_down_ticks = static_cast<std::uint32_t>(*rd);
-    auto mr = number(c, s, "workspace_margin_rad", "safety.workspace_margin_rad", 0.1, 0, 3.0);
-    if (!mr) return mr.error();
-    r.workspace_margin_rad = *mr;
-    auto mm = number(c, s, "workspace_margin_m", "safety.workspace_margin_m", 0.005, 0, 1.0);
-    if (!mm) return mm.error();
-    r.workspace_margin_m = *mm;
-  }
+  const MapView top(reader,
+                    *root,
+                    "",
+                    {"bus", "motors", "imus", "imu_reply_timeout", "loop", "safety"},
+                    {{"imu_reply_timeout_ms", kImuReplyTimeoutHint}});
+  if (!top.valid()) return reader.error();
+  if (const Entry* e = top.lookup("bus", true, "a map with port and baud"))
+    parseBus(reader, e->value, cfg);
+  if (const Entry* e = top.lookup("motors", true, "a list of {name, id}, one per robot motor"))
+    parseMotors(reader, e->value, model, cfg);
+  if (const Entry* e = top.lookup(
+          "imus", !model.imus.empty(), "a list of {name, port, mount}, one per robot IMU"))
+    parseImus(reader, e->value, model, cfg);
+  else if (model.imus.empty())
+    cfg.imus.clear();
+  if (auto v = quantityIn(reader, top, "imu_reply_timeout", dims::kTime, "1 ms", "1 s"))
+    cfg.imu_reply_timeout_ms = *v * 1e3;
+  if (const Entry* e =
+          top.lookup("loop", false, "a map with rate, sched_fifo_priority, lock_memory"))
+    parseLoop(reader, e->value, cfg);
+  if (const Entry* e = top.lookup("safety", false, "a map of safety limits"))
+    parseSafety(reader, e->value, cfg.safety);
+  if (!reader.ok()) return reader.error();
   return cfg;
 }
 
 Expected<RigConfig> loadRigFile(const std::string& path, const Model& model) {
-  std::ifstream in(path);
+  std::ifstream in(path, std::ios::binary);
   if (!in) return Error{path + ": cannot open the rig file"};
   std::stringstream ss;
   ss << in.rdbuf();
+  if (in.bad()) return Error{path + ": cannot read the rig file"};
   return parseRigYaml(ss.str(), model, path);
 }
 
