@@ -9,12 +9,11 @@
 #include <string>
 #include <vector>
 
-#include "softshape/control/control_stack.hpp"
 #include "softshape/control/controller.hpp"
 #include "softshape/control/reference.hpp"
-#include "softshape/hw/serial/posix_serial_port.hpp"
 #include "softshape/rig/rig_config.hpp"
 #include "softshape/rig/rig_runner.hpp"
+#include "softshape/rig/rig_start.hpp"
 #include "softshape/twin/digital_twin_devices.hpp"
 
 #include "cli_common.hpp"
@@ -126,30 +125,12 @@ int runRun(RunArgs a) {
   }
   if (a.rate > 0.0) config.rate_hz = a.rate;
 
-  control::ControlStackOptions so;
-  so.period = 1.0 / config.rate_hz;
-  auto stack = control::ControlStack::create(model, *params, *reference, so);
-  if (!stack) return failRun(stack.error().message);
-
-  auto bus_port = hw::PosixSerialPort::open(config.bus_port, config.bus_baud);
-  if (!bus_port) return failRun(bus_port.error().message, 1);
-  std::vector<std::unique_ptr<hw::PosixSerialPort>> imu_ports;
-  std::vector<hw::SerialPort*> imu_ptrs;
-  for (const auto& imu : config.imus) {
-    auto p = hw::PosixSerialPort::open(imu.port, config.imu_baud);
-    if (!p) return failRun(p.error().message, 1);
-    imu_ptrs.push_back(p->get());
-    imu_ports.push_back(std::move(*p));
-  }
-  if (auto lt = (*bus_port)->latencyTimerMs(); lt && *lt > 1)
-    std::printf("  warning: FTDI latency_timer of %s is %d ms (set it to 1, docs/rig.md)\n",
-                config.bus_port.c_str(),
-                *lt);
-
-  auto runner =
-      rig::RigRunner::create(model, std::move(*stack), config, **bus_port, imu_ptrs, clock);
-  if (!runner) return failRun(runner.error().message);
-  if (Status s = (*runner)->setup(); !s) return failRun(s.message(), 1);
+  rig::RigStartFailure failure{};
+  auto started = rig::startRig(model, *params, *reference, config, clock, &failure);
+  if (!started)
+    return failRun(started.error().message, failure == rig::RigStartFailure::kDevices ? 1 : 2);
+  for (const auto& w : started->warnings) std::printf("  warning: %s\n", w.c_str());
+  rig::RigRunner& runner = *started->runner;
   if (twin_devices) twin_devices->robot().setFrozen(false);
 
   std::printf("softshape run: robot %s, controller %s (%s), %.3g s at %.4g Hz, log %s\n",
@@ -163,7 +144,7 @@ int runRun(RunArgs a) {
   rig::RunOptions ro;
   ro.duration_s = a.duration;
   ro.log_path = a.out;
-  const rig::RunReport report = (*runner)->run(ro);
+  const rig::RunReport report = runner.run(ro);
   std::printf("%s", rig::formatReport(model, report).c_str());
   if (report.fault != rig::RigFault::kNone) return 1;
   return report.torque_off_confirmed ? 0 : 1;

@@ -17,13 +17,13 @@
 #include "softshape/control/control_stack.hpp"
 #include "softshape/control/controller.hpp"
 #include "softshape/control/reference.hpp"
-#include "softshape/hw/serial/posix_serial_port.hpp"
 #include "softshape/kinematics/kinematics.hpp"
 #include "softshape/loop/closed_loop.hpp"
 #include "softshape/loop/sim_backend.hpp"
 #include "softshape/model/data.hpp"
 #include "softshape/rig/rig_config.hpp"
 #include "softshape/rig/rig_runner.hpp"
+#include "softshape/rig/rig_start.hpp"
 #include "softshape/runlog/columns.hpp"
 #include "softshape/runlog/log.hpp"
 #include "softshape/sim/integrator.hpp"
@@ -144,24 +144,8 @@ void runOnRig(const Model& model,
     config = *file;
   }
   config.rate_hz = spec.control_rate;
-  auto bus_port = hw::PosixSerialPort::open(config.bus_port, config.bus_baud);
-  if (!bus_port) return setupError(bus_port.error().message);
-  std::vector<std::unique_ptr<hw::PosixSerialPort>> imu_ports;
-  std::vector<hw::SerialPort*> imu_ptrs;
-  for (const auto& imu : config.imus) {
-    auto p = hw::PosixSerialPort::open(imu.port, config.imu_baud);
-    if (!p) return setupError(p.error().message);
-    imu_ptrs.push_back(p->get());
-    imu_ports.push_back(std::move(*p));
-  }
-  control::ControlStackOptions so;
-  so.period = 1.0 / spec.control_rate;
-  auto stack = control::ControlStack::create(model, params, reference, so);
-  if (!stack) return setupError("control stack: " + stack.error().message);
-  auto runner =
-      rig::RigRunner::create(model, std::move(*stack), config, **bus_port, imu_ptrs, clock);
-  if (!runner) return setupError(runner.error().message);
-  if (Status s = (*runner)->setup(); !s) return setupError("rig setup: " + s.message());
+  auto started = rig::startRig(model, params, reference, config, clock);
+  if (!started) return setupError(started.error().message);
   if (devices) devices->robot().setFrozen(false);
   const std::string log_path =
       (std::filesystem::temp_directory_path() /
@@ -171,7 +155,7 @@ void runOnRig(const Model& model,
   ro.duration_s = spec.duration;
   ro.log_path = log_path;
   ro.metadata = caseMetadata(model, spec, c);
-  const rig::RunReport report = (*runner)->run(ro);
+  const rig::RunReport report = started->runner->run(ro);
   auto file = runlog::readLog(log_path);
   std::error_code ec;
   std::filesystem::remove(log_path, ec);

@@ -15,6 +15,7 @@
 #include "softshape/rt/realtime_setup.hpp"
 #include "softshape/runlog/columns.hpp"
 #include "softshape/runlog/log.hpp"
+#include "softshape/sensing/imu.hpp"
 
 namespace softshape::rig {
 
@@ -163,14 +164,16 @@ Status RigRunner::setup() {
     return fail("bus " + config_.bus_port +
                 ": no 5 complete sync reads for the encoder calibration");
   angles /= static_cast<double>(good);
-  // Checked here on a copy of the map; the loop's own estimator gets the same offsets (calibrate).
-  if (Status s = stack_.estimator().encoders().calibrate(angles); !s)
-    return fail("encoder calibration: " + s.message());
+  if (!angles.allFinite())
+    return fail("bus " + config_.bus_port + ": non-finite encoder angles at the start pose");
+  // Measured here, applied once: the closed loop builds its own ControlStack and calibrate() (the
+  // loop's first tick) gives its estimator these offsets and the IMU alignment below. The runner's
+  // stack only carries the controller, the reference and the options to the loop.
   encoder_zero_ = angles;
 
   // IMU mounts (robot file or rig.yaml) and each IMU's world alignment at the straight pose:
   // P = Wᵀ Q M = C (product of the segment mounts), so W = Q⁰ M Cᵀ.
-  ImuMap& map = stack_.estimator().imuMap();
+  const ImuMap& map = stack_.estimator().imuMap();  // read only: segments and mounts
   ImuCalibration cal = ImuMap::nominalCalibration(*model_);
   for (std::size_t k = 0; k < imus_.size(); ++k) {
     if (config_.imus[k].mount)
@@ -184,15 +187,26 @@ Status RigRunner::setup() {
     if (!ok)
       return fail("IMU " + config_.imus[k].name + " on " + config_.imus[k].port +
                   ": no quaternion for the calibration (" + hw::toString(reading.status) + ")");
+    // A chip that answers with zeros (reset, no fusion yet) has no orientation to align to.
+    const auto& o = reading.orientation;
+    Matrix3 q0;
+    if (quaternionToRotation(Eigen::Vector4d(o.w(), o.x(), o.y(), o.z()), q0) !=
+        QuaternionStatus::kOk)
+      return fail(
+          fmt::format("IMU {} on {}: straight-pose quaternion ({}, {}, {}, {}): expected a "
+                      "unit quaternion",
+                      config_.imus[k].name,
+                      config_.imus[k].port,
+                      o.w(),
+                      o.x(),
+                      o.y(),
+                      o.z()));
     Matrix3 c = Matrix3::Identity();
     const int seg = map.segmentOfImu(static_cast<int>(k));
     for (int i = 0; i <= seg; ++i) c = c * map.mountRotation(i);
-    cal.world_base[k] =
-        reading.orientation.normalized().toRotationMatrix() * cal.imu_tip[k] * c.transpose();
+    cal.world_base[k] = q0 * cal.imu_tip[k] * c.transpose();
   }
-  if (Status s = map.setCalibration(cal); !s) return fail("IMU calibration: " + s.message());
   imu_calibration_ = cal;
-  stack_.reset();
   return Status::ok();
 }
 

@@ -102,9 +102,10 @@ class RigRunner {
   RigRunner& operator=(RigRunner&&) = delete;
 
   /// Device setup: DynamixelBus::checkAndConfigure, BNO055 setup (NDOF, up to 3 attempts), then
-  /// calibration at the straight start pose: encoder zero offsets (mean of a few sync reads) and
-  /// each IMU's world alignment from its straight-pose quaternion. Leaves torque on with zero goal
-  /// current; on failure torque is switched off again.
+  /// the measurements of the straight start pose: encoder zero offsets (mean of a few sync reads)
+  /// and each IMU's world alignment from its straight-pose quaternion (a unit quaternion). They are
+  /// applied once, to the closed loop's own estimator, by the loop's calibrate step at the first
+  /// tick. Leaves torque on with zero goal current; on failure torque is switched off again.
   [[nodiscard]] Status setup();
 
   /// Runs the loop until the duration, a fault, a stop request or a signal; always ends with zero
