@@ -28,6 +28,8 @@
 #include "softshape/runlog/log.hpp"
 #include "softshape/twin/digital_twin_devices.hpp"
 
+#include "softshape_testing.hpp"
+
 namespace softshape::rig {
 namespace {
 
@@ -90,10 +92,10 @@ CsvLog readCsv(const std::string& path) {
 }
 
 std::string logPath() {
-  std::string name = testing::UnitTest::GetInstance()->current_test_info()->name();
+  std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
   for (char& ch : name)
     if (ch == '/') ch = '_';
-  return testing::TempDir() + "rig_test_log_" + std::to_string(getpid()) + "_" + name + ".csv";
+  return ::testing::TempDir() + "rig_test_log_" + std::to_string(getpid()) + "_" + name + ".csv";
 }
 
 /// One emulated rig plus a runner on it.
@@ -532,6 +534,49 @@ TEST(RigLoop, RealTimeVirtualRigOnTheSteadyClock) {
   EXPECT_EQ(readCsv(ro.log_path).rows.size(), r.ticks);
   // The robot moved toward the target (bending toward +Δx).
   EXPECT_GT(devices->robot().configuration()[0], 0.01);
+}
+
+TEST(RigLoop, SteadyStateTicksDoNotAllocateOnTheLoopThread) {
+  // The counter counts this thread's operator new, not the emulators' or the log writer's.
+  {
+    const std::uint64_t before = testing::threadAllocationCount();
+    std::thread([] { delete new int(1); }).join();  // another thread: not counted
+    int* volatile p = new int(2);
+    delete p;
+    ASSERT_EQ(testing::threadAllocationCount() - before, 2u);  // this one and std::thread's state
+  }
+  Rig rig;
+  {
+    const Status setup = rig.runner_->setup();
+    ASSERT_TRUE(setup.isOk()) << setup.message();
+  }
+  // Ticks kWarmUp .. kWarmUp + kMeasured - 1, after set-up, log start and a few warm-up ticks; the
+  // test's own lockstep work at the start of each tick (waiting for the bus, stepping the robot)
+  // is measured and left out.
+  constexpr std::uint64_t kWarmUp = 20;
+  constexpr std::uint64_t kMeasured = 150;
+  std::uint64_t start = 0;
+  std::uint64_t end = 0;
+  std::uint64_t in_hook = 0;
+  RunOptions o;
+  o.duration_s = 2.0;
+  o.log_path = rig.log_path_;
+  o.handle_signals = false;
+  o.pre_tick = [&](std::uint64_t tick, double t, std::uint64_t packets) {
+    const std::uint64_t enter = testing::threadAllocationCount();
+    if (tick == kWarmUp) start = enter;
+    if (tick == kWarmUp + kMeasured) end = enter;
+    waitForBus(*rig.devices_, packets);
+    rig.devices_->robot().stepTo(t);
+    if (tick >= kWarmUp && tick < kWarmUp + kMeasured)
+      in_hook += testing::threadAllocationCount() - enter;
+  };
+  const RunReport r = rig.runner_->run(o);
+  EXPECT_EQ(r.fault, RigFault::kNone) << r.fault_message;
+  ASSERT_GT(r.ticks, kWarmUp + kMeasured);
+  ASSERT_GE(end, start + in_hook);
+  EXPECT_EQ(end - start - in_hook, 0u) << "heap allocations in " << kMeasured << " rig ticks";
+  rig.expectCompleteLog(r);
 }
 
 TEST(RigLoop, SetupRefusesAMotorWithTheWrongModel) {

@@ -56,6 +56,9 @@ inline Eigen::VectorXd uniformVector(std::mt19937_64& rng, Eigen::Index n, doubl
 
 /// Number of global operator new calls so far in this process (all threads).
 std::uint64_t allocationCount() noexcept;
+/// Number of global operator new calls so far on the calling thread (other threads, e.g. device
+/// emulators, are not counted). Eigen's malloc is not counted.
+std::uint64_t threadAllocationCount() noexcept;
 
 /// Counts allocations made while alive.
 /// Counts operator new calls while alive. Eigen allocates with malloc, not operator new: where the
