@@ -14,6 +14,7 @@
 #include "softshape/rig/rig_config.hpp"
 #include "softshape/rig/rig_runner.hpp"
 #include "softshape/rig/rig_start.hpp"
+#include "softshape/runlog/log.hpp"
 #include "softshape/twin/digital_twin_devices.hpp"
 
 #include "cli_common.hpp"
@@ -69,6 +70,32 @@ std::string hardwareGains(const std::string& robot, const std::string& controlle
   return {};
 }
 
+/// Exit statuses of `softshape run` (docs/rig.md "Exit status").
+constexpr int kExitCompleted = 0;
+constexpr int kExitFault = 1;
+constexpr int kExitInterrupted = 3;
+constexpr int kExitLogIncomplete = 4;
+
+constexpr const char* kExitStatusHelp =
+    "Exit status: 0 the run completed (duration reached, ramped down, torque off, complete log);\n"
+    "1 a fault stopped the run (device, safety supervisor, controller) or torque off was not\n"
+    "  confirmed; also a rig that does not start;\n"
+    "2 bad input (options, robot or rig file, an --out that cannot be written), before any\n"
+    "  device is touched;\n"
+    "3 interrupted by SIGINT or SIGTERM (ramped down, torque off, complete log);\n"
+    "4 the log is incomplete: writing it failed (the run was ramped down and stopped) or records\n"
+    "  were dropped.";
+
+int runExitStatus(const rig::RunReport& report) {
+  const bool device_fault =
+      report.fault != rig::RigFault::kNone && report.fault != rig::RigFault::kLogWrite;
+  if (device_fault || !report.torque_off_confirmed) return kExitFault;
+  if (!report.log_complete) return kExitLogIncomplete;
+  if (report.fault != rig::RigFault::kNone || !report.fault_message.empty()) return kExitFault;
+  if (report.signal != 0) return kExitInterrupted;
+  return kExitCompleted;
+}
+
 int runRun(RunArgs a) {
   if (a.gains.empty()) {
     a.gains = hardwareGains(a.robot, a.controller);
@@ -102,6 +129,13 @@ int runRun(RunArgs a) {
   setpoints[0].hold_time = a.duration;
   auto reference = control::SetpointReference::create(model, setpoints, space);
   if (!reference) return failRun(reference.error().message);
+
+  // An --out that cannot be written is bad input, found before any device is touched.
+  if (!a.out.empty()) {
+    if (Status s = rig::checkLogPath(a.out); !s) return failRun("option --out: " + s.message());
+    if (Status s = rig::checkLogPath(runlog::sidecarPath(a.out)); !s)
+      return failRun("option --out: metadata: " + s.message());
+  }
 
   SteadyClock clock;
   std::unique_ptr<twin::DigitalTwinDevices> twin_devices;
@@ -146,8 +180,7 @@ int runRun(RunArgs a) {
   ro.log_path = a.out;
   const rig::RunReport report = runner.run(ro);
   std::printf("%s", rig::formatReport(model, report).c_str());
-  if (report.fault != rig::RigFault::kNone) return 1;
-  return report.torque_off_confirmed ? 0 : 1;
+  return runExitStatus(report);
 }
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -177,7 +210,9 @@ void addRunCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--virtual-baud", args->virtual_baud, "bus line rate of the emulated rig [bit/s]")
       ->capture_default_str()
       ->check(integerIn(9600, 4'500'000, "bit/s"));
-  cmd->add_option("--out", args->out, "CSV log, one record per tick")->capture_default_str();
+  cmd->add_option("--out", args->out, "CSV log, one record per tick (and its <out>.json)")
+      ->capture_default_str();
+  cmd->footer(kExitStatusHelp);
   cmd->callback([args, &exit_code]() { exit_code = runRun(*args); });
 }
 

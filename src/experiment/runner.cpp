@@ -160,6 +160,11 @@ void runOnRig(const Model& model,
   std::error_code ec;
   std::filesystem::remove(log_path, ec);
   std::filesystem::remove(runlog::sidecarPath(log_path), ec);
+  if (!report.log_complete) {
+    r.status = CaseStatus::kDeviceFault;
+    r.message = report.log_error;
+    return;
+  }
   if (!file) return setupError("rig log: " + file.error().message);
   r.log = std::move(file->table);
   const int tc = r.log.column("t");

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fmt/format.h>
 #include <fstream>
 #include <limits>
@@ -31,6 +33,8 @@ const char* toString(RigFault fault) noexcept {
       return "IMU reset";
     case RigFault::kControllerUnusable:
       return "controller output unusable";
+    case RigFault::kLogWrite:
+      return "run log write failed";
   }
   return "?";
 }
@@ -265,11 +269,18 @@ class RigRunner::Loop final : public loop::Backend {
       return Error{"a rig drives motor currents: only the stack path (--path stack) runs on it"};
     if (controller_model.nq != model_.nq) return Error{"the controller's robot differs"};
     if (options_.handle_signals) signals_.emplace();
-    openLog();
+    if (Status s = openLog(); !s) return s;
+    // The writer thread reports a failed row (or flush) to the loop, which treats it as a fault:
+    // the record of the run would be incomplete.
     writer_ = std::make_unique<Writer>(
-        [this](const RowRecord& r) { return file_ == nullptr || writeRow(r); },
+        [this](const RowRecord& r) {
+          if (file_ == nullptr) return true;
+          const bool ok = writeRow(r) && std::ferror(file_) == 0;
+          if (!ok) failLog(errno);
+          return ok;
+        },
         [this] {
-          if (file_ != nullptr) std::fflush(file_);
+          if (file_ != nullptr && std::fflush(file_) != 0) failLog(errno);
         });
     writer_->start();
     return Status::ok();
@@ -356,27 +367,33 @@ class RigRunner::Loop final : public loop::Backend {
         fault_ = RigFault::kControllerUnusable;
       else if (verdict.action >= rt::SafetyAction::kRampDown)
         fault_ = RigFault::kSafety;
+      else if (log_failed_.load(std::memory_order_acquire))
+        fault_ = RigFault::kLogWrite;
       if (fault_ != RigFault::kNone) fault_tick_ = tick_ - 1;
     }
+    bool ramp = false;
     if (fault_ == RigFault::kSafety) {
       last_verdict_ = supervisor_.latchedFault();
       torque_off_now = verdict.action == rt::SafetyAction::kTorqueOff;
+    } else if (fault_ == RigFault::kLogWrite) {
+      ramp = true;  // the devices are fine: wind down as after a stop request
     } else if (fault_ != RigFault::kNone) {
       torque_off_now = true;
     } else {
-      if (!stopping_ && (rig_.stop_requested_.load(std::memory_order_acquire) ||
-                         pendingSignal() != 0 || t >= options_.duration_s)) {
+      ramp = stopping_ || rig_.stop_requested_.load(std::memory_order_acquire) ||
+             pendingSignal() != 0 || t >= options_.duration_s;
+    }
+    if (ramp) {
+      if (!stopping_) {
         stopping_ = true;
         ramp_start_ = currents_;
       }
-      if (stopping_) {
-        ++ramp_k_;
-        const std::uint32_t ramp_ticks =
-            std::max<std::uint32_t>(1, rig_.config_.safety.ramp_down_ticks);
-        const double f = std::max(0.0, 1.0 - static_cast<double>(ramp_k_) / ramp_ticks);
-        for (std::size_t k = 0; k < nm_; ++k) currents_[k] = ramp_start_[k] * f;
-        torque_off_now = ramp_k_ >= ramp_ticks;
-      }
+      ++ramp_k_;
+      const std::uint32_t ramp_ticks =
+          std::max<std::uint32_t>(1, rig_.config_.safety.ramp_down_ticks);
+      const double f = std::max(0.0, 1.0 - static_cast<double>(ramp_k_) / ramp_ticks);
+      for (std::size_t k = 0; k < nm_; ++k) currents_[k] = ramp_start_[k] * f;
+      torque_off_now = ramp_k_ >= ramp_ticks;
     }
     if (torque_off_now) std::fill(currents_.begin(), currents_.end(), 0.0);
     for (std::size_t k = 0; k < nm_; ++k) {
@@ -470,6 +487,7 @@ class RigRunner::Loop final : public loop::Backend {
       const auto counts = writer_->counts();
       log_written_ = counts.written;
       log_dropped_ = counts.dropped;
+      log_write_errors_ = counts.write_errors;
     }
     closeLog();
   }
@@ -501,6 +519,24 @@ class RigRunner::Loop final : public loop::Backend {
     report.stopped_by_request = fault_ == RigFault::kNone && stopping_ &&
                                 (rig_.stop_requested_.load() || report.signal != 0);
     report.torque_off_confirmed = torque_status_ == hw::IoStatus::kOk;
+    if (fault_ == RigFault::kLogWrite || log_failed_.load(std::memory_order_acquire)) {
+      const int e = log_errno_.load(std::memory_order_acquire);
+      report.log_complete = false;
+      report.log_error =
+          fmt::format("writing the run log '{}' failed ({}): the record is incomplete",
+                      options_.log_path,
+                      e != 0 ? std::strerror(e) : "unknown error");
+      if (fault_ == RigFault::kLogWrite) report.fault_message = report.log_error;
+    } else if (!log_open_error_.empty()) {
+      report.log_complete = false;
+      report.log_error = log_open_error_;
+    } else if (log_dropped_ > 0 || log_write_errors_ > 0) {
+      report.log_complete = false;
+      report.log_error = fmt::format(
+          "{} records dropped (log queue full), {} not written: the record is incomplete",
+          log_dropped_,
+          log_write_errors_);
+    }
     if (!file_notes_.empty())
       report.notes.insert(report.notes.end(), file_notes_.begin(), file_notes_.end());
   }
@@ -514,17 +550,28 @@ class RigRunner::Loop final : public loop::Backend {
     return signals_ ? rt::ScopedStopSignals::pendingSignal() : 0;
   }
 
-  void openLog() {
+  /// Records a write failure of the log (any thread); the loop faults on it at its next tick.
+  void failLog(int error_number) noexcept {
+    int expected = 0;
+    (void)log_errno_.compare_exchange_strong(
+        expected, error_number != 0 ? error_number : EIO, std::memory_order_acq_rel);
+    log_failed_.store(true, std::memory_order_release);
+  }
+
+  /// Opens the log and writes its header and metadata. A log that cannot be created refuses the
+  /// run (before the first tick); a failed header or metadata write is a log fault.
+  Status openLog() {
     std::vector<std::string> columns = runlog::columnNames(model_);
     for (std::string& c : extraColumnNames()) columns.push_back(std::move(c));
     last_row_.reserve(columns.size());
-    if (options_.log_path.empty()) return;
+    if (options_.log_path.empty()) return Status::ok();
     file_ = std::fopen(options_.log_path.c_str(), "w");
     if (file_ == nullptr) {
-      file_notes_.push_back("cannot write the log '" + options_.log_path + "': running without it");
-      return;
+      log_open_error_ =
+          fmt::format("cannot write the log '{}' ({})", options_.log_path, std::strerror(errno));
+      return Error{log_open_error_};
     }
-    std::fputs(runlog::headerLine(columns).c_str(), file_);
+    if (std::fputs(runlog::headerLine(columns).c_str(), file_) == EOF) failLog(errno);
     nlohmann::json meta = runlog::baseMetadata();
     meta["robot"] = model_.name;
     meta["robot_source"] = model_.source;
@@ -536,9 +583,13 @@ class RigRunner::Loop final : public loop::Backend {
     for (const auto& [key, value] : options_.metadata.items()) meta[key] = value;
     std::ofstream side(runlog::sidecarPath(options_.log_path));
     side << meta.dump(2) << '\n';
-    if (!side)
+    side.flush();
+    if (!side) {
       file_notes_.push_back("cannot write the log metadata '" +
                             runlog::sidecarPath(options_.log_path) + "'");
+      failLog(errno);
+    }
+    return Status::ok();
   }
 
   bool writeRow(const RowRecord& r) {
@@ -586,6 +637,10 @@ class RigRunner::Loop final : public loop::Backend {
   std::uint8_t safety_reason_{0};
   std::uint64_t log_written_{0};
   std::uint64_t log_dropped_{0};
+  std::uint64_t log_write_errors_{0};
+  std::atomic<bool> log_failed_{false};  ///< set by the writer thread (or openLog)
+  std::atomic<int> log_errno_{0};        ///< errno of the first log write failure
+  std::string log_open_error_;
 };
 
 RunReport RigRunner::run(const RunOptions& options) {
@@ -658,6 +713,8 @@ std::string formatReport(const Model& model, const RunReport& r) {
   else if (r.stopped_by_request)
     s += r.signal != 0 ? fmt::format("  stopped by signal {}\n", r.signal)
                        : "  stopped by request\n";
+  if (!r.log_complete && r.fault != RigFault::kLogWrite)
+    s += fmt::format("  LOG INCOMPLETE: {}\n", r.log_error);
   s += fmt::format("  torque off confirmed: {}\n", r.torque_off_confirmed ? "yes" : "NO");
   s += fmt::format("  {:<8} {:>12} {:>12} {:>12}\n", "coord", "target", "final", "error");
   for (int k = 0; k < model.nq && k < r.final_q.size(); ++k) {

@@ -193,3 +193,27 @@ foreach(variant 1 2)
     experiment ${PROJECT_SOURCE_DIR}/experiments/m${variant}_si_hardware.yaml --no-plots --no-logs
     --out ${CMAKE_CURRENT_BINARY_DIR}/hardware_gain_spec_m${variant})
 endforeach()
+
+# `softshape run` on the emulated rig: its exit statuses (docs/rig.md "Exit status").
+set(rig_run_dir ${CMAKE_CURRENT_BINARY_DIR}/cli_rig_run)
+file(MAKE_DIRECTORY ${rig_run_dir})
+softshape_cli_test(rig_run_completes 0 "^  torque off confirmed: yes$"
+  run --virtual --passive-target 0.2,0 --duration 0.3 --out ${rig_run_dir}/completed.csv)
+# An --out that cannot be written is refused before any device (here: the emulators) starts.
+softshape_cli_test(rig_run_unwritable_out 2
+  "^softshape run: option --out: log '${rig_run_dir}/no_such_folder/x.csv': cannot be written"
+  run --virtual --passive-target 0.2,0 --duration 0.3 --out ${rig_run_dir}/no_such_folder/x.csv)
+set_tests_properties(cli.rig_run_unwritable_out PROPERTIES FAIL_REGULAR_EXPRESSION "emulated rig")
+# A log that fails while the rig runs (a full device): a fault that ramps down and stops the run,
+# exit status 4. The log is a link to /dev/full, so its metadata goes to the test's folder.
+file(CREATE_LINK /dev/full ${rig_run_dir}/full.csv SYMBOLIC)
+softshape_cli_test(rig_run_log_write_failure 4
+  "^  FAULT at tick [0-9]+: writing the run log '.*full.csv' failed \\(No space left on device\\): the record is incomplete$"
+  run --virtual --passive-target 0.2,0 --duration 5 --out ${rig_run_dir}/full.csv)
+foreach(sig INT TERM)
+  add_test(NAME cli.rig_run_interrupted_by_sig${sig}
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run_interrupted.sh ${cli}
+            ${rig_run_dir}/interrupted_${sig}.csv ${sig})
+  set_tests_properties(cli.rig_run_interrupted_by_sig${sig} PROPERTIES LABELS integration)
+endforeach()
+softshape_cli_test(rig_run_help_lists_exit_statuses 0 "^3 interrupted by SIGINT or SIGTERM" run --help)

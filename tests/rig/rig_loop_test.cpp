@@ -579,6 +579,50 @@ TEST(RigLoop, SteadyStateTicksDoNotAllocateOnTheLoopThread) {
   rig.expectCompleteLog(r);
 }
 
+TEST(RigLoop, ALogWriteFailureRampsDownStopsTheRunAndReportsTheRecordIncomplete) {
+  // The log is a link to /dev/full: it opens, and its rows fail once the stream buffer is flushed.
+  const std::filesystem::path dir =
+      ::testing::TempDir() + "rig_full_log_" + std::to_string(getpid());
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path link = dir / "full.csv";
+  std::filesystem::remove(link);
+  std::filesystem::create_symlink("/dev/full", link);
+  Rig rig;
+  rig.log_path_ = link.string();
+  {
+    const Status setup = rig.runner_->setup();
+    ASSERT_TRUE(setup.isOk()) << setup.message();
+  }
+  const RunReport r = rig.run(10.0);
+  EXPECT_EQ(r.fault, RigFault::kLogWrite) << r.fault_message;
+  EXPECT_FALSE(r.log_complete);
+  EXPECT_NE(r.log_error.find("No space left on device"), std::string::npos) << r.log_error;
+  EXPECT_NE(r.fault_message.find("the record is incomplete"), std::string::npos) << r.fault_message;
+  // Found within a few ticks, then the ramp-down of a stop (its first step at the fault tick):
+  // torque off at the last step, and the run ends there.
+  EXPECT_LT(r.fault_tick, 50u);
+  EXPECT_EQ(r.ticks, r.fault_tick + rig.config_.safety.ramp_down_ticks);
+  EXPECT_TRUE(r.torque_off_confirmed);
+  rig.expectTorqueOffOnEveryMotor();
+  EXPECT_NE(formatReport(sv2(), r).find("FAULT at tick"), std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(RigLoop, ALogThatCannotBeCreatedRefusesTheRunBeforeTheFirstTick) {
+  Rig rig;
+  rig.log_path_ = ::testing::TempDir() + "no_such_folder_" + std::to_string(getpid()) + "/log.csv";
+  {
+    const Status setup = rig.runner_->setup();
+    ASSERT_TRUE(setup.isOk()) << setup.message();
+  }
+  const RunReport r = rig.run(1.0);
+  EXPECT_EQ(r.ticks, 0u);
+  EXPECT_FALSE(r.log_complete);
+  EXPECT_NE(r.log_error.find("cannot write the log"), std::string::npos) << r.log_error;
+  EXPECT_TRUE(r.torque_off_confirmed);
+  rig.expectTorqueOffOnEveryMotor();
+}
+
 TEST(RigLoop, SetupRefusesAMotorWithTheWrongModel) {
   twin::DigitalTwinOptions o;
   const auto& motors = sv2().motors;

@@ -36,13 +36,15 @@ inline constexpr std::size_t kMaxLogColumns = 192;
 /// Log queue capacity [records]: 8192 ticks of backlog (82 s at 100 Hz, 8 s at 1 kHz).
 inline constexpr std::size_t kLogQueueCapacity = 8192;
 
-/// Rig-level faults beyond the supervisor's (each forces torque off at once).
+/// Rig-level faults beyond the supervisor's (each forces torque off at once, except a log write
+/// failure, which ramps down first).
 enum class RigFault : std::uint8_t {
   kNone = 0,
   kSafety,              ///< the SafetySupervisor ordered ramp-down / torque off
   kMotorHardwareError,  ///< a motor reported Hardware Error Status ≠ 0 (Alert bit)
   kImuReset,            ///< a BNO055 was found reset (CONFIGMODE, zero outputs)
   kControllerUnusable,  ///< ControlStack returned kUnusable
+  kLogWrite,            ///< the run log could not be written (ramp down, then torque off)
 };
 [[nodiscard]] const char* toString(RigFault fault) noexcept;
 
@@ -69,6 +71,10 @@ struct RunReport {
   std::uint64_t ticks{0};
   std::uint64_t log_written{0};
   std::uint64_t log_dropped{0};
+  /// Every tick's record and the metadata are in the log (true without a log): no write failure,
+  /// no record dropped from a full queue.
+  bool log_complete{true};
+  std::string log_error;  ///< why the log is incomplete (empty when complete)
   RigFault fault{RigFault::kNone};
   rt::SafetyVerdict verdict{};  ///< the latched safety verdict (when fault == kSafety)
   std::string fault_message;    ///< readable description (empty when none)
