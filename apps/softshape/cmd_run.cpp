@@ -148,7 +148,7 @@ int runRun(RunArgs a) {
     if (!d) return failRun(d.error().message, 1);
     twin_devices = std::move(*d);
     const auto p = twin_devices->paths();
-    config = rig::defaultRigConfig(model, p.bus, a.virtual_baud, p.imus);
+    config = rig::emulatedRigConfig(model, p.bus, a.virtual_baud, p.imus);
     std::printf("softshape run: emulated rig: bus %s, IMUs", p.bus.c_str());
     for (const auto& s : p.imus) std::printf(" %s", s.c_str());
     std::printf("\n");

@@ -129,15 +129,7 @@ void runOnRig(const Model& model,
     if (!d) return setupError("emulated rig: " + d.error().message);
     devices = std::move(*d);
     const auto paths = devices->paths();
-    config = rig::defaultRigConfig(model, paths.bus, devices->busBaud(), paths.imus);
-    // The emulators share the machine with the loop: a reply that is late because the machine is
-    // busy (a sanitizer build, other jobs) is not a rig fault. Generous allowances cost nothing
-    // while replies are on time (≈ 1 ms); the safety limits on currents, tensions and the
-    // workspace are unchanged.
-    config.reply_timeout_ms = 50.0;
-    config.imu_reply_timeout_ms = 50.0;
-    config.safety.max_sensor_age_s = 0.5;
-    config.safety.max_consecutive_bus_errors = 20;
+    config = rig::emulatedRigConfig(model, paths.bus, devices->busBaud(), paths.imus);
   } else {
     auto file = rig::loadRigFile(spec.rig_file, model);
     if (!file) return setupError(file.error().message);

@@ -289,6 +289,19 @@ RigConfig defaultRigConfig(const Model& model,
   return c;
 }
 
+RigConfig emulatedRigConfig(const Model& model,
+                            const std::string& bus_port,
+                            std::uint32_t bus_baud,
+                            const std::vector<std::string>& imu_ports) {
+  RigConfig c = defaultRigConfig(model, bus_port, bus_baud, imu_ports);
+  c.source = "emulated rig";
+  c.reply_timeout_ms = 50.0;
+  c.imu_reply_timeout_ms = 50.0;
+  c.safety.max_sensor_age_s = 0.5;
+  c.safety.max_consecutive_bus_errors = 20;
+  return c;
+}
+
 Expected<RigConfig> parseRigYaml(const std::string& yaml_text,
                                  const Model& model,
                                  const std::string& source) {

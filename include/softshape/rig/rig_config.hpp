@@ -65,11 +65,21 @@ struct RigConfig {
 /// Reads and parses a rig file.
 [[nodiscard]] Expected<RigConfig> loadRigFile(const std::string& path, const Model& model);
 
-/// A rig config for given ports with the robot file's IDs and default settings (used by
-/// `softshape run --virtual`).
+/// A rig config for given ports with the robot file's IDs and default settings.
 [[nodiscard]] RigConfig defaultRigConfig(const Model& model,
                                          const std::string& bus_port,
                                          std::uint32_t bus_baud,
                                          const std::vector<std::string>& imu_ports);
+
+/// The config of the emulated rig (`softshape run --virtual`, `experiment --backend virtual`):
+/// defaultRigConfig() with generous reply allowances (50 ms for the bus and each IMU, sensors
+/// stale after 0.5 s, 20 failed sync reads in a row ridden through). The emulators share the
+/// machine with the loop: a reply that is late because the machine is busy (a sanitizer build,
+/// other jobs) is not a rig fault, and the allowances cost nothing while replies are on time
+/// (about 1 ms). The safety limits on currents, tensions and the workspace are the defaults.
+[[nodiscard]] RigConfig emulatedRigConfig(const Model& model,
+                                          const std::string& bus_port,
+                                          std::uint32_t bus_baud,
+                                          const std::vector<std::string>& imu_ports);
 
 }  // namespace softshape::rig
