@@ -25,6 +25,7 @@
 #include "softshape/model/robot_file.hpp"
 #include "softshape/rig/rig_config.hpp"
 #include "softshape/rig/rig_runner.hpp"
+#include "softshape/rig/rig_start.hpp"
 #include "softshape/runlog/log.hpp"
 #include "softshape/twin/digital_twin_devices.hpp"
 
@@ -621,6 +622,56 @@ TEST(RigLoop, ALogThatCannotBeCreatedRefusesTheRunBeforeTheFirstTick) {
   EXPECT_NE(r.log_error.find("cannot write the log"), std::string::npos) << r.log_error;
   EXPECT_TRUE(r.torque_off_confirmed);
   rig.expectTorqueOffOnEveryMotor();
+}
+
+TEST(RigStart, StartsTheEmulatedRigAndSaysWhereAStartFails) {
+  const Model& model = sv2();
+  const auto params = control::makeController(model, kController, kGains).value();
+  std::vector<control::Setpoint> sp(1);
+  sp[0].target = target();
+  sp[0].hold_time = 100.0;
+  const auto reference = control::SetpointReference::create(model, sp).value();
+  SteadyClock clock;
+  twin::DigitalTwinOptions o;
+  o.start_frozen = true;
+  auto devices = std::move(twin::DigitalTwinDevices::create(model, clock, o).value());
+  const auto paths = devices->paths();
+  const RigConfig config = emulatedRigConfig(model, paths.bus, devices->busBaud(), paths.imus);
+  {
+    RigStartFailure failure = RigStartFailure::kInput;
+    auto started = startRig(model, params, reference, config, clock, &failure);
+    ASSERT_TRUE(started) << started.error().message;
+    EXPECT_EQ(failure, RigStartFailure::kNone);
+    ASSERT_NE(started->runner, nullptr);
+    EXPECT_EQ(started->imu_ports.size(), 2u);
+    // Set up: every motor holds torque (zero goal current) until the run.
+    for (std::uint8_t id : devices->motorIds())
+      EXPECT_EQ(devices->bus().readItem(id, hw::xh430::kAddrTorqueEnable, 1), 1);
+    devices->robot().setFrozen(false);
+    RunOptions ro;
+    ro.duration_s = 0.2;
+    ro.handle_signals = false;
+    const RunReport r = started->runner->run(ro);
+    EXPECT_EQ(r.fault, RigFault::kNone) << r.fault_message;
+    EXPECT_TRUE(r.torque_off_confirmed);
+  }
+  // The input, before any device: a rate out of range.
+  RigConfig bad_rate = config;
+  bad_rate.rate_hz = 0.0;
+  RigStartFailure failure = RigStartFailure::kNone;
+  auto refused = startRig(model, params, reference, bad_rate, clock, &failure);
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(failure, RigStartFailure::kInput);
+  EXPECT_NE(refused.error().message.find("loop.rate"), std::string::npos)
+      << refused.error().message;
+  // The devices: a bus port that does not exist.
+  RigConfig no_port = config;
+  no_port.bus_port = "/dev/no_such_softshape_port";
+  refused = startRig(model, params, reference, no_port, clock, &failure);
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(failure, RigStartFailure::kDevices);
+  EXPECT_NE(refused.error().message.find("/dev/no_such_softshape_port"), std::string::npos)
+      << refused.error().message;
 }
 
 TEST(RigLoop, SetupRefusesAMotorWithTheWrongModel) {
