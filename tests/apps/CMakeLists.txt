@@ -217,3 +217,6 @@ foreach(sig INT TERM)
   set_tests_properties(cli.rig_run_interrupted_by_sig${sig} PROPERTIES LABELS integration)
 endforeach()
 softshape_cli_test(rig_run_help_lists_exit_statuses 0 "^3 interrupted by SIGINT or SIGTERM" run --help)
+# The emulated rig runs in real time: these tests run alone, not beside other tests' emulators.
+set_tests_properties(cli.rig_run_completes cli.rig_run_log_write_failure
+  cli.rig_run_interrupted_by_sigINT cli.rig_run_interrupted_by_sigTERM PROPERTIES RUN_SERIAL TRUE)
