@@ -9,13 +9,13 @@
 #include <string>
 #include <vector>
 
-#include "softshape/control/control_stack.hpp"
 #include "softshape/control/controller.hpp"
 #include "softshape/control/reference.hpp"
 #include "softshape/experiment/spec.hpp"
-#include "softshape/hw/serial/posix_serial_port.hpp"
 #include "softshape/rig/rig_config.hpp"
 #include "softshape/rig/rig_runner.hpp"
+#include "softshape/rig/rig_start.hpp"
+#include "softshape/runlog/log.hpp"
 #include "softshape/twin/digital_twin_devices.hpp"
 
 #include "cli_common.hpp"
@@ -71,6 +71,32 @@ std::string hardwareGains(const std::string& robot, const std::string& controlle
   return {};
 }
 
+/// Exit statuses of `softshape run` (docs/rig.md "Exit status").
+constexpr int kExitCompleted = 0;
+constexpr int kExitFault = 1;
+constexpr int kExitInterrupted = 3;
+constexpr int kExitLogIncomplete = 4;
+
+constexpr const char* kExitStatusHelp =
+    "Exit status: 0 the run completed (duration reached, ramped down, torque off, complete log);\n"
+    "1 a fault stopped the run (device, safety supervisor, controller) or torque off was not\n"
+    "  confirmed; also a rig that does not start;\n"
+    "2 bad input (options, robot or rig file, an --out that cannot be written), before any\n"
+    "  device is touched;\n"
+    "3 interrupted by SIGINT or SIGTERM (ramped down, torque off, complete log);\n"
+    "4 the log is incomplete: writing it failed (the run was ramped down and stopped) or records\n"
+    "  were dropped.";
+
+int runExitStatus(const rig::RunReport& report) {
+  const bool device_fault =
+      report.fault != rig::RigFault::kNone && report.fault != rig::RigFault::kLogWrite;
+  if (device_fault || !report.torque_off_confirmed) return kExitFault;
+  if (!report.log_complete) return kExitLogIncomplete;
+  if (report.fault != rig::RigFault::kNone || !report.fault_message.empty()) return kExitFault;
+  if (report.signal != 0) return kExitInterrupted;
+  return kExitCompleted;
+}
+
 int runRun(RunArgs a) {
   if (a.gains.empty()) {
     a.gains = hardwareGains(a.robot, a.controller);
@@ -105,6 +131,13 @@ int runRun(RunArgs a) {
   auto reference = control::SetpointReference::create(model, setpoints, space);
   if (!reference) return failRun(reference.error().message);
 
+  // An --out that cannot be written is bad input, found before any device is touched.
+  if (!a.out.empty()) {
+    if (Status s = rig::checkLogPath(a.out); !s) return failRun("option --out: " + s.message());
+    if (Status s = rig::checkLogPath(runlog::sidecarPath(a.out)); !s)
+      return failRun("option --out: metadata: " + s.message());
+  }
+
   SteadyClock clock;
   std::unique_ptr<twin::DigitalTwinDevices> twin_devices;
   rig::RigConfig config;
@@ -116,7 +149,7 @@ int runRun(RunArgs a) {
     if (!d) return failRun(d.error().message, 1);
     twin_devices = std::move(*d);
     const auto p = twin_devices->paths();
-    config = rig::defaultRigConfig(model, p.bus, a.virtual_baud, p.imus);
+    config = rig::emulatedRigConfig(model, p.bus, a.virtual_baud, p.imus);
     std::printf("softshape run: emulated rig: bus %s, IMUs", p.bus.c_str());
     for (const auto& s : p.imus) std::printf(" %s", s.c_str());
     std::printf("\n");
@@ -127,30 +160,12 @@ int runRun(RunArgs a) {
   }
   if (a.rate > 0.0) config.rate_hz = a.rate;
 
-  control::ControlStackOptions so;
-  so.period = 1.0 / config.rate_hz;
-  auto stack = control::ControlStack::create(model, *params, *reference, so);
-  if (!stack) return failRun(stack.error().message);
-
-  auto bus_port = hw::PosixSerialPort::open(config.bus_port, config.bus_baud);
-  if (!bus_port) return failRun(bus_port.error().message, 1);
-  std::vector<std::unique_ptr<hw::PosixSerialPort>> imu_ports;
-  std::vector<hw::SerialPort*> imu_ptrs;
-  for (const auto& imu : config.imus) {
-    auto p = hw::PosixSerialPort::open(imu.port, config.imu_baud);
-    if (!p) return failRun(p.error().message, 1);
-    imu_ptrs.push_back(p->get());
-    imu_ports.push_back(std::move(*p));
-  }
-  if (auto lt = (*bus_port)->latencyTimerMs(); lt && *lt > 1)
-    std::printf("  warning: FTDI latency_timer of %s is %d ms (set it to 1, docs/rig.md)\n",
-                config.bus_port.c_str(),
-                *lt);
-
-  auto runner =
-      rig::RigRunner::create(model, std::move(*stack), config, **bus_port, imu_ptrs, clock);
-  if (!runner) return failRun(runner.error().message);
-  if (Status s = (*runner)->setup(); !s) return failRun(s.message(), 1);
+  rig::RigStartFailure failure{};
+  auto started = rig::startRig(model, *params, *reference, config, clock, &failure);
+  if (!started)
+    return failRun(started.error().message, failure == rig::RigStartFailure::kDevices ? 1 : 2);
+  for (const auto& w : started->warnings) std::printf("  warning: %s\n", w.c_str());
+  rig::RigRunner& runner = *started->runner;
   if (twin_devices) twin_devices->robot().setFrozen(false);
 
   std::printf("softshape run: robot %s, controller %s (%s), %.3g s at %.4g Hz, log %s\n",
@@ -164,10 +179,9 @@ int runRun(RunArgs a) {
   rig::RunOptions ro;
   ro.duration_s = a.duration;
   ro.log_path = a.out;
-  const rig::RunReport report = (*runner)->run(ro);
+  const rig::RunReport report = runner.run(ro);
   std::printf("%s", rig::formatReport(model, report).c_str());
-  if (report.fault != rig::RigFault::kNone) return 1;
-  return report.torque_off_confirmed ? 0 : 1;
+  return runExitStatus(report);
 }
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -197,7 +211,9 @@ void addRunCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--virtual-baud", args->virtual_baud, "bus line rate of the emulated rig [bit/s]")
       ->capture_default_str()
       ->check(integerIn(9600, 4'500'000, "bit/s"));
-  cmd->add_option("--out", args->out, "CSV log, one record per tick")->capture_default_str();
+  cmd->add_option("--out", args->out, "CSV log, one record per tick (and its <out>.json)")
+      ->capture_default_str();
+  cmd->footer(kExitStatusHelp);
   cmd->callback([args, &exit_code]() { exit_code = runRun(*args); });
 }
 

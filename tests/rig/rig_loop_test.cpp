@@ -25,8 +25,11 @@
 #include "softshape/model/robot_file.hpp"
 #include "softshape/rig/rig_config.hpp"
 #include "softshape/rig/rig_runner.hpp"
+#include "softshape/rig/rig_start.hpp"
 #include "softshape/runlog/log.hpp"
 #include "softshape/twin/digital_twin_devices.hpp"
+
+#include "softshape_testing.hpp"
 
 namespace softshape::rig {
 namespace {
@@ -90,10 +93,10 @@ CsvLog readCsv(const std::string& path) {
 }
 
 std::string logPath() {
-  std::string name = testing::UnitTest::GetInstance()->current_test_info()->name();
+  std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
   for (char& ch : name)
     if (ch == '/') ch = '_';
-  return testing::TempDir() + "rig_test_log_" + std::to_string(getpid()) + "_" + name + ".csv";
+  return ::testing::TempDir() + "rig_test_log_" + std::to_string(getpid()) + "_" + name + ".csv";
 }
 
 /// One emulated rig plus a runner on it.
@@ -532,6 +535,143 @@ TEST(RigLoop, RealTimeVirtualRigOnTheSteadyClock) {
   EXPECT_EQ(readCsv(ro.log_path).rows.size(), r.ticks);
   // The robot moved toward the target (bending toward +Δx).
   EXPECT_GT(devices->robot().configuration()[0], 0.01);
+}
+
+TEST(RigLoop, SteadyStateTicksDoNotAllocateOnTheLoopThread) {
+  // The counter counts this thread's operator new, not the emulators' or the log writer's.
+  {
+    const std::uint64_t before = testing::threadAllocationCount();
+    std::thread([] { delete new int(1); }).join();  // another thread: not counted
+    int* volatile p = new int(2);
+    delete p;
+    ASSERT_EQ(testing::threadAllocationCount() - before, 2u);  // this one and std::thread's state
+  }
+  Rig rig;
+  {
+    const Status setup = rig.runner_->setup();
+    ASSERT_TRUE(setup.isOk()) << setup.message();
+  }
+  // Ticks kWarmUp .. kWarmUp + kMeasured - 1, after set-up, log start and a few warm-up ticks; the
+  // test's own lockstep work at the start of each tick (waiting for the bus, stepping the robot)
+  // is measured and left out.
+  constexpr std::uint64_t kWarmUp = 20;
+  constexpr std::uint64_t kMeasured = 150;
+  std::uint64_t start = 0;
+  std::uint64_t end = 0;
+  std::uint64_t in_hook = 0;
+  RunOptions o;
+  o.duration_s = 2.0;
+  o.log_path = rig.log_path_;
+  o.handle_signals = false;
+  o.pre_tick = [&](std::uint64_t tick, double t, std::uint64_t packets) {
+    const std::uint64_t enter = testing::threadAllocationCount();
+    if (tick == kWarmUp) start = enter;
+    if (tick == kWarmUp + kMeasured) end = enter;
+    waitForBus(*rig.devices_, packets);
+    rig.devices_->robot().stepTo(t);
+    if (tick >= kWarmUp && tick < kWarmUp + kMeasured)
+      in_hook += testing::threadAllocationCount() - enter;
+  };
+  const RunReport r = rig.runner_->run(o);
+  EXPECT_EQ(r.fault, RigFault::kNone) << r.fault_message;
+  ASSERT_GT(r.ticks, kWarmUp + kMeasured);
+  ASSERT_GE(end, start + in_hook);
+  EXPECT_EQ(end - start - in_hook, 0u) << "heap allocations in " << kMeasured << " rig ticks";
+  rig.expectCompleteLog(r);
+}
+
+TEST(RigLoop, ALogWriteFailureRampsDownStopsTheRunAndReportsTheRecordIncomplete) {
+  // The log is a link to /dev/full: it opens, and its rows fail once the stream buffer is flushed.
+  const std::filesystem::path dir =
+      ::testing::TempDir() + "rig_full_log_" + std::to_string(getpid());
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path link = dir / "full.csv";
+  std::filesystem::remove(link);
+  std::filesystem::create_symlink("/dev/full", link);
+  Rig rig;
+  rig.log_path_ = link.string();
+  {
+    const Status setup = rig.runner_->setup();
+    ASSERT_TRUE(setup.isOk()) << setup.message();
+  }
+  const RunReport r = rig.run(10.0);
+  EXPECT_EQ(r.fault, RigFault::kLogWrite) << r.fault_message;
+  EXPECT_FALSE(r.log_complete);
+  EXPECT_NE(r.log_error.find("No space left on device"), std::string::npos) << r.log_error;
+  EXPECT_NE(r.fault_message.find("the record is incomplete"), std::string::npos) << r.fault_message;
+  // Found within a few ticks, then the ramp-down of a stop (its first step at the fault tick):
+  // torque off at the last step, and the run ends there.
+  EXPECT_LT(r.fault_tick, 50u);
+  EXPECT_EQ(r.ticks, r.fault_tick + rig.config_.safety.ramp_down_ticks);
+  EXPECT_TRUE(r.torque_off_confirmed);
+  rig.expectTorqueOffOnEveryMotor();
+  EXPECT_NE(formatReport(sv2(), r).find("FAULT at tick"), std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(RigLoop, ALogThatCannotBeCreatedRefusesTheRunBeforeTheFirstTick) {
+  Rig rig;
+  rig.log_path_ = ::testing::TempDir() + "no_such_folder_" + std::to_string(getpid()) + "/log.csv";
+  {
+    const Status setup = rig.runner_->setup();
+    ASSERT_TRUE(setup.isOk()) << setup.message();
+  }
+  const RunReport r = rig.run(1.0);
+  EXPECT_EQ(r.ticks, 0u);
+  EXPECT_FALSE(r.log_complete);
+  EXPECT_NE(r.log_error.find("cannot write the log"), std::string::npos) << r.log_error;
+  EXPECT_TRUE(r.torque_off_confirmed);
+  rig.expectTorqueOffOnEveryMotor();
+}
+
+TEST(RigStart, StartsTheEmulatedRigAndSaysWhereAStartFails) {
+  const Model& model = sv2();
+  const auto params = control::makeController(model, kController, kGains).value();
+  std::vector<control::Setpoint> sp(1);
+  sp[0].target = target();
+  sp[0].hold_time = 100.0;
+  const auto reference = control::SetpointReference::create(model, sp).value();
+  SteadyClock clock;
+  twin::DigitalTwinOptions o;
+  o.start_frozen = true;
+  auto devices = std::move(twin::DigitalTwinDevices::create(model, clock, o).value());
+  const auto paths = devices->paths();
+  const RigConfig config = emulatedRigConfig(model, paths.bus, devices->busBaud(), paths.imus);
+  {
+    RigStartFailure failure = RigStartFailure::kInput;
+    auto started = startRig(model, params, reference, config, clock, &failure);
+    ASSERT_TRUE(started) << started.error().message;
+    EXPECT_EQ(failure, RigStartFailure::kNone);
+    ASSERT_NE(started->runner, nullptr);
+    EXPECT_EQ(started->imu_ports.size(), 2u);
+    // Set up: every motor holds torque (zero goal current) until the run.
+    for (std::uint8_t id : devices->motorIds())
+      EXPECT_EQ(devices->bus().readItem(id, hw::xh430::kAddrTorqueEnable, 1), 1);
+    devices->robot().setFrozen(false);
+    RunOptions ro;
+    ro.duration_s = 0.2;
+    ro.handle_signals = false;
+    const RunReport r = started->runner->run(ro);
+    EXPECT_EQ(r.fault, RigFault::kNone) << r.fault_message;
+    EXPECT_TRUE(r.torque_off_confirmed);
+  }
+  // The input, before any device: a rate out of range.
+  RigConfig bad_rate = config;
+  bad_rate.rate_hz = 0.0;
+  RigStartFailure failure = RigStartFailure::kNone;
+  auto refused = startRig(model, params, reference, bad_rate, clock, &failure);
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(failure, RigStartFailure::kInput);
+  EXPECT_NE(refused.error().message.find("loop.rate"), std::string::npos)
+      << refused.error().message;
+  // The devices: a bus port that does not exist.
+  RigConfig no_port = config;
+  no_port.bus_port = "/dev/no_such_softshape_port";
+  refused = startRig(model, params, reference, no_port, clock, &failure);
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(failure, RigStartFailure::kDevices);
+  EXPECT_NE(refused.error().message.find("/dev/no_such_softshape_port"), std::string::npos)
+      << refused.error().message;
 }
 
 TEST(RigLoop, SetupRefusesAMotorWithTheWrongModel) {
