@@ -27,15 +27,6 @@ void* countedAlloc(std::size_t size, std::size_t alignment = alignof(std::max_al
   return p;
 }
 
-void* countedAlignedAlloc(std::size_t size, std::align_val_t align) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  ++t_allocations;
-  const auto a = static_cast<std::size_t>(align);
-  const std::size_t rounded = ((size == 0 ? 1 : size) + a - 1) / a * a;
-  void* p = std::aligned_alloc(a, rounded);  // NOLINT(cppcoreguidelines-no-malloc)
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
 }  // namespace
 
 namespace softshape::testing {
@@ -87,23 +78,5 @@ void operator delete(void* p, std::size_t) noexcept {
   std::free(p);
 }  // NOLINT
 void operator delete[](void* p, std::size_t) noexcept {
-  std::free(p);
-}  // NOLINT
-void* operator new(std::size_t size, std::align_val_t align) {
-  return countedAlignedAlloc(size, align);
-}
-void* operator new[](std::size_t size, std::align_val_t align) {
-  return countedAlignedAlloc(size, align);
-}
-void operator delete(void* p, std::align_val_t) noexcept {
-  std::free(p);
-}  // NOLINT
-void operator delete[](void* p, std::align_val_t) noexcept {
-  std::free(p);
-}  // NOLINT
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
-  std::free(p);
-}  // NOLINT
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
   std::free(p);
 }  // NOLINT
