@@ -474,22 +474,40 @@ void sumOverNodes(const Model& model,
   }
 }
 
-struct Options {
-  bool mass{true};      // M (and C or C q̇)
-  bool rate{true};      // the C matrix (needs velocities)
-  bool product{false};  // C q̇ from the bias accelerations instead of the C matrix (rate off)
+// What one chainPass computes. Every pass computes the kinematics (Data's frames, spatial columns
+// and velocities), G and the gravity energy; the modes add:
+enum class PassMode {
+  kGravity,              // nothing more (computeGravity)
+  kMassCoriolisMatrix,   // M and the C matrix (the spatial columns' rates and the P, K sums)
+  kMassCoriolisProduct,  // M and C q̇ from the bias accelerations, without the C matrix
 };
+
+constexpr bool computesMass(PassMode mode) noexcept {
+  return mode != PassMode::kGravity;
+}
+constexpr bool computesCoriolisMatrix(PassMode mode) noexcept {
+  return mode == PassMode::kMassCoriolisMatrix;
+}
+constexpr bool computesBias(PassMode mode) noexcept {
+  return mode == PassMode::kMassCoriolisProduct;
+}
 
 // Forward pass over the chain (kinematics, per-segment sums), then a tip→base pass with the
 // composite inertia of everything beyond each segment's tip: O(N²) in the number of segments.
 // v == nullptr: zero velocity.
-void chainPass(
-    const Model& model, Data& data, const ConstVectorRef& q, const ConstVectorRef* v, Options opt) {
+void chainPass(const Model& model,
+               Data& data,
+               const ConstVectorRef& q,
+               const ConstVectorRef* v,
+               PassMode mode) {
   SOFTSHAPE_ASSERT(isConsistent(model, data) && q.size() == model.nq);
   SOFTSHAPE_ASSERT(v == nullptr || v->size() == model.nq);
-  if (opt.mass) data.M.setZero();
-  if (opt.rate) data.C.setZero();
-  if (opt.product) data.Cv.setZero();
+  const bool with_mass = computesMass(mode);
+  const bool with_c_matrix = computesCoriolisMatrix(mode);
+  const bool with_bias = computesBias(mode);
+  if (with_mass) data.M.setZero();
+  if (with_c_matrix) data.C.setZero();
+  if (with_bias) data.Cv.setZero();
   data.G.setZero();
   data.gravity_energy = 0.0;
   const Vector3& g = model.gravity;
@@ -522,7 +540,7 @@ void chainPass(
     data.segment_bias.col(static_cast<Index>(i)).setZero();
 
     const bool upstream = seg.first_index > 0;
-    if (seg.mass > 0.0 && !opt.mass) {
+    if (seg.mass > 0.0 && !with_mass) {
       const Vector3 gl = R.transpose() * g;
       for (std::size_t gp = 0; gp < num_nodes; ++gp) {
         Vector3 t;
@@ -535,7 +553,7 @@ void chainPass(
         own.h += dm * p;
         G_local.noalias() -= dm * (dT.transpose() * gl);
       }
-    } else if (seg.mass > 0.0 && opt.product) {
+    } else if (seg.mass > 0.0 && with_bias) {
       const Vector3 omega = R.transpose() * w;
       BiasSums acc(omega, R.transpose() * Aw, R.transpose() * (Av + Aw.cross(o) + w.cross(od)));
       sumOverNodes<dynamics_detail::LocalRatesPack>(model, seg, c, cd, upstream, acc);
@@ -610,20 +628,20 @@ void chainPass(
       const int a = seg.q_index[static_cast<std::size_t>(k)];
       if (a < 0) continue;
       data.G[a] += G_local[k];
-      if (!opt.mass) continue;
+      if (!with_mass) continue;
       data.coordinate_terms.col(a) = terms.col(k);
       for (int l = 0; l < 3; ++l) {
         const int b = seg.q_index[static_cast<std::size_t>(l)];
         if (b < 0) continue;
         data.M(a, b) = M_local(k, l);
-        if (opt.rate) data.C(a, b) = C_local(k, l);
+        if (with_c_matrix) data.C(a, b) = C_local(k, l);
       }
-      if (opt.product) data.Cv[a] = Cv_local[k];
+      if (with_bias) data.Cv[a] = Cv_local[k];
     }
 
     // Tip frame and the spatial columns of this segment's own coordinates (and, for C q̇ only,
     // the spatial bias acceleration instead of the columns' rates).
-    if (opt.product) {
+    if (with_bias) {
       kinematics::SegmentLocalRates tip_rates;
       kinematics::evaluateSegmentLocalRates(seg.rest_length, 1.0, c, cd, tip_rates, true);
       kinematics_detail::propagateToTipBias(seg, tip_rates, data, R, o, w, od, Av, Aw);
@@ -645,14 +663,14 @@ void chainPass(
       const Vector3 r = R * body.com;
       const Vector3 p = o + r;
       data.gravity_energy -= body.mass * g.dot(p);
-      if (!opt.mass) {
+      if (!with_mass) {
         bodies.m += body.mass;
         bodies.h += body.mass * p;
         continue;
       }
       bodies.addPoint(body.mass, p);
-      if (opt.rate) bodies.addPointRate(body.mass, p, od + w.cross(r));
-      if (opt.product) {  // p̈ = A_v + A_w × p + w × ṗ, d̈ = A_w × d + w × ḋ
+      if (with_c_matrix) bodies.addPointRate(body.mass, p, od + w.cross(r));
+      if (with_bias) {  // p̈ = A_v + A_w × p + w × ṗ, d̈ = A_w × d + w × ḋ
         const Vector3 acc = Av + Aw.cross(p) + w.cross(od + w.cross(r));
         f_bodies += body.mass * acc;
         n_bodies += body.mass * p.cross(acc);
@@ -660,8 +678,8 @@ void chainPass(
       for (int e = 0; e < 3; ++e) {
         const Vector3 d = R * body.directors.col(e);
         bodies.addDirector(body.director_weights[e], d);
-        if (opt.rate) bodies.addDirectorRate(body.director_weights[e], d, w.cross(d));
-        if (opt.product) {
+        if (with_c_matrix) bodies.addDirectorRate(body.director_weights[e], d, w.cross(d));
+        if (with_bias) {
           const Vector3 dd = w.cross(d);
           n_bodies += body.director_weights[e] * d.cross(Aw.cross(d) + w.cross(dd));
         }
@@ -694,14 +712,14 @@ void chainPass(
       const Vector3 wa = data.col_w.col(a);
       // gravity of the composite: −g · (m v_a + w_a × h)
       data.G[a] -= g.dot(composite.m * va + wa.cross(composite.h));
-      if (!opt.mass) continue;
-      if (opt.product) data.Cv[a] += va.dot(f_beyond) + wa.dot(n_beyond);
+      if (!with_mass) continue;
+      if (with_bias) data.Cv[a] += va.dot(f_beyond) + wa.dot(n_beyond);
       Vector3 f;
       Vector3 tau;
       composite.apply(va, wa, f, tau);
       Vector3 fr;
       Vector3 taur;
-      if (opt.rate) {
+      if (with_c_matrix) {
         composite.apply(data.col_v_rate.col(a), data.col_w_rate.col(a), fr, taur);
         fr += wa.cross(composite.P);
         taur += composite.K * wa;
@@ -716,14 +734,14 @@ void chainPass(
         const Vector3 vb = data.col_v.col(b);
         const Vector3 wb = data.col_w.col(b);
         data.M(b, a) += vb.dot(f) + wb.dot(tau);
-        if (opt.rate) data.C(b, a) += vb.dot(fr) + wb.dot(taur);
+        if (with_c_matrix) data.C(b, a) += vb.dot(fr) + wb.dot(taur);
       }
       const auto terms = data.coordinate_terms.col(a);
       f += terms.segment<3>(kF);
       tau += terms.segment<3>(kTau);
       fr += terms.segment<3>(kFr);
       taur += terms.segment<3>(kTaur);
-      if (!opt.rate) {
+      if (!with_c_matrix) {
         for (Index b = 0; b < n_up; ++b) {
           data.M(a, b) = data.col_v.col(b).dot(f) + data.col_w.col(b).dot(tau);
         }
@@ -747,7 +765,7 @@ void chainPass(
     f_beyond += bias.segment<3>(0);
     n_beyond += bias.segment<3>(3);
   }
-  if (opt.mass) data.M.triangularView<Eigen::StrictlyUpper>() = data.M.transpose();
+  if (with_mass) data.M.triangularView<Eigen::StrictlyUpper>() = data.M.transpose();
 }
 
 // M, C (or C q̇), G, Kq, Dv, Cv at (q, v): computeDynamicsTerms without the kinetic and elastic
@@ -758,7 +776,8 @@ void equationTerms(const Model& model,
                    const ConstVectorRef& v,
                    CoriolisTerms coriolis) {
   const bool matrix = coriolis == CoriolisTerms::kMatrix;
-  chainPass(model, data, q, &v, Options{true, matrix, !matrix});
+  chainPass(
+      model, data, q, &v, matrix ? PassMode::kMassCoriolisMatrix : PassMode::kMassCoriolisProduct);
   data.Kq = model.stiffness.cwiseProduct(q);
   data.Dv = model.damping.cwiseProduct(v);
   if (matrix) data.Cv.noalias() = data.C * v;
@@ -785,7 +804,7 @@ void computeDynamicsTerms(const Model& model,
 }
 
 const VectorX& computeGravity(const Model& model, Data& data, const ConstVectorRef& q) {
-  chainPass(model, data, q, nullptr, Options{false, false, false});
+  chainPass(model, data, q, nullptr, PassMode::kGravity);
   return data.G;
 }
 
