@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "softshape/math/quadrature.hpp"
+#include "softshape/model/validity.hpp"
 
 namespace softshape {
 namespace {
@@ -23,6 +24,23 @@ std::string num(double x) {
   os.precision(6);
   os << x;
   return os.str();
+}
+
+/// "a.b..c.d <unit> (plausible range, docs/model.md §8)".
+std::string range(const ParameterRange& r, const std::string& unit) {
+  return (r.lo_open ? "(" + num(r.lo) + ", " + num(r.hi) + "]" : num(r.lo) + ".." + num(r.hi)) +
+         " " + unit + " (plausible range, docs/model.md §8)";
+}
+
+/// An Error unless value lies in r: "<where>: value <v> <unit>: expected <range> <unit>".
+Status inRange(const RobotDescription& d,
+               const std::string& field,
+               double value,
+               const ParameterRange& r,
+               const std::string& unit) {
+  if (r.contains(value)) return Status::ok();
+  return Error{where(d, field) + ": value " + num(value) + " " + unit + ": expected " +
+               range(r, unit)};
 }
 
 /// The motors of the one motor model: constants validated, each motor winding at most one tendon.
@@ -92,8 +110,9 @@ Expected<Model> buildModel(const RobotDescription& d) {
   m.source = d.source.empty() ? std::string("built-in") : d.source;
   m.limits = d.limits;
   if (d.segments.empty()) return Error{where(d, "segments") + ": expected at least one segment"};
-  if (!d.gravity.allFinite())
-    return Error{where(d, "gravity") + ": expected a finite vector [m/s^2]"};
+  if (!d.gravity.allFinite() || d.gravity.norm() > plausible::kMaxGravity)
+    return Error{where(d, "gravity") +
+                 ": expected a finite vector of norm <= " + num(plausible::kMaxGravity) + " m/s^2"};
   if (d.quadrature_points < 2 || d.quadrature_points > 32) {
     return Error{where(d, "quadrature_points") + ": value " + std::to_string(d.quadrature_points) +
                  ": expected an integer in 2..32"};
@@ -108,13 +127,18 @@ Expected<Model> buildModel(const RobotDescription& d) {
   for (std::size_t i = 0; i < d.segments.size(); ++i) {
     const SegmentDescription& s = d.segments[i];
     const std::string f = "segments[" + std::to_string(i) + "]";
-    if (!finitePositive(s.rest_length))
-      return Error{where(d, f + ".rest_length") + ": value " + num(s.rest_length) +
-                   " m: expected > 0 m"};
-    if (!finitePositive(s.radius))
-      return Error{where(d, f + ".radius") + ": value " + num(s.radius) + " m: expected > 0 m"};
+    if (auto st = inRange(d, f + ".rest_length", s.rest_length, plausible::kRestLength, "m"); !st)
+      return Error{st.message()};
+    if (auto st = inRange(d, f + ".radius", s.radius, plausible::kRadius, "m"); !st)
+      return Error{st.message()};
     if (!std::isfinite(s.mass) || s.mass < 0.0)
       return Error{where(d, f + ".mass") + ": value " + num(s.mass) + " kg: expected >= 0 kg"};
+    // A massless segment is allowed (tests, kinematics only); a heavy one has a plausible density.
+    const double density = s.mass / (std::numbers::pi * s.radius * s.radius * s.rest_length);
+    if (s.mass > 0.0 && !plausible::kDensity.contains(density))
+      return Error{where(d, f + ".mass") + ": value " + num(s.mass) + " kg (density " +
+                   num(density) + " kg/m^3): expected a density mass / (pi r^2 L0) in " +
+                   range(plausible::kDensity, "kg/m^3")};
     SegmentModel seg;
     seg.name = s.name.empty() ? "S" + std::to_string(i + 1) : s.name;
     seg.rest_length = s.rest_length;
@@ -124,14 +148,18 @@ Expected<Model> buildModel(const RobotDescription& d) {
     const double area = std::numbers::pi * s.radius * s.radius;
     const double second_moment = std::numbers::pi * std::pow(s.radius, 4) / 4.0;
     if (s.stiffness_diagonal) {
-      if (!s.stiffness_diagonal->allFinite() || (s.stiffness_diagonal->array() <= 0.0).any())
-        return Error{where(d, f + ".stiffness") +
-                     ": expected three values > 0 [N*m/rad, N*m/rad, N/m]"};
+      for (int k = 0; k < 3; ++k) {
+        if (!plausible::kStiffnessEntry.contains((*s.stiffness_diagonal)[k]))
+          return Error{where(d, f + ".stiffness[" + std::to_string(k) + "]") + ": value " +
+                       num((*s.stiffness_diagonal)[k]) + ": expected " +
+                       range(plausible::kStiffnessEntry, k < 2 ? "N*m/rad" : "N/m")};
+      }
       seg.stiffness = *s.stiffness_diagonal;
     } else {
-      if (!finitePositive(s.youngs_modulus))
-        return Error{where(d, f + ".youngs_modulus") + ": value " + num(s.youngs_modulus) +
-                     " Pa: expected > 0 Pa"};
+      if (auto st =
+              inRange(d, f + ".youngs_modulus", s.youngs_modulus, plausible::kYoungsModulus, "Pa");
+          !st)
+        return Error{st.message()};
       const double bend = s.youngs_modulus * second_moment / s.rest_length;
       seg.stiffness = Vector3(bend, bend, s.youngs_modulus * area / s.rest_length);
     }
@@ -140,15 +168,18 @@ Expected<Model> buildModel(const RobotDescription& d) {
       return Error{where(d, f + ".damping") +
                    ": expected exactly one of eta [s] (Kelvin-Voigt) or an explicit diagonal"};
     if (s.damping_eta) {
-      if (!std::isfinite(*s.damping_eta) || *s.damping_eta < 0.0)
-        return Error{where(d, f + ".damping.eta") + ": value " + num(*s.damping_eta) +
-                     " s: expected >= 0 s"};
+      if (auto st = inRange(d, f + ".damping.eta", *s.damping_eta, plausible::kDampingTime, "s");
+          !st)
+        return Error{st.message()};
       seg.damping = *s.damping_eta * seg.stiffness;
       seg.damping_eta = *s.damping_eta;
     } else {
-      if (!s.damping_diagonal->allFinite() || (s.damping_diagonal->array() < 0.0).any())
-        return Error{where(d, f + ".damping.diagonal") +
-                     ": expected three values >= 0 [N*m*s/rad, N*m*s/rad, N*s/m]"};
+      for (int k = 0; k < 3; ++k) {
+        if (!plausible::kDampingEntry.contains((*s.damping_diagonal)[k]))
+          return Error{where(d, f + ".damping.diagonal[" + std::to_string(k) + "]") + ": value " +
+                       num((*s.damping_diagonal)[k]) + ": expected " +
+                       range(plausible::kDampingEntry, k < 2 ? "N*m*s/rad" : "N*s/m")};
+      }
       seg.damping = *s.damping_diagonal;
     }
     seg.actuated = s.actuated;
@@ -185,10 +216,11 @@ Expected<Model> buildModel(const RobotDescription& d) {
     if (rb.segment < 0 || rb.segment >= m.num_segments)
       return Error{where(d, f + ".segment") + ": value " + std::to_string(rb.segment) +
                    ": expected a segment index in 0.." + std::to_string(m.num_segments - 1)};
-    if (!std::isfinite(rb.mass) || rb.mass < 0.0)
-      return Error{where(d, f + ".mass") + ": value " + num(rb.mass) + " kg: expected >= 0 kg"};
-    if (!rb.com.allFinite() || !rb.inertia.allFinite())
-      return Error{where(d, f) + ": expected finite com [m] and inertia [kg*m^2]"};
+    if (auto st = inRange(d, f + ".mass", rb.mass, plausible::kBodyMass, "kg"); !st)
+      return Error{st.message()};
+    if (!rb.com.allFinite() || !rb.inertia.allFinite() || rb.com.norm() > plausible::kMaxBodyOffset)
+      return Error{where(d, f) + ": expected a finite com [m] within " +
+                   num(plausible::kMaxBodyOffset) + " m of the tip and a finite inertia [kg*m^2]"};
     // Second moment S = ½ tr(I) 1 − I about the CoM; kinetic energy ½ Σ_a λ_a |ḋ_a|².
     const Matrix3 I = 0.5 * (rb.inertia + rb.inertia.transpose());
     const Matrix3 S = 0.5 * I.trace() * Matrix3::Identity() - I;

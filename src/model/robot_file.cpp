@@ -25,6 +25,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "softshape/model/validity.hpp"
 #include "softshape/model/yaml_reader.hpp"
 
 #include "robot_file_embedded.hpp"
@@ -116,6 +117,62 @@ std::optional<double> quantity(Reader& reader,
   const Entry* e = map.lookup(key, required, quantityExpectation(dimension, bound));
   if (e == nullptr) return std::nullopt;
   return quantityNode(reader, e->value, map.childPath(key), dimension, bound);
+}
+
+/// "a length in 0.0001..1 m"; "in (0, 1e+12]" when the lower end is open.
+std::string rangeExpectation(Dimension dimension, const ParameterRange& range) {
+  const std::string unit = siUnit(dimension);
+  const std::string suffix = unit.empty() ? "" : " " + unit;
+  const std::string interval = range.lo_open ? fmt::format("({:g}, {:g}]", range.lo, range.hi)
+                                             : fmt::format("{:g}..{:g}", range.lo, range.hi);
+  return fmt::format("{} in {}{}", dimensionNoun(dimension), interval, suffix);
+}
+
+/// What a value outside its plausible range is told.
+constexpr std::string_view kPlausibleNote = " (plausible range, docs/model.md §8)";
+
+/// A quantity that must lie in a plausible range.
+std::optional<double> quantityInRange(Reader& reader,
+                                      const MapView& map,
+                                      std::string_view key,
+                                      Dimension dimension,
+                                      const ParameterRange& range) {
+  const std::string expectation = rangeExpectation(dimension, range);
+  const Entry* e = map.lookup(key, true, expectation);
+  if (e == nullptr) return std::nullopt;
+  const std::string path = map.childPath(key);
+  if (!e->value.IsScalar()) {
+    reader.failValue(e->value, path, expectation);
+    return std::nullopt;
+  }
+  auto value = parseQuantityAs(e->value.Scalar(), dimension);
+  if (!value) {
+    reader.failValue(e->value, path, fmt::format("{} ({})", expectation, value.error().message));
+    return std::nullopt;
+  }
+  if (!range.contains(*value)) {
+    reader.failValue(e->value, path, expectation + std::string(kPlausibleNote));
+    return std::nullopt;
+  }
+  return *value;
+}
+
+/// Entries of a parsed list (node) outside `range` are reported; false when one was.
+bool listInRange(Reader& reader,
+                 const YAML::Node& node,
+                 const std::string& path,
+                 std::span<const Dimension> entry_dims,
+                 const std::vector<double>& values,
+                 const ParameterRange& range) {
+  bool ok = true;
+  for (std::size_t k = 0; k < values.size(); ++k) {
+    if (range.contains(values[k])) continue;
+    reader.failValue(node[k],
+                     fmt::format("{}[{}]", path, k),
+                     rangeExpectation(entry_dims[k], range) + std::string(kPlausibleNote));
+    ok = false;
+  }
+  return ok;
 }
 
 std::optional<long long> parseInteger(std::string_view text) {
@@ -357,7 +414,8 @@ bool itemName(Reader& reader,
 
 void parseDamping(Reader& reader, const MapView& segment, SegmentDescription& s) {
   constexpr std::string_view kExpectation =
-      "a map with exactly one of eta (a time >= 0 s, D = eta K) or diagonal (a list [N*m*s/rad, "
+      "a map with exactly one of eta (a time in 0..100 s, D = eta K) or diagonal (a list "
+      "[N*m*s/rad, "
       "N*m*s/rad, N*s/m])";
   const Entry* e = segment.lookup("damping", true, kExpectation);
   if (e == nullptr) return;
@@ -379,7 +437,7 @@ void parseDamping(Reader& reader, const MapView& segment, SegmentDescription& s)
     return;
   }
   if (has_eta) {
-    s.damping_eta = quantity(reader, map, "eta", dims::kTime, Bound::kNonNegative);
+    s.damping_eta = quantityInRange(reader, map, "eta", dims::kTime, plausible::kDampingTime);
     return;
   }
   const std::array<Dimension, 3> entry_dims{
@@ -391,7 +449,14 @@ void parseDamping(Reader& reader, const MapView& segment, SegmentDescription& s)
                           entry_dims,
                           Bound::kNonNegative,
                           "dampings [N*m*s/rad, N*m*s/rad, N*s/m], each >= 0");
-    if (v) s.damping_diagonal = Vector3((*v)[0], (*v)[1], (*v)[2]);
+    if (v && listInRange(reader,
+                         d->value,
+                         map.childPath("diagonal"),
+                         entry_dims,
+                         *v,
+                         plausible::kDampingEntry)) {
+      s.damping_diagonal = Vector3((*v)[0], (*v)[1], (*v)[2]);
+    }
   }
 }
 
@@ -451,11 +516,30 @@ void parseSegment(Reader& reader,
                "actuated",
                "mount"});
   if (!itemName(reader, map, fmt::format("S{}", index + 1), s.name, marks)) return;
-  s.rest_length = quantity(reader, map, "rest_length", dims::kLength, Bound::kPositive).value_or(0);
-  s.radius = quantity(reader, map, "radius", dims::kLength, Bound::kPositive).value_or(0);
-  s.mass = quantity(reader, map, "mass", dims::kMass, Bound::kPositive).value_or(0);
+  const auto rest_length =
+      quantityInRange(reader, map, "rest_length", dims::kLength, plausible::kRestLength);
+  const auto radius = quantityInRange(reader, map, "radius", dims::kLength, plausible::kRadius);
+  const auto mass = quantity(reader, map, "mass", dims::kMass, Bound::kPositive);
+  if (rest_length && radius && mass) {
+    // The mass of the silicone over its volume: a wrong unit or a misplaced decimal shows here.
+    const double density = *mass / (std::numbers::pi * *radius * *radius * *rest_length);
+    if (!plausible::kDensity.contains(density)) {
+      reader.failValue(map.find("mass")->value,
+                       map.childPath("mass"),
+                       fmt::format("a mass giving a density mass / (pi radius^2 rest_length) in "
+                                   "{:g}..{:g} kg/m^3 (got {:.4g} kg/m^3; plausible range, "
+                                   "docs/model.md §8)",
+                                   plausible::kDensity.lo,
+                                   plausible::kDensity.hi,
+                                   density));
+    }
+  }
+  s.rest_length = rest_length.value_or(0);
+  s.radius = radius.value_or(0);
+  s.mass = mass.value_or(0);
   s.youngs_modulus =
-      quantity(reader, map, "youngs_modulus", dims::kPressure, Bound::kPositive).value_or(0);
+      quantityInRange(reader, map, "youngs_modulus", dims::kPressure, plausible::kYoungsModulus)
+          .value_or(0);
   constexpr std::string_view kPoisson = "a dimensionless number in (-1, 0.5]";
   if (const Entry* e = map.lookup("poisson_ratio", true, kPoisson)) {
     auto nu = quantityNode(
@@ -476,7 +560,14 @@ void parseSegment(Reader& reader,
                           entry_dims,
                           Bound::kPositive,
                           "stiffnesses [N*m/rad, N*m/rad, N/m], each > 0");
-    if (v) s.stiffness_diagonal = Vector3((*v)[0], (*v)[1], (*v)[2]);
+    if (v && listInRange(reader,
+                         e->value,
+                         map.childPath("stiffness"),
+                         entry_dims,
+                         *v,
+                         plausible::kStiffnessEntry)) {
+      s.stiffness_diagonal = Vector3((*v)[0], (*v)[1], (*v)[2]);
+    }
   }
   if (const Entry* e = map.lookup("frozen", false, "a list of coordinates")) {
     marks.frozen = e->value;
@@ -573,9 +664,23 @@ void parseRigidBody(Reader& reader,
   if (!itemName(reader, map, fmt::format("body{}", index), b.name, marks)) return;
   b.segment = reference(reader, map, "segment", "segment", segment_names).value_or(-1);
   b.mass = quantity(reader, map, "mass", dims::kMass, Bound::kPositive).value_or(0);
+  if (b.mass > plausible::kBodyMass.hi) {
+    reader.failValue(map.find("mass")->value,
+                     map.childPath("mass"),
+                     fmt::format("a mass > 0 kg and <= {:g} kg (plausible range, docs/model.md §8)",
+                                 plausible::kBodyMass.hi));
+  }
   if (const Entry* e = map.lookup("com", true, "a list of 3 lengths")) {
     if (auto c = vector3(reader, e->value, map.childPath("com"), dims::kLength, Bound::kAny)) {
-      b.com = *c;
+      if (c->norm() > plausible::kMaxBodyOffset) {
+        reader.failValue(e->value,
+                         map.childPath("com"),
+                         fmt::format("a centre of mass within {:g} m of the tip (plausible range, "
+                                     "docs/model.md §8)",
+                                     plausible::kMaxBodyOffset));
+      } else {
+        b.com = *c;
+      }
     }
   }
   if (const Entry* e = map.lookup("inertia", true, "a list of moments of inertia")) {
@@ -731,7 +836,15 @@ void parseRobot(Reader& reader, const YAML::Node& root, RobotDescription& robot)
   (void)text(reader, top, "description", false);
   if (const Entry* e = top.lookup("gravity", true, "a list of 3 accelerations")) {
     if (auto g = vector3(reader, e->value, "gravity", dims::kAcceleration, Bound::kAny)) {
-      robot.gravity = *g;
+      if (g->norm() > plausible::kMaxGravity) {
+        reader.failValue(e->value,
+                         "gravity",
+                         fmt::format("an acceleration of norm <= {:g} m/s^2 (plausible range, "
+                                     "docs/model.md §8)",
+                                     plausible::kMaxGravity));
+      } else {
+        robot.gravity = *g;
+      }
     }
   }
   if (const Entry* e = top.lookup("base", false, "a transform")) {
