@@ -1,11 +1,13 @@
 // `softshape model`: kinematics and dynamics terms of a robot at (q, q̇), as text or JSON.
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "softshape/dynamics/dynamics.hpp"
 #include "softshape/kinematics/kinematics.hpp"
+#include "softshape/model/validity.hpp"
 
 #include "cli_common.hpp"
 #include "commands.hpp"
@@ -81,8 +83,22 @@ void addModelCommand(CLI::App& app, int& exit_code) {
       }
       v = *parsed;
     }
+    if (Status st = checkState(*model, q); !st) {
+      std::fprintf(stderr, "softshape model: option --q: %s\n", st.message().c_str());
+      exit_code = 2;
+      return;
+    }
     Data data(*model);
     computeDynamicsTerms(*model, data, q, v);
+    if (!data.M.allFinite() || !data.C.allFinite() || !data.G.allFinite() ||
+        !std::isfinite(data.kinetic_energy)) {
+      std::fprintf(stderr,
+                   "softshape model: option --qdot: the terms at q̇ = %s are not finite: expected "
+                   "a velocity of a physical size\n",
+                   describeState(*model, v).c_str());
+      exit_code = 2;
+      return;
+    }
     const MatrixX K = model->stiffness.asDiagonal();
     const MatrixX D = model->damping.asDiagonal();
     if (*json) {

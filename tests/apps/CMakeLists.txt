@@ -193,3 +193,21 @@ foreach(variant 1 2)
     experiment ${PROJECT_SOURCE_DIR}/experiments/m${variant}_si_hardware.yaml --no-plots --no-logs
     --out ${CMAKE_CURRENT_BINARY_DIR}/hardware_gain_spec_m${variant})
 endforeach()
+
+# Nothing absurd accepted (docs/model.md §8): a state outside the model's validity domain or an
+# implausible robot parameter is bad input (exit 2).
+softshape_cli_test(model_refuses_absurd_bending 2
+  "^softshape model: option --q: S1\\.dx = 1e\\+200 rad: bending \\|Δ\\| = 1\\.41421e\\+200 rad of segment S1: expected \\|Δ\\| <= 2π"
+  model --robot sv1 --q 1e200,1e200,1e200)
+softshape_cli_test(model_refuses_negative_segment_length 2
+  "^softshape model: option --q: S1\\.dL = -0\\.1 m: length L0 \\+ δL = -0\\.005 m of segment S1: expected 0\\.0095\\.\\.0\\.95 m"
+  model --robot sv1 --q 0,0,-0.1)
+softshape_cli_test(model_refuses_absurd_velocity 2
+  "^softshape model: option --qdot: the terms at q̇ = \\(S1\\.dx 1e\\+200, S1\\.dy 0, S1\\.dL 0\\) are not finite"
+  model --robot sv1 --qdot 1e200,0,0)
+softshape_cli_test(model_refuses_absurd_radius 2
+  "absurd_radius_sv1\\.yaml:12:13: field 'segments\\[0\\]\\.radius': value 1e200 m: expected a length in 0\\.0001\\.\\.1 m \\(plausible range"
+  model --robot ${CMAKE_CURRENT_SOURCE_DIR}/absurd_radius_sv1.yaml)
+softshape_cli_test(simulate_refuses_absurd_radius 2
+  "field 'segments\\[0\\]\\.radius': value 1e200 m"
+  simulate --robot ${CMAKE_CURRENT_SOURCE_DIR}/absurd_radius_sv1.yaml --target 0,0,0)
