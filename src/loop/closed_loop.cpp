@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "softshape/core/assert.hpp"
+#include "softshape/model/validity.hpp"
 
 namespace softshape::loop {
 namespace {
@@ -128,24 +129,56 @@ void ClosedLoop::resetRun() {
 
 bool ClosedLoop::watch(double t, LoopResult& result) const noexcept {
   const Model& m = *model_;
+  // Devices know no true state: they report every coordinate as NaN (the estimate is all there
+  // is). A state that is only partly NaN is a non-finite state.
+  if (reading_.q.array().isNaN().all() && reading_.qdot.array().isNaN().all()) return true;
+  const auto stop = [&](int k, double value) {
+    result.diverged_coordinate = k;
+    result.diverged_value = value;
+    result.status = LoopStatus::kDiverged;
+    result.end_time = t;
+    return false;
+  };
+  // The model's validity domain first (docs/model.md §8): whatever the divergence bounds, a
+  // non-finite state, a segment shorter than L0/10 (or not positive) or bent by more than a turn
+  // stops the run.
+  result.state_fault = findStateFault(m, reading_.q, reading_.qdot);
+  if (!result.state_fault.ok())
+    return stop(result.state_fault.coordinate, result.state_fault.value);
   for (int k = 0; k < m.nq; ++k) {
-    const double q = reading_.q[k];
-    const double bound =
-        m.isAngle(k) ? options_.divergence_angle
-                     : options_.divergence_elongation_fraction *
-                           m.segments[static_cast<std::size_t>(
-                                          m.coordinate_segment[static_cast<std::size_t>(k)])]
-                               .rest_length;
-    if (std::isnan(q) && std::isnan(reading_.qdot[k])) continue;  // state unknown (devices)
-    if (!std::isfinite(q) || !std::isfinite(reading_.qdot[k]) || std::abs(q) > bound) {
-      result.diverged_coordinate = k;
-      result.diverged_value = q;
-      result.status = LoopStatus::kDiverged;
-      result.end_time = t;
-      return false;
-    }
+    if (std::abs(reading_.q[k]) > divergenceBound(k)) return stop(k, reading_.q[k]);
   }
   return true;
+}
+
+double ClosedLoop::divergenceBound(int k) const noexcept {
+  const Model& m = *model_;
+  if (m.isAngle(k)) return options_.divergence_angle;
+  const auto segment = static_cast<std::size_t>(m.coordinate_segment[static_cast<std::size_t>(k)]);
+  return options_.divergence_elongation_fraction * m.segments[segment].rest_length;
+}
+
+std::string ClosedLoop::divergenceMessage(double t, const LoopResult& result) const {
+  const Model& m = *model_;
+  const int k = result.diverged_coordinate;
+  std::string what;
+  if (!result.state_fault.ok()) {
+    what = describeStateFault(m, result.state_fault);
+  } else {
+    const char* unit = m.isAngle(k) ? "rad" : "m";
+    what = fmt::format("{} = {:.4g} {}: beyond the divergence bound |{}| <= {:.4g} {} (unstable)",
+                       m.coordinateName(k),
+                       result.diverged_value,
+                       unit,
+                       m.coordinateName(k),
+                       divergenceBound(k),
+                       unit);
+  }
+  return fmt::format("diverged at t = {:.3f} s: {}; state q = {}, q̇ = {}",
+                     t,
+                     what,
+                     describeState(m, reading_.q),
+                     describeState(m, reading_.qdot));
 }
 
 StageStatus ClosedLoop::read(Backend& backend, double t, LoopResult& result) noexcept {
@@ -294,10 +327,7 @@ StageStatus ClosedLoop::tick(Backend& backend, double t, LoopResult& result) noe
   const StageStatus rs = read(backend, t, result);
   if (rs == StageStatus::kFailed || rs == StageStatus::kStopped) {
     if (result.status == LoopStatus::kDiverged) {
-      result.message = fmt::format("diverged at t = {:.3f} s: {} = {:.4g} out of bounds (unstable)",
-                                   t,
-                                   model_->coordinateName(result.diverged_coordinate),
-                                   result.diverged_value);
+      result.message = divergenceMessage(t, result);
     } else {
       result.status =
           rs == StageStatus::kStopped ? LoopStatus::kStopped : LoopStatus::kBackendFailure;

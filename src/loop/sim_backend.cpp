@@ -6,6 +6,7 @@
 
 #include "softshape/actuation/motor_current.hpp"
 #include "softshape/kinematics/kinematics.hpp"
+#include "softshape/model/validity.hpp"
 
 namespace softshape::loop {
 namespace {
@@ -43,6 +44,13 @@ Expected<std::unique_ptr<SimBackend>> SimBackend::create(const Model& plant_mode
                              plant_model.name)};
   if (options.initial_state.size() == n && !options.initial_state.allFinite())
     return Error{"initial state: expected finite values"};
+  if (options.initial_state.size() == n) {
+    const Index nq = plant_model.nq;
+    if (Status st =
+            checkState(plant_model, options.initial_state.head(nq), options.initial_state.tail(nq));
+        !st)
+      return Error{"initial state: " + st.message()};
+  }
   if (!(options.imu.rate > 0.0)) return Error{"IMU model rate: expected > 0 Hz"};
   // Encoders are simulated only where tendons have motors; a robot without them runs the torque
   // path only (start() checks).
@@ -67,7 +75,8 @@ SimBackend::SimBackend(const Model& plant_model,
       rng_(options.seed),
       data_(plant_model),
       input_(sim::Input::zero(plant_model)),
-      x_(sim::State::Zero(plant_.stateSize())) {}
+      x_(sim::State::Zero(plant_.stateSize())),
+      x_hold_start_(sim::State::Zero(plant_.stateSize())) {}
 
 Status SimBackend::start(const Model& controller_model, ControlPath path) {
   if (controller_model.nq != model_->nq)
@@ -154,6 +163,7 @@ StageStatus SimBackend::write(double /*t*/, const Command& command, Applied& app
 
 StageStatus SimBackend::advance(double t, double t_next) noexcept {
   sim::AdvanceStatus status = sim::AdvanceStatus::kSolverFailure;
+  x_hold_start_ = x_;
   try {
     status = integrator_->advance(plant_, x_, t, t_next, input_);
   } catch (...) {
@@ -161,7 +171,13 @@ StageStatus SimBackend::advance(double t, double t_next) noexcept {
   }
   if (status == sim::AdvanceStatus::kOk) return StageStatus::kOk;
   try {
-    failure_ = fmt::format("integrator failure ({}) at t = {:.3f} s", advanceName(status), t);
+    const int nq = model_->nq;
+    failure_ = fmt::format(
+        "integrator failure ({}) in the hold from t = {:.3f} s; state at its start q = {}, q̇ = {}",
+        advanceName(status),
+        t,
+        describeState(*model_, x_hold_start_.head(nq)),
+        describeState(*model_, x_hold_start_.tail(nq)));
   } catch (...) {
     failure_.clear();
   }

@@ -211,3 +211,20 @@ softshape_cli_test(model_refuses_absurd_radius 2
 softshape_cli_test(simulate_refuses_absurd_radius 2
   "field 'segments\\[0\\]\\.radius': value 1e200 m"
   simulate --robot ${CMAKE_CURRENT_SOURCE_DIR}/absurd_radius_sv1.yaml --target 0,0,0)
+# A run that leaves the domain (or its divergence bounds) stops as diverged, exit 1, naming the
+# coordinate, the bound and the whole state; an integrator failure names the state it started from.
+softshape_cli_test(simulate_high_gain_stops_outside_the_domain 1
+  "^softshape simulate: diverged at t = 0\\.010 s: S1\\.dx = [0-9.]+ rad: bending .*expected \\|Δ\\| <= 2π.*. state q = \\(S1\\.dx [0-9.]+, S1\\.dy 0, S1\\.dL [-0-9.e]+\\), q̇ = \\(S1\\.dx"
+  simulate --robot sv1 --controller pd --gains kp=1e6,kd=1 --path torque --target 0.2,0,0
+  --duration 1)
+softshape_cli_test(simulate_shrinking_segment_stops 1
+  "^softshape simulate: diverged at t = [0-9.]+ s: S1\\.dL = -0\\.0[0-9]+ m: beyond the divergence bound \\|S1\\.dL\\| <= 0\\.0475 m \\(unstable\\). state q = \\("
+  simulate --robot sv1 --target 0,0,-1 --path torque)
+softshape_cli_test(experiment_case_stops_outside_the_domain 1
+  "diverged: diverged at t = 0\\.010 s: S1\\.dx = [0-9.]+ rad: bending .*validity domain.*. state q = \\(S1\\.dx"
+  experiment ${CMAKE_CURRENT_SOURCE_DIR}/high_gain_sv1_spec.yaml --no-plots --no-logs
+  --out ${CMAKE_CURRENT_BINARY_DIR}/high_gain_spec)
+softshape_cli_test(simulate_integrator_failure_names_the_state 1
+  "integrator failure \\(non-finite state\\) in the hold from t = 0\\.000 s. state at its start q = \\(S1\\.dx 0, S1\\.dy 0, S1\\.dL 0\\)"
+  simulate --robot sv1 --controller pd --gains kp=1e6,kd=1 --path torque --target 0.2,0,0
+  --integrator rk4 --duration 1)

@@ -2,7 +2,9 @@
 // divergence and workspace watches, a scripted backend (the order of the calls, failures), and no
 // allocation per tick.
 #include <cmath>
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -223,6 +225,10 @@ class ScriptedBackend final : public Backend {
     r.sensors.imu_quaternions.row(0).setOnes();
     r.sensors.imu_time.setConstant(t);
     r.sensors.motor_angles.setZero();
+    if (state_q.size() != 0 && t >= state_from) {
+      r.q = state_q;
+      r.qdot = state_qdot;
+    }
     return StageStatus::kOk;
   }
   StageStatus write(double /*t*/, const Command& c, Applied& a) noexcept override {
@@ -242,6 +248,10 @@ class ScriptedBackend final : public Backend {
   std::vector<double> times;
   VectorX last_tau;
   double fail_after{1e9};
+  /// From state_from on, read() reports this state (q, q̇) instead of zero.
+  VectorX state_q;
+  VectorX state_qdot;
+  double state_from{0.0};
   bool real_time{false};
   std::string start_error;
 
@@ -280,6 +290,102 @@ TEST(ClosedLoop, CallsTheBackendInStageOrderAndStopsOnAFailure) {
   EXPECT_EQ(rs.status, LoopStatus::kBackendFailure);
   EXPECT_NE(rs.message.find("no device on /dev/null"), std::string::npos);
   EXPECT_EQ(longer.log().rows, 0);
+}
+
+// The model's validity domain (docs/model.md §8) stops a run whatever the divergence bounds allow:
+// a segment length L0 + δL below L0/10 (here negative), bending beyond a turn, a partly NaN state.
+TEST(ClosedLoop, TheValidityDomainStopsTheRunWhateverTheDivergenceBounds) {
+  Fixture f("sv1", ControlPath::kTorque, {0.2, 0.0, 0.0}, "pd", "kp=5,kd=0.5");
+  f.options.duration = 0.1;
+  f.options.divergence_angle = 1e4;
+  f.options.divergence_elongation_fraction = 2.0;  // |δL| <= 0.19 m would pass
+  ClosedLoop loop = f.makeLoop();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  struct Case {
+    Vector3 q;
+    Vector3 qdot;
+    StateFault fault;
+    const char* message;
+  };
+  const Case cases[] = {
+      {Vector3(0.0, 0.0, -0.1),
+       Vector3::Zero(),
+       StateFault::kTooShort,
+       "diverged at t = 0.020 s: S1.dL = -0.1 m: length L0 + δL = -0.005 m of segment S1: expected "
+       "0.0095..0.95 m"},
+      {Vector3(-4754.0, 0.0, 0.0),
+       Vector3::Zero(),
+       StateFault::kBending,
+       "diverged at t = 0.020 s: S1.dx = -4754 rad: bending |Δ| = 4754 rad of segment S1"},
+      {Vector3(nan, 0.0, 0.0),
+       Vector3(nan, 0.0, 0.0),
+       StateFault::kNotFinite,
+       "diverged at t = 0.020 s: S1.dx = nan: expected a finite number [rad]"},
+      {Vector3::Zero(),
+       Vector3(0.0, std::numeric_limits<double>::infinity(), 0.0),
+       StateFault::kNotFinite,
+       "velocity of S1.dy = inf"},
+  };
+  for (const Case& c : cases) {
+    ScriptedBackend b(f.model);
+    b.state_q = c.q;
+    b.state_qdot = c.qdot;
+    b.state_from = 0.015;
+    const LoopResult r = loop.run(b);
+    EXPECT_EQ(r.status, LoopStatus::kDiverged) << c.message;
+    EXPECT_EQ(r.state_fault.fault, c.fault) << c.message;
+    EXPECT_EQ(r.ticks, 3) << c.message;
+    EXPECT_THAT(r.message, ::testing::HasSubstr(c.message));
+    EXPECT_THAT(r.message, ::testing::HasSubstr("; state q = (S1.dx "));
+  }
+}
+
+TEST(SimBackend, RefusesAnInitialStateOutsideTheValidityDomain) {
+  const Model m = builtin("sv1");
+  SimBackendOptions o;
+  o.initial_state = VectorX::Zero(2 * m.nq);
+  o.initial_state[2] = -0.2;  // L0 + δL = -0.105 m
+  const auto b = SimBackend::create(m, o);
+  ASSERT_FALSE(b.hasValue());
+  EXPECT_THAT(b.error().message,
+              ::testing::HasSubstr("initial state: S1.dL = -0.2 m: length L0 + δL = -0.105 m"));
+  o.initial_state[2] = -0.01;
+  EXPECT_TRUE(SimBackend::create(m, o).hasValue());
+}
+
+TEST(ClosedLoop, AnUnknownStateIsNotADivergence) {
+  // Devices know no true state and report it all NaN: the watch leaves it to the estimator.
+  Fixture f("sv1", ControlPath::kTorque, {0.2, 0.0, 0.0}, "pd", "kp=5,kd=0.5");
+  f.options.duration = 0.05;
+  ClosedLoop loop = f.makeLoop();
+  ScriptedBackend b(f.model);
+  b.state_q = VectorX::Constant(3, std::numeric_limits<double>::quiet_NaN());
+  b.state_qdot = b.state_q;
+  const LoopResult r = loop.run(b);
+  EXPECT_EQ(r.status, LoopStatus::kCompleted) << r.message;
+}
+
+TEST(ClosedLoop, DivergenceMessageNamesTheCoordinateTheBoundAndTheState) {
+  // The ideal-torque path with K_P = 1e6 throws S1 around in the first hold (hundreds of rad).
+  Fixture f("sv1", ControlPath::kTorque, {0.2, 0.0, 0.0}, "pd", "kp=1e6,kd=1");
+  ClosedLoop loop = f.makeLoop();
+  auto backend = f.makeBackend();
+  const LoopResult r = loop.run(*backend);
+  ASSERT_EQ(r.status, LoopStatus::kDiverged);
+  EXPECT_EQ(r.ticks, 2);
+  EXPECT_THAT(r.message, ::testing::StartsWith("diverged at t = 0.010 s: S1.dx = "));
+  EXPECT_THAT(r.message, ::testing::HasSubstr("expected |Δ| <= 2π"));
+  EXPECT_THAT(r.message, ::testing::HasSubstr("; state q = (S1.dx "));
+  EXPECT_THAT(r.message, ::testing::HasSubstr("), q̇ = (S1.dx "));
+  // Inside the domain, the divergence bound of LoopOptions is named instead.
+  Fixture g("sv1", ControlPath::kTorque, {0.0, 0.0, -1.0});
+  ClosedLoop shrinking = g.makeLoop();
+  auto b = g.makeBackend();
+  const LoopResult rs = shrinking.run(*b);
+  ASSERT_EQ(rs.status, LoopStatus::kDiverged);
+  EXPECT_TRUE(rs.state_fault.ok());
+  EXPECT_THAT(rs.message,
+              ::testing::HasSubstr(": beyond the divergence bound |S1.dL| <= 0.0475 m"));
 }
 
 TEST(ClosedLoop, RealTimeBackendsGetPerTickTiming) {

@@ -8,9 +8,10 @@
 //                         allocation → goal currents [LSB]);
 //   write  — backend.write(t, command): held until t_{k+1};
 //   log    — one row of the run log (runlog's standard columns, docs/log-format.md).
-// then backend.advance(t_k, t_{k+1}). The run stops early on divergence (a coordinate not finite
-// or beyond the bound) or a backend failure; leaving the robot file's workspace limits is
-// recorded, not a stop.
+// then backend.advance(t_k, t_{k+1}). The run stops early on divergence (the state outside the
+// model's validity domain — not finite, a segment length below L0/10, |Δ| above a turn — or a
+// coordinate beyond the divergence bounds) or a backend failure; leaving the robot file's
+// workspace limits is recorded, not a stop.
 //
 // Set-up (create, run's first allocation of the log) allocates; the tick stages never do.
 
@@ -26,6 +27,7 @@
 #include "softshape/loop/backend.hpp"
 #include "softshape/model/data.hpp"
 #include "softshape/model/model.hpp"
+#include "softshape/model/validity.hpp"
 #include "softshape/runlog/columns.hpp"
 #include "softshape/runlog/table.hpp"
 
@@ -69,6 +71,9 @@ struct LoopResult {
   int workspace_exit_coordinate{-1};
   int diverged_coordinate{-1};
   double diverged_value{0.0};
+  /// kDiverged: the state left the model's validity domain (findStateFault; docs/model.md §8);
+  /// ok() when it left the divergence bounds of LoopOptions instead.
+  StateCheck state_fault{};
 };
 
 /// The loop for one controller model, controller and reference; reusable for several runs.
@@ -128,7 +133,12 @@ class ClosedLoop {
              runlog::ColumnLayout layout);
   /// Resets controller and estimator state and the per-run buffers.
   void resetRun();
+  /// The divergence watch: the model's validity domain, then the divergence bounds.
   [[nodiscard]] bool watch(double t, LoopResult& result) const noexcept;
+  /// The divergence bound of coordinate k [rad or m].
+  [[nodiscard]] double divergenceBound(int k) const noexcept;
+  /// "diverged at t = …: <coordinate, value, bound>; state q = (…), q̇ = (…)" (allocates).
+  [[nodiscard]] std::string divergenceMessage(double t, const LoopResult& result) const;
 
   const Model* model_;
   control::ControllerParams params_;

@@ -75,6 +75,7 @@ class SimBackend final : public Backend {
   Data data_;
   sim::Input input_;
   sim::State x_;
+  sim::State x_hold_start_;  ///< x_ at the start of the last advance(), for the failure message
   ControlPath path_{ControlPath::kStack};
   std::string failure_;
 };
