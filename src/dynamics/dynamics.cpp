@@ -494,17 +494,15 @@ constexpr bool computesBias(PassMode mode) noexcept {
 
 // Forward pass over the chain (kinematics, per-segment sums), then a tip→base pass with the
 // composite inertia of everything beyond each segment's tip: O(N²) in the number of segments.
-// v == nullptr: zero velocity.
-void chainPass(const Model& model,
-               Data& data,
-               const ConstVectorRef& q,
-               const ConstVectorRef* v,
-               PassMode mode) {
+// v == nullptr: zero velocity. The mode is a template parameter: each instantiation keeps only the
+// branches it computes.
+template <PassMode kMode>
+void chainPass(const Model& model, Data& data, const ConstVectorRef& q, const ConstVectorRef* v) {
   SOFTSHAPE_ASSERT(isConsistent(model, data) && q.size() == model.nq);
   SOFTSHAPE_ASSERT(v == nullptr || v->size() == model.nq);
-  const bool with_mass = computesMass(mode);
-  const bool with_c_matrix = computesCoriolisMatrix(mode);
-  const bool with_bias = computesBias(mode);
+  constexpr bool with_mass = computesMass(kMode);
+  constexpr bool with_c_matrix = computesCoriolisMatrix(kMode);
+  constexpr bool with_bias = computesBias(kMode);
   if (with_mass) data.M.setZero();
   if (with_c_matrix) data.C.setZero();
   if (with_bias) data.Cv.setZero();
@@ -776,8 +774,11 @@ void equationTerms(const Model& model,
                    const ConstVectorRef& v,
                    CoriolisTerms coriolis) {
   const bool matrix = coriolis == CoriolisTerms::kMatrix;
-  chainPass(
-      model, data, q, &v, matrix ? PassMode::kMassCoriolisMatrix : PassMode::kMassCoriolisProduct);
+  if (matrix) {
+    chainPass<PassMode::kMassCoriolisMatrix>(model, data, q, &v);
+  } else {
+    chainPass<PassMode::kMassCoriolisProduct>(model, data, q, &v);
+  }
   data.Kq = model.stiffness.cwiseProduct(q);
   data.Dv = model.damping.cwiseProduct(v);
   if (matrix) data.Cv.noalias() = data.C * v;
@@ -804,7 +805,7 @@ void computeDynamicsTerms(const Model& model,
 }
 
 const VectorX& computeGravity(const Model& model, Data& data, const ConstVectorRef& q) {
-  chainPass(model, data, q, nullptr, PassMode::kGravity);
+  chainPass<PassMode::kGravity>(model, data, q, nullptr);
   return data.G;
 }
 
