@@ -326,14 +326,16 @@ Verdict checkGains(const std::string& text, const Model& model) {
 
 Verdict checkDynamixel(const std::vector<std::uint8_t>& bytes) {
   std::array<std::uint8_t, 1100> params{};
+  bool any = false;
   for (const bool status : {true, false}) {
     const auto d =
         status ? hw::dxl::decodeStatus(bytes, params) : hw::dxl::decodeInstruction(bytes, params);
     if (d.ok() && (d.wire_size > bytes.size() || d.param_count > params.size()))
       return {Outcome::kNonsense, "decoded frame larger than its input or buffer"};
+    any = any || d.ok();
   }
   if (hw::dxl::findHeader(bytes) > bytes.size()) return {Outcome::kNonsense, "header past the end"};
-  return {};
+  return {any ? Outcome::kAccepted : Outcome::kRefused, {}};
 }
 
 Verdict checkBno055(const std::vector<std::uint8_t>& bytes, std::size_t requested) {
