@@ -36,6 +36,7 @@ struct RunArgs {
   double rate{0.0};  ///< 0 when --rate is absent: rig.yaml's loop.rate
   std::uint32_t virtual_baud{4'000'000};
   std::string out{"run_log.csv"};
+  bool force{false};
 };
 
 int failRun(const std::string& message, int code = 2) {
@@ -133,6 +134,8 @@ int runRun(RunArgs a) {
 
   // An --out that cannot be written is bad input, found before any device is touched.
   if (!a.out.empty()) {
+    // An earlier run's record is never replaced silently (--force replaces it).
+    if (Status s = checkOutputFile("--out", a.out, a.force); !s) return failRun(s.message());
     if (Status s = rig::checkLogPath(a.out); !s) return failRun("option --out: " + s.message());
     if (Status s = rig::checkLogPath(runlog::sidecarPath(a.out)); !s)
       return failRun("option --out: metadata: " + s.message());
@@ -211,6 +214,7 @@ void addRunCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--virtual-baud", args->virtual_baud, "bus line rate of the emulated rig [bit/s]")
       ->capture_default_str()
       ->check(integerIn(9600, 4'500'000, "bit/s"));
+  cmd->add_flag("--force", args->force, "replace an existing --out log");
   cmd->add_option("--out", args->out, "CSV log, one record per tick (and its <out>.json)")
       ->capture_default_str();
   cmd->footer(kExitStatusHelp);

@@ -67,7 +67,7 @@ softshape_cli_test(usage_jobs_zero 2
 softshape_cli_test(usage_jobs_negative 2
   "^softshape experiment: option --jobs: value '-3': expected an integer ≥ 1$" experiment SI -j -3)
 softshape_cli_test(usage_non_numeric_duration 2
-  "^softshape tune: option --duration: value 'abc': expected a finite number > 0 s$"
+  "^softshape tune: option --duration: value 'abc': expected a number in 0..1e\\+06 s \\(> 0\\)$"
   tune --duration abc)
 softshape_cli_test(usage_non_numeric_seed 2
   "^softshape simulate: option --seed: value 'x1': expected an integer in 0..9007199254740991 \\(53 bits\\)$"
@@ -314,18 +314,24 @@ endforeach()
 set(rig_run_dir ${CMAKE_CURRENT_BINARY_DIR}/cli_rig_run)
 file(MAKE_DIRECTORY ${rig_run_dir})
 softshape_cli_test(rig_run_completes 0 "^  torque off confirmed: yes$"
-  run --virtual --passive-target 0.2,0 --duration 0.3 --out ${rig_run_dir}/completed.csv)
+  run --virtual --passive-target 0.2,0 --duration 0.3 --out ${rig_run_dir}/completed.csv --force)
 # An --out that cannot be written is refused before any device (here: the emulators) starts.
 softshape_cli_test(rig_run_unwritable_out 2
   "^softshape run: option --out: log '${rig_run_dir}/no_such_folder/x.csv': cannot be written"
   run --virtual --passive-target 0.2,0 --duration 0.3 --out ${rig_run_dir}/no_such_folder/x.csv)
 set_tests_properties(cli.rig_run_unwritable_out PROPERTIES FAIL_REGULAR_EXPRESSION "emulated rig")
-# A log that fails while the rig runs (a full device): a fault that ramps down and stops the run,
-# exit status 4. The log is a link to /dev/full, so its metadata goes to the test's folder.
+# A log that fails while the rig runs (a full disk): full_disk.sh. A device or a link to one is not
+# a log file: refused before anything starts.
 file(CREATE_LINK /dev/full ${rig_run_dir}/full.csv SYMBOLIC)
-softshape_cli_test(rig_run_log_write_failure 4
-  "^  FAULT at tick [0-9]+: writing the run log '.*full.csv' failed \\(No space left on device\\): the record is incomplete$"
+softshape_cli_test(rig_run_out_is_a_device 2
+  "^softshape run: option --out: .*full.csv: exists and is not a regular file$"
   run --virtual --passive-target 0.2,0 --duration 5 --out ${rig_run_dir}/full.csv)
+set_tests_properties(cli.rig_run_out_is_a_device PROPERTIES FAIL_REGULAR_EXPRESSION "emulated rig")
+# An earlier run's log is refused unless --force.
+file(WRITE ${rig_run_dir}/earlier.csv "t\n0\n")
+softshape_cli_test(rig_run_out_exists 2
+  "^softshape run: option --out: .*earlier.csv: exists. give --force to replace it"
+  run --virtual --passive-target 0.2,0 --duration 5 --out ${rig_run_dir}/earlier.csv)
 foreach(sig INT TERM)
   add_test(NAME cli.rig_run_interrupted_by_sig${sig}
     COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run_interrupted.sh ${cli}
@@ -334,7 +340,7 @@ foreach(sig INT TERM)
 endforeach()
 softshape_cli_test(rig_run_help_lists_exit_statuses 0 "^3 interrupted by SIGINT or SIGTERM" run --help)
 # The emulated rig runs in real time: these tests run alone, not beside other tests' emulators.
-set_tests_properties(cli.rig_run_completes cli.rig_run_log_write_failure
+set_tests_properties(cli.rig_run_completes cli.full_disk
   cli.rig_run_interrupted_by_sigINT cli.rig_run_interrupted_by_sigTERM PROPERTIES RUN_SERIAL TRUE)
 # Nothing absurd accepted (docs/model.md §8): a state outside the model's validity domain or an
 # implausible robot parameter is bad input (exit 2).

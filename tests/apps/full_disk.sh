@@ -2,7 +2,8 @@
 # full_disk.sh <softshape> <spec.yaml> <work dir>
 # Every output on a full filesystem (a 16 KiB tmpfs in a private mount namespace): `simulate --out`
 # and `experiment --out` exit 4 with the path and the system's reason, and leave nothing under the
-# final names (no partial log, no temporary file, no report folder, no staging folder).
+# final names (no partial log, no temporary file, no report folder, no staging folder); `run` on
+# the emulated rig faults, ramps down, turns torque off and exits 4.
 # Exits 77 (skipped) where the machine cannot mount a tmpfs.
 cli=$1
 spec=$2
@@ -34,4 +35,15 @@ printf '%s\n' "$out"
 printf '%s\n' "$out" | grep -q "No space left on device" || fail "experiment: no system reason"
 left=$(find "$dir" -mindepth 1 \( -name '*partial*' -o -name '*.csv' -o -name '*.json' -o -name '*.tmp*' \))
 [ -z "$left" ] || fail "experiment left files: $left"
-echo "full_disk: simulate and experiment exit 4 on a full disk and leave no partial output"
+# The rig (here the emulated one) streams its log: a write failure is a fault that ramps down and
+# turns torque off, the log is kept up to the fault, and the exit status 4 says it is incomplete.
+rm -rf "$dir"/* "$dir"/.[!.]* 2>/dev/null
+out=$("$cli" run --virtual --passive-target 0.2,0 --duration 5 --out "$dir/rig.csv" 2>&1)
+code=$?
+printf '%s\n' "$out"
+[ "$code" -eq 4 ] || fail "run on a full disk: exit $code, expected 4"
+printf '%s\n' "$out" | grep -q "FAULT at tick [0-9]*: writing the run log '.*rig.csv' failed (No space left on device): the record is incomplete" ||
+  fail "run: no fault naming the log and the reason"
+printf '%s\n' "$out" | grep -q "torque off confirmed: yes" || fail "run: torque off not confirmed"
+echo "full_disk: simulate, experiment and run exit 4 on a full disk; no partial simulate or experiment output"
+
