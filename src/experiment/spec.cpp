@@ -15,6 +15,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "softshape/core/read_file.hpp"
 #include "softshape/model/robot_file.hpp"
 #include "softshape/model/yaml_reader.hpp"
 
@@ -538,11 +539,9 @@ Expected<ExperimentSpec> parseExperimentYaml(const std::string& text, const std:
 }
 
 Expected<ExperimentSpec> parseExperimentFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return Error{fmt::format("{}: cannot open the experiment file", path)};
-  std::ostringstream text;
-  text << in.rdbuf();
-  auto spec = parseExperimentYaml(text.str(), path);
+  auto text = readFileBounded(path, kMaxYamlFileBytes, "experiment file");
+  if (!text) return text.error();
+  auto spec = parseExperimentYaml(*text, path);
   if (!spec) return spec;
   // A robot that is not a built-in name is a file; a relative one is relative to the spec's folder.
   if (!builtinRobotYaml(spec->robot)) {

@@ -23,6 +23,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "softshape/core/read_file.hpp"
 #include "softshape/model/validity.hpp"
 #include "softshape/model/yaml_reader.hpp"
 
@@ -874,12 +875,9 @@ Expected<RobotDescription> parseRobotYaml(const std::string& text, const std::st
 }
 
 Expected<RobotDescription> parseRobotFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{fmt::format("{}: cannot open the robot file", path)};
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) return Error{fmt::format("{}: cannot read the robot file", path)};
-  return parseRobotYaml(buffer.str(), path);
+  auto text = readFileBounded(path, kMaxYamlFileBytes, "robot file");
+  if (!text) return text.error();
+  return parseRobotYaml(*text, path);
 }
 
 Expected<RobotDescription> loadRobot(const std::string& name_or_path) {

@@ -15,6 +15,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "softshape/core/read_file.hpp"
 #include "softshape/core/suggest.hpp"
 #include "softshape/model/robot_file.hpp"
 #include "softshape/model/yaml_reader.hpp"
@@ -337,12 +338,9 @@ Expected<RigConfig> parseRigYaml(const std::string& yaml_text,
 }
 
 Expected<RigConfig> loadRigFile(const std::string& path, const Model& model) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{path + ": cannot open the rig file"};
-  std::stringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) return Error{path + ": cannot read the rig file"};
-  return parseRigYaml(ss.str(), model, path);
+  auto text = readFileBounded(path, kMaxYamlFileBytes, "rig file");
+  if (!text) return text.error();
+  return parseRigYaml(*text, model, path);
 }
 
 }  // namespace softshape::rig

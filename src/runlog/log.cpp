@@ -14,6 +14,7 @@
 #include <system_error>
 #include <unistd.h>
 
+#include "softshape/core/read_file.hpp"
 #include "softshape/core/version.hpp"
 #include "softshape/runlog/columns.hpp"
 
@@ -114,42 +115,6 @@ Status writeText(std::FILE* f, std::string_view text, const std::string& name) {
     return Error{fmt::format("{}: write failed: {}", name, osError(err))};
   }
   return {};
-}
-
-/// Reads a whole regular file of at most `max_bytes`; Error "<path>: <reason>".
-Expected<std::string> readFileBounded(const std::string& path, std::uint64_t max_bytes) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) {
-    const int err = errno;
-    return Error{fmt::format("{}: cannot read: {}", path, osError(err))};
-  }
-  struct Closer {
-    int fd;
-    ~Closer() { (void)::close(fd); }
-  } closer{fd};
-  struct stat st {};
-  if (::fstat(fd, &st) != 0) {
-    const int err = errno;
-    return Error{fmt::format("{}: cannot read: {}", path, osError(err))};
-  }
-  if (!S_ISREG(st.st_mode)) return Error{fmt::format("{}: cannot read: not a regular file", path)};
-  const auto size = static_cast<std::uint64_t>(st.st_size);
-  if (size > max_bytes)
-    return Error{fmt::format("{}: {} bytes exceed the limit of {} bytes", path, size, max_bytes)};
-  std::string text(static_cast<std::size_t>(size), '\0');
-  std::size_t done = 0;
-  while (done < text.size()) {
-    const ssize_t n = ::read(fd, text.data() + done, text.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) {
-      const int err = errno;
-      return Error{fmt::format("{}: cannot read: {}", path, osError(err))};
-    }
-    if (n == 0) break;  // shrank while reading: what is there
-    done += static_cast<std::size_t>(n);
-  }
-  text.resize(done);
-  return text;
 }
 
 /// At most 40 characters of input for a message, cut with "…".
@@ -416,7 +381,7 @@ Expected<Table> parseCsv(std::string_view text,
 }
 
 Expected<LogFile> readLog(const std::string& csv_path) {
-  auto text_or = readFileBounded(csv_path, kMaxLogBytes);
+  auto text_or = readFileBounded(csv_path, kMaxLogBytes, "log");
   if (!text_or) return text_or.error();
   const std::string& text = *text_or;
   LogFile log;
@@ -431,7 +396,7 @@ Expected<LogFile> readLog(const std::string& csv_path) {
   const std::string sidecar = sidecarPath(csv_path);
   struct stat st {};
   if (::stat(sidecar.c_str(), &st) == 0) {
-    auto json_text = readFileBounded(sidecar, kMaxSidecarBytes);
+    auto json_text = readFileBounded(sidecar, kMaxSidecarBytes, "log's sidecar");
     if (!json_text) return json_text.error();
     auto j = nlohmann::json::parse(*json_text, nullptr, false);
     if (j.is_discarded() || !j.is_object())

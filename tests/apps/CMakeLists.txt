@@ -249,7 +249,7 @@ softshape_cli_test(identify_other_robot 2
   identify --robot sv1 --log ${metrics_dir}/stack.csv)
 set_tests_properties(cli.identify_other_robot PROPERTIES FIXTURES_REQUIRED cli_metrics_log)
 softshape_cli_test(identify_dev_zero 2
-  "^softshape identify: /dev/zero: cannot read: not a regular file$"
+  "^softshape identify: /dev/zero: cannot read the log: not a regular file$"
   identify --robot sv1 --log /dev/zero)
 # A spec that does not fit its robot is bad input (exit 2, file:line:col), for experiment and simulate.
 softshape_cli_test(experiment_wrong_target_length 2
@@ -376,3 +376,12 @@ softshape_cli_test(simulate_integrator_failure_names_the_state 1
   "integrator failure \\(non-finite state\\) in the hold from t = 0\\.000 s. state at its start q = \\(S1\\.dx 0, S1\\.dy 0, S1\\.dL 0\\)"
   simulate --robot sv1 --controller pd --gains kp=1e6,kd=1 --path torque --target 0.2,0,0
   --integrator rk4 --duration 1)
+# Every input file is read bounded: a device behind a .yaml name is refused, not read forever.
+file(CREATE_LINK /dev/zero ${CMAKE_CURRENT_BINARY_DIR}/zero_spec.yaml SYMBOLIC)
+softshape_cli_test(experiment_spec_is_a_device 2
+  "zero_spec\\.yaml: cannot read the experiment file: not a regular file$"
+  experiment ${CMAKE_CURRENT_BINARY_DIR}/zero_spec.yaml --no-plots --out ${CMAKE_CURRENT_BINARY_DIR}/cli_zero)
+softshape_cli_test(run_rig_file_is_a_device 2
+  "zero_spec\\.yaml: cannot read the rig file: not a regular file"
+  run --devices ${CMAKE_CURRENT_BINARY_DIR}/zero_spec.yaml --target 0.1,0,0 --duration 1
+  --out ${CMAKE_CURRENT_BINARY_DIR}/cli_zero_run.csv)

@@ -238,7 +238,9 @@ TEST(ExperimentSpec, MissingFieldsAndSyntaxErrors) {
               HasSubstr("field 'mismatch.stiffness_scale': value '0'"));
   auto missing = parseExperimentFile("/nonexistent/x.yaml");
   ASSERT_FALSE(missing);
-  EXPECT_THAT(missing.error().message, HasSubstr("/nonexistent/x.yaml: cannot open"));
+  EXPECT_THAT(
+      missing.error().message,
+      HasSubstr("/nonexistent/x.yaml: cannot read the experiment file: No such file or directory"));
 }
 
 }  // namespace

@@ -280,7 +280,8 @@ TEST(RobotFileBuiltins, LoadsAFileByPathAndReportsUnknownNames) {
             "robot 'sv9': not a built-in robot (sv1, sv2) and not a readable file");
   const auto missing = parseRobotFile("/nonexistent/robot.yaml");
   ASSERT_FALSE(missing.hasValue());
-  EXPECT_EQ(missing.error().message, "/nonexistent/robot.yaml: cannot open the robot file");
+  EXPECT_EQ(missing.error().message,
+            "/nonexistent/robot.yaml: cannot read the robot file: No such file or directory");
 }
 
 // ------------------------------------------------------------------------------------------------

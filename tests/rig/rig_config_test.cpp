@@ -256,7 +256,8 @@ TEST(RigConfig, TheExampleFileParses) {
   EXPECT_DOUBLE_EQ(c->safety.workspace_margin_m, 0.005);
   auto missing = loadRigFile("config/no_such_rig.yaml", sv2());
   ASSERT_FALSE(missing);
-  EXPECT_EQ(missing.error().message, "config/no_such_rig.yaml: cannot open the rig file");
+  EXPECT_EQ(missing.error().message,
+            "config/no_such_rig.yaml: cannot read the rig file: No such file or directory");
 }
 
 }  // namespace

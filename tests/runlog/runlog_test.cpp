@@ -457,7 +457,8 @@ TEST(RunlogRead, RefusesWhatIsNotARegularFileOrTooLarge) {
   for (const std::string& path : {std::string("/dev/zero"), std::string("/proc")}) {
     auto r = readLog(path);
     ASSERT_FALSE(r) << path;
-    EXPECT_NE(r.error().message.find(path + ": cannot read: not a regular file"), std::string::npos)
+    EXPECT_NE(r.error().message.find(path + ": cannot read the log: not a regular file"),
+              std::string::npos)
         << r.error().message;
   }
   TempDir dir;
