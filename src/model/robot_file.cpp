@@ -78,24 +78,15 @@ std::optional<double> quantityInRange(Reader& reader,
                                       std::string_view key,
                                       Dimension dimension,
                                       const ParameterRange& range) {
-  const std::string expectation = rangeExpectation(dimension, range);
-  const Entry* e = map.lookup(key, true, expectation);
-  if (e == nullptr) return std::nullopt;
-  const std::string path = map.childPath(key);
-  if (!e->value.IsScalar()) {
-    reader.failValue(e->value, path, expectation);
-    return std::nullopt;
-  }
-  auto value = parseQuantityAs(e->value.Scalar(), dimension);
-  if (!value) {
-    reader.failValue(e->value, path, fmt::format("{} ({})", expectation, value.error().message));
-    return std::nullopt;
-  }
-  if (!range.contains(*value)) {
-    reader.failValue(e->value, path, expectation + std::string(kPlausibleNote));
-    return std::nullopt;
-  }
-  return *value;
+  return yaml_reader::quantityWhere(
+      reader,
+      map,
+      key,
+      dimension,
+      rangeExpectation(dimension, range),
+      [&range](double v) { return range.contains(v); },
+      true,
+      kPlausibleNote);
 }
 
 /// Entries of a parsed list (node) outside `range` are reported; false when one was.

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <charconv>
 #include <fmt/format.h>
+#include <functional>
 #include <system_error>
 #include <utility>
 
@@ -298,17 +299,14 @@ std::optional<double> quantity(Reader& reader,
   return quantityNode(reader, e->value, map.childPath(key), dimension, bound);
 }
 
-std::optional<double> quantityIn(Reader& reader,
-                                 const MapView& map,
-                                 std::string_view key,
-                                 Dimension dimension,
-                                 std::string_view lo,
-                                 std::string_view hi,
-                                 bool required) {
-  const auto lo_si = parseQuantityAs(lo, dimension);
-  const auto hi_si = parseQuantityAs(hi, dimension);
-  SOFTSHAPE_DEMAND(lo_si && hi_si && *lo_si <= *hi_si);
-  const std::string expectation = fmt::format("{} in {} .. {}", dimensionNoun(dimension), lo, hi);
+std::optional<double> quantityWhere(Reader& reader,
+                                    const MapView& map,
+                                    std::string_view key,
+                                    Dimension dimension,
+                                    const std::string& expectation,
+                                    const std::function<bool(double)>& accept,
+                                    bool required,
+                                    std::string_view rejected_note) {
   const Entry* e = map.lookup(key, required, expectation);
   if (e == nullptr) return std::nullopt;
   const std::string path = map.childPath(key);
@@ -321,11 +319,33 @@ std::optional<double> quantityIn(Reader& reader,
     reader.failValue(e->value, path, fmt::format("{} ({})", expectation, value.error().message));
     return std::nullopt;
   }
-  if (!(*value >= *lo_si && *value <= *hi_si)) {
-    reader.failValue(e->value, path, expectation);
+  if (!accept(*value)) {
+    reader.failValue(e->value, path, expectation + std::string(rejected_note));
     return std::nullopt;
   }
   return *value;
+}
+
+std::optional<double> quantityIn(Reader& reader,
+                                 const MapView& map,
+                                 std::string_view key,
+                                 Dimension dimension,
+                                 std::string_view lo,
+                                 std::string_view hi,
+                                 bool required) {
+  const auto lo_si = parseQuantityAs(lo, dimension);
+  const auto hi_si = parseQuantityAs(hi, dimension);
+  SOFTSHAPE_DEMAND(lo_si && hi_si && *lo_si <= *hi_si);
+  const double a = *lo_si;
+  const double b = *hi_si;
+  return quantityWhere(
+      reader,
+      map,
+      key,
+      dimension,
+      fmt::format("{} in {} .. {}", dimensionNoun(dimension), lo, hi),
+      [a, b](double v) { return v >= a && v <= b; },
+      required);
 }
 
 std::optional<long long> parseInteger(std::string_view text) {

@@ -8,6 +8,7 @@
 // modules that read YAML link it privately).
 
 #include <cstddef>
+#include <functional>
 #include <initializer_list>
 #include <limits>
 #include <optional>
@@ -158,6 +159,18 @@ enum class Bound { kAny, kPositive, kNonNegative, kNonPositive };
                                              Dimension dimension,
                                              Bound bound,
                                              bool required = true);
+
+/// A quantity of `dimension` that `accept` takes; messages say "expected <expectation>" (plus
+/// `rejected_note` when the value parsed but was not accepted). The building block of the ranged
+/// readers.
+[[nodiscard]] std::optional<double> quantityWhere(Reader& reader,
+                                                  const MapView& map,
+                                                  std::string_view key,
+                                                  Dimension dimension,
+                                                  const std::string& expectation,
+                                                  const std::function<bool(double)>& accept,
+                                                  bool required = true,
+                                                  std::string_view rejected_note = {});
 
 /// A quantity of `dimension` in [lo, hi], the bounds given as quantities ("1 ms", "10 s") and
 /// named so in the message: "value 20 s: expected a time in 1 ms .. 10 s".
