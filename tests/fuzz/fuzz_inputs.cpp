@@ -15,6 +15,7 @@
 // Crashes are left to the process (and to ASan/UBSan in the sanitizer build): the run dies.
 // The exit status is 1 when any count but accepted/refused is non-zero.
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -24,7 +25,6 @@
 #include <fstream>
 #include <map>
 #include <random>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <string_view>
@@ -165,13 +165,7 @@ class Mutator {
       }
       case 4:
       case 5: {  // replace a number or a word with an interesting value
-        static const std::regex token(R"([-+]?[0-9][0-9.eE+-]*|\b[a-z_]+\b)");
-        std::vector<std::pair<std::size_t, std::size_t>> spans;
-        for (auto it = std::sregex_iterator(s.begin(), s.end(), token);
-             it != std::sregex_iterator();
-             ++it)
-          spans.emplace_back(static_cast<std::size_t>(it->position()),
-                             static_cast<std::size_t>(it->length()));
+        const auto spans = tokens(s);
         if (spans.empty()) break;
         const auto [at, len] = spans[below(spans.size())];
         s.replace(at, len, kInterestingValues[below(kInterestingValues.size())]);
@@ -201,6 +195,33 @@ class Mutator {
     return s;
   }
 
+  /// Numbers ([-+]digit[0-9.eE+-]*) and lower-case words of `s`: (position, length).
+  static std::vector<std::pair<std::size_t, std::size_t>> tokens(const std::string& s) {
+    std::vector<std::pair<std::size_t, std::size_t>> spans;
+    const auto digit = [](char c) { return c >= '0' && c <= '9'; };
+    const auto word = [](char c) { return (c >= 'a' && c <= 'z') || c == '_'; };
+    std::size_t i = 0;
+    while (i < s.size()) {
+      const bool sign = (s[i] == '-' || s[i] == '+') && i + 1 < s.size() && digit(s[i + 1]);
+      if (digit(s[i]) || sign) {
+        std::size_t j = i + 1;
+        while (j < s.size() && (digit(s[j]) || s[j] == '.' || s[j] == 'e' || s[j] == 'E' ||
+                                s[j] == '+' || s[j] == '-'))
+          ++j;
+        spans.emplace_back(i, j - i);
+        i = j;
+      } else if (word(s[i]) && (i == 0 || !std::isalnum(static_cast<unsigned char>(s[i - 1])))) {
+        std::size_t j = i + 1;
+        while (j < s.size() && word(s[j])) ++j;
+        spans.emplace_back(i, j - i);
+        i = j;
+      } else {
+        ++i;
+      }
+    }
+    return spans;
+  }
+
   static std::vector<std::string> split(const std::string& s) {
     std::vector<std::string> lines;
     std::string line;
@@ -226,14 +247,31 @@ class Mutator {
 // ------------------------------------------------------------------------------------------------
 // Checks.
 
-// "fuzz.yaml:12:3: …", or the reader's summary line "fuzz.yaml: ... and 4 more problems".
-const std::regex kWhere(
-    R"(fuzz\.(yaml|csv):[0-9]+:[0-9]+: |^fuzz\.yaml: \.\.\. and [0-9]+ more problems$)");
+/// True when `line` holds "fuzz.yaml:<line>:<col>: " (or fuzz.csv), or is the reader's summary
+/// line "fuzz.yaml: ... and <n> more problems".
+bool hasPosition(const std::string& line) {
+  if (line.rfind("fuzz.yaml: ... and ", 0) == 0 && line.ends_with(" more problems")) return true;
+  for (const char* file : {"fuzz.yaml:", "fuzz.csv:"}) {
+    for (std::size_t at = line.find(file); at != std::string::npos; at = line.find(file, at + 1)) {
+      std::size_t i = at + std::strlen(file);
+      bool ok = true;
+      for (int field = 0; field < 2 && ok; ++field) {
+        const std::size_t start = i;
+        while (i < line.size() && line[i] >= '0' && line[i] <= '9') ++i;
+        ok = i > start && i < line.size() && line[i] == ':';
+        ++i;
+      }
+      if (ok && i < line.size() && line[i] == ' ') return true;
+    }
+  }
+  return false;
+}
 
 /// Longest line of an error message (one problem per line; a quoted excerpt is short).
 constexpr std::size_t kMaxLine = 600;
 
-/// A refusal: every line with a file:line:col position (when `positioned`) and of bounded length.
+/// A refusal: every line with a file:line:col position (when `positioned`) and of bounded
+/// length.
 Verdict refusal(const std::string& message, bool positioned) {
   if (message.empty()) return {Outcome::kNoContext, "empty message"};
   std::istringstream lines(message);
@@ -242,7 +280,7 @@ Verdict refusal(const std::string& message, bool positioned) {
     if (line.size() > kMaxLine)
       return {Outcome::kNoContext,
               "a message line of " + std::to_string(line.size()) + " characters"};
-    if (positioned && !std::regex_search(line, kWhere)) return {Outcome::kNoContext, line};
+    if (positioned && !hasPosition(line)) return {Outcome::kNoContext, line};
   }
   return {Outcome::kRefused, {}};
 }

@@ -1,7 +1,6 @@
 #include "softshape/rig/rig_config.hpp"
 
 #include <gtest/gtest.h>
-#include <regex>
 
 #include "softshape/model/robot_file.hpp"
 
@@ -82,15 +81,27 @@ std::string errorOf(const std::string& yaml) {
 }
 
 /// The file is refused with `needle` in the message, and every line of the message starts with
+/// True when `line` starts with "<file>:<digits>:<digits>: ".
+bool located(const std::string& line, const std::string& file) {
+  if (line.rfind(file + ":", 0) != 0) return false;
+  std::size_t i = file.size() + 1;
+  for (int field = 0; field < 2; ++field) {
+    const std::size_t start = i;
+    while (i < line.size() && line[i] >= '0' && line[i] <= '9') ++i;
+    if (i == start || i >= line.size() || line[i] != ':') return false;
+    ++i;
+  }
+  return i < line.size() && line[i] == ' ';
+}
+
 /// "rig.yaml:<line>:<col>: ".
 void expectError(const std::string& yaml, const std::string& needle) {
   const std::string message = errorOf(yaml);
   ASSERT_NE(message, "(accepted)") << yaml;
   EXPECT_NE(message.find(needle), std::string::npos) << message;
   std::istringstream lines(message);
-  const std::regex located(R"(^rig\.yaml:[0-9]+:[0-9]+: .*)");
   for (std::string line; std::getline(lines, line);)
-    EXPECT_TRUE(std::regex_match(line, located)) << "no file:line:col: " << line;
+    EXPECT_TRUE(located(line, "rig.yaml")) << "no file:line:col: " << line;
 }
 
 TEST(RigConfig, RejectsBadFieldsWithTheirNames) {
