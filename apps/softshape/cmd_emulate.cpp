@@ -150,13 +150,14 @@ int runEmulate(const EmulateArgs& a) {
   std::printf(")\n");
   for (std::size_t k = 0; k < paths.imus.size(); ++k)
     std::printf("  imu %zu (%s): %s\n", k, model->imus[k].name.c_str(), paths.imus[k].c_str());
+  // Signals are taken from here on, so that links once made are removed at the end.
+  rt::ScopedStopSignals signals;
   if (!a.dir.empty()) {
     if (Status s = (*devices)->linkInto(a.dir); !s) return failEmulate(s.message());
     std::printf("  links in %s: dxl_bus, imu_0 .. imu_%zu\n", a.dir.c_str(), paths.imus.size() - 1);
   }
   std::printf("  running until Ctrl-C\n");
   std::fflush(stdout);
-  rt::ScopedStopSignals signals;
   // The robot advances whenever a device is read (emulator time since start).
   const auto t0 = std::chrono::steady_clock::now();
   while (rt::ScopedStopSignals::pendingSignal() == 0)
@@ -166,6 +167,10 @@ int runEmulate(const EmulateArgs& a) {
               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
               static_cast<unsigned long long>(st.requests),
               static_cast<unsigned long long>(st.replies));
+  if (!a.dir.empty()) {
+    const std::size_t removed = (*devices)->unlinkFrom(a.dir);
+    std::printf("  removed %zu link%s from %s\n", removed, removed == 1 ? "" : "s", a.dir.c_str());
+  }
   return 0;
 }
 

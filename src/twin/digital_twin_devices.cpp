@@ -85,4 +85,20 @@ Status DigitalTwinDevices::linkInto(const std::string& dir) const {
   return Status::ok();
 }
 
+std::size_t DigitalTwinDevices::unlinkFrom(const std::string& dir) const noexcept {
+  namespace fs = std::filesystem;
+  std::size_t removed = 0;
+  const auto unlink = [&](const std::string& target, const std::string& name) {
+    const fs::path path = fs::path(dir) / name;
+    std::error_code e;
+    if (fs::is_symlink(path, e) && fs::read_symlink(path, e) == fs::path(target) && !e &&
+        fs::remove(path, e))
+      ++removed;
+  };
+  const DigitalTwinPaths p = paths();
+  unlink(p.bus, "dxl_bus");
+  for (std::size_t k = 0; k < p.imus.size(); ++k) unlink(p.imus[k], "imu_" + std::to_string(k));
+  return removed;
+}
+
 }  // namespace softshape::twin

@@ -385,3 +385,7 @@ softshape_cli_test(run_rig_file_is_a_device 2
   "zero_spec\\.yaml: cannot read the rig file: not a regular file"
   run --devices ${CMAKE_CURRENT_BINARY_DIR}/zero_spec.yaml --target 0.1,0,0 --duration 1
   --out ${CMAKE_CURRENT_BINARY_DIR}/cli_zero_run.csv)
+# emulate --dir: a stale link is replaced, the links are removed at exit.
+add_test(NAME cli.emulate_links
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/emulate_links.sh ${cli} ${CMAKE_CURRENT_BINARY_DIR}/cli_emulate_links)
+set_tests_properties(cli.emulate_links PROPERTIES LABELS integration)

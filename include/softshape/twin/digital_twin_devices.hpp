@@ -60,6 +60,9 @@ class DigitalTwinDevices {
 
   /// Creates symlinks `dir`/dxl_bus and `dir`/imu_<k> (replacing old links) to the device paths.
   [[nodiscard]] Status linkInto(const std::string& dir) const;
+  /// Removes the links linkInto(dir) made, those that still point at this object's devices (a
+  /// link another emulator has since replaced is left alone). Returns how many were removed.
+  std::size_t unlinkFrom(const std::string& dir) const noexcept;
 
  private:
   DigitalTwinDevices() = default;
