@@ -76,7 +76,7 @@ class FirstOrderMotorPlant final : public VirtualPlant {
 };
 
 constexpr std::uint32_t kBaud = 1'000'000;
-constexpr auto kReplyTimeout = 25ms;
+constexpr auto kReplyTimeout = 60ms;
 
 VirtualDynamixelBusOptions fourMotors() {
   VirtualDynamixelBusOptions o;
@@ -104,8 +104,9 @@ class VirtualBusTest : public ::testing::Test {
     port_ = std::move(p.value());
     DynamixelBusOptions o;
     o.ids = {1, 2, 3, 4};
-    // Generous margin: the emulator thread shares two busy cores with compilers. Tests that expect
-    // a timeout pay it once per missing reply.
+    // Generous margin (60 ms): the emulator thread shares two cores with compilers and other
+    // tests' emulators, and with no retries one late ping fails set-up. Tests that expect a
+    // timeout pay it once per missing reply.
     o.reply_timeout = kReplyTimeout;
     o.retries = 0;
     o.use_fast_sync_read = fast;
