@@ -90,9 +90,12 @@ std::string excerpt(std::string_view text, std::size_t n) {
 void Reader::fail(const YAML::Mark& mark,
                   std::string_view path_in,
                   std::string_view what_in,
-                  std::string_view expectation) {
+                  std::string_view expectation_in) {
   const std::string path = excerpt(path_in, 80);
   const std::string what = excerpt(what_in, 100);
+  // The expectation is the schema's text (allowed keys, a range), but it may carry a parser's
+  // message that quotes input (a malformed unit): bounded too.
+  const std::string expectation = excerpt(expectation_in, 320);
   ++count_;
   if (errors_.size() >= style_.max_reported) return;
   const int line = mark.line >= 0 ? mark.line + 1 : 1;

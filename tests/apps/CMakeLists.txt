@@ -371,7 +371,7 @@ softshape_cli_test(simulate_shrinking_segment_stops 1
 softshape_cli_test(experiment_case_stops_outside_the_domain 1
   "diverged: diverged at t = 0\\.010 s: S1\\.dx = [0-9.]+ rad: bending .*validity domain.*. state q = \\(S1\\.dx"
   experiment ${CMAKE_CURRENT_SOURCE_DIR}/high_gain_sv1_spec.yaml --no-plots --no-logs
-  --out ${CMAKE_CURRENT_BINARY_DIR}/high_gain_spec)
+  --out ${CMAKE_CURRENT_BINARY_DIR}/high_gain_spec --force)
 softshape_cli_test(simulate_integrator_failure_names_the_state 1
   "integrator failure \\(non-finite state\\) in the hold from t = 0\\.000 s. state at its start q = \\(S1\\.dx 0, S1\\.dy 0, S1\\.dL 0\\)"
   simulate --robot sv1 --controller pd --gains kp=1e6,kd=1 --path torque --target 0.2,0,0
