@@ -201,6 +201,16 @@ std::optional<RigidTransform> transform(Reader& reader,
   bool ok = true;
   if (const Entry* e = map.lookup("translation", false, "a list of 3 lengths")) {
     auto v = vector3(reader, e->value, map.childPath("translation"), dims::kLength, Bound::kAny);
+    // Every offset of the robot (base, mounts) within plausible::kMaxBodyOffset of its frame.
+    static constexpr ParameterRange kOffset{-plausible::kMaxBodyOffset, plausible::kMaxBodyOffset};
+    static constexpr std::array<Dimension, 3> kDims{dims::kLength, dims::kLength, dims::kLength};
+    if (v && !listInRange(reader,
+                          e->value,
+                          map.childPath("translation"),
+                          kDims,
+                          {(*v)[0], (*v)[1], (*v)[2]},
+                          kOffset))
+      v.reset();
     ok = ok && v.has_value();
     if (v) t.translation = *v;
   }
@@ -747,10 +757,17 @@ void parseRobot(Reader& reader, const YAML::Node& root, RobotDescription& robot)
             [&](const YAML::Node& n, const std::string& p, std::size_t i, auto& m, auto& mk) {
               parseMotor(reader, n, p, i, m, mk);
             });
+  // Duplicate IDs among the entries that are maps with an id (the others are reported already).
+  const auto idNode = [&](std::size_t k) -> YAML::Node {
+    const YAML::Node item = top.find("motors")->value[k];
+    return item.IsMap() ? item["id"] : YAML::Node();
+  };
   for (std::size_t j = 0; j < robot.motors.size(); ++j) {
+    const YAML::Node id_node = idNode(j);
+    if (!id_node.IsDefined() || !id_node) continue;
     for (std::size_t i = 0; i < j; ++i) {
+      if (!idNode(i)) continue;
       if (robot.motors[j].id >= 0 && robot.motors[i].id == robot.motors[j].id) {
-        const YAML::Node id_node = top.find("motors")->value[j]["id"];
         reader.fail(id_node.Mark(),
                     fmt::format("motors[{}].id", j),
                     fmt::format("value {}", robot.motors[j].id),

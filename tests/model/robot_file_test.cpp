@@ -896,5 +896,31 @@ TEST(RobotFileRobustness, RandomMutationsOfTheTestRobotNeverCrashAndAreReportedO
   runMutations(kValid, 77, 1200);
 }
 
+// Found by softshape_fuzz (tests/fuzz): a base or mount offset of 1e9 m or 1e308 m was accepted
+// (M lost positive definiteness, G became non-finite), and a motor list whose later entry is a
+// bare scalar threw from yaml-cpp inside the duplicate-ID check instead of being reported.
+TEST(RobotFileRobustness, FuzzFindingsAreReportedWithTheirPosition) {
+  std::string far(*builtinRobotYaml("sv2"));
+  const std::string base = "base:\n  translation: [0 m, 0 m, 0 m]";
+  ASSERT_NE(far.find(base), std::string::npos);
+  far.replace(far.find(base), base.size(), "base:\n  translation: [1e9 m, 0 m, 0 m]");
+  auto r = parseRobotYaml(far, "far.yaml");
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("far.yaml:34:17: field 'base.translation[0]': value 1e9 m: "
+                                   "expected a length in -10..10 m (plausible range"),
+            std::string::npos)
+      << r.error().message;
+
+  // A motors list cut after its first entry by a bare "-" (a null entry): reported, no exception.
+  std::string cut(*builtinRobotYaml("sv1"));
+  const std::string m2 = "  - {name: M2,";
+  ASSERT_NE(cut.find(m2), std::string::npos);
+  cut = cut.substr(0, cut.find(m2)) + "  -";
+  auto dup = parseRobotYaml(cut, "cut.yaml");
+  ASSERT_FALSE(dup);
+  EXPECT_NE(dup.error().message.find("cut.yaml:"), std::string::npos) << dup.error().message;
+  EXPECT_EQ(dup.error().message.find("yaml-cpp"), std::string::npos) << dup.error().message;
+}
+
 }  // namespace
 }  // namespace softshape
