@@ -49,14 +49,6 @@ using yaml_reader::quantityNode;
 using yaml_reader::Reader;
 using yaml_reader::text;
 
-/// Robot files: values shown as written, the first 50 problems listed, key typos get a suggestion.
-constexpr yaml_reader::ReaderStyle kRobotFileStyle{.render = yaml_reader::renderInline,
-                                                   .max_reported = 50,
-                                                   .suggest_keys = true,
-                                                   .name_duplicate_keys = true,
-                                                   .report_plain_keys = true,
-                                                   .empty_value_at_key = true};
-
 // ---------------------------------------------------------------------------------------------
 // Scalars in plausible ranges
 
@@ -868,7 +860,7 @@ void parseRobot(Reader& reader, const YAML::Node& root, RobotDescription& robot)
 Expected<RobotDescription> parseRobotYaml(const std::string& text, const std::string& source_name) {
   RobotDescription robot;
   robot.source = source_name;
-  Reader reader(source_name, kRobotFileStyle);
+  Reader reader(source_name, yaml_reader::kConfigFileStyle);
   try {
     const YAML::Node root = YAML::Load(text);
     parseRobot(reader, root, robot);

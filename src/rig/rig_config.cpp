@@ -34,14 +34,6 @@ using yaml_reader::quantityNode;
 using yaml_reader::Reader;
 using yaml_reader::text;
 
-/// Rig files are worded like robot files: values shown as written, key typos get a suggestion.
-constexpr yaml_reader::ReaderStyle kRigFileStyle{.render = yaml_reader::renderInline,
-                                                 .max_reported = 50,
-                                                 .suggest_keys = true,
-                                                 .name_duplicate_keys = true,
-                                                 .report_plain_keys = true,
-                                                 .empty_value_at_key = true};
-
 constexpr int kMaxMotorId = 252;
 constexpr double kQuaternionNormTolerance = 1e-3;
 /// Return Delay Time(9) counts in steps of 2 µs, 0..254.
@@ -306,7 +298,7 @@ RigConfig emulatedRigConfig(const Model& model,
 Expected<RigConfig> parseRigYaml(const std::string& yaml_text,
                                  const Model& model,
                                  const std::string& source) {
-  Reader reader(source, kRigFileStyle);
+  Reader reader(source, yaml_reader::kConfigFileStyle);
   const std::optional<YAML::Node> root = yaml_reader::load(reader, yaml_text);
   if (!root) return reader.error();
   RigConfig cfg;

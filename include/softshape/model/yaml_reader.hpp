@@ -50,6 +50,15 @@ struct ReaderStyle {
   bool empty_value_at_key{false};
 };
 
+/// The style of the hand-written configuration files (robot and rig files): values shown as
+/// written, the first 50 problems listed, key typos get a suggestion, duplicate keys named.
+inline constexpr ReaderStyle kConfigFileStyle{.render = renderInline,
+                                              .max_reported = 50,
+                                              .suggest_keys = true,
+                                              .name_duplicate_keys = true,
+                                              .report_plain_keys = true,
+                                              .empty_value_at_key = true};
+
 /// Collects the problems of one file.
 class Reader {
  public:
