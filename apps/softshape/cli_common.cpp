@@ -10,6 +10,7 @@
 #include <optional>
 #include <string_view>
 
+#include "softshape/core/text.hpp"
 #include "softshape/model/robot_file.hpp"
 
 namespace softshape::cli {
@@ -24,20 +25,9 @@ std::optional<double> parseDecimal(std::string_view text) {
   return v;
 }
 
-std::optional<long long> parseInteger(std::string_view text) {
-  if (!text.empty() && text.front() == '+') text.remove_prefix(1);
-  if (text.empty() || text.front() == '+') return std::nullopt;
-  long long v = 0;
-  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
-  if (ec != std::errc() || ptr != text.data() + text.size()) return std::nullopt;
-  return v;
-}
-
 namespace {
-/// At most `n` characters of user input for a message (a long argument is cut with "…").
-std::string excerpt(std::string_view text, std::size_t n = 40) {
-  return text.size() <= n ? std::string(text) : std::string(text.substr(0, n)) + "…";
-}
+/// Bad input in a message: at most 40 bytes of it.
+constexpr std::size_t kExcerptBytes = 40;
 }  // namespace
 
 Expected<VectorX> parseVector(const std::string& flag,
@@ -52,8 +42,8 @@ Expected<VectorX> parseVector(const std::string& flag,
         start, comma == std::string::npos ? std::string::npos : comma - start);
     const auto x = parseDecimal(item);
     if (!x) {
-      return Error{"option " + flag + ": item '" + excerpt(item) + "' of '" + excerpt(text) +
-                   "' is not a finite decimal number"};
+      return Error{"option " + flag + ": item '" + excerpt(item, kExcerptBytes) + "' of '" +
+                   excerpt(text, kExcerptBytes) + "' is not a finite decimal number"};
     }
     values.push_back(*x);
     if (comma == std::string::npos) break;
@@ -85,7 +75,8 @@ CLI::Validator integerIn(long long lo, long long hi, const std::string& unit) {
   return CLI::Validator(
       [lo, hi, expected](std::string& text) -> std::string {
         const auto v = parseInteger(text);
-        if (!v || *v < lo || *v > hi) return "value '" + excerpt(text) + "': expected " + expected;
+        if (!v || *v < lo || *v > hi)
+          return "value '" + excerpt(text, kExcerptBytes) + "': expected " + expected;
         return {};
       },
       "",
@@ -104,7 +95,7 @@ CLI::Validator numberIn(double lo, double hi, const std::string& unit, bool lo_o
         const auto v = parseDecimal(text);
         const bool above = v && (lo_open ? *v > lo : *v >= lo);
         if (!v || !above || !(*v <= hi))
-          return "value '" + excerpt(text) + "': expected " + expected;
+          return "value '" + excerpt(text, kExcerptBytes) + "': expected " + expected;
         return {};
       },
       "",
@@ -121,7 +112,7 @@ CLI::Validator oneOf(std::vector<std::string> names) {
   return CLI::Validator(
       [names, expected](std::string& text) -> std::string {
         if (std::find(names.begin(), names.end(), text) != names.end()) return {};
-        return "value '" + excerpt(text) + "': expected " + expected;
+        return "value '" + excerpt(text, kExcerptBytes) + "': expected " + expected;
       },
       "",
       "oneOf");

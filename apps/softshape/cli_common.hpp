@@ -17,8 +17,6 @@ namespace softshape::cli {
 /// A finite decimal number ("1", "-2.5", "+3e-4"): no hex, no spaces, no inf or nan; nullopt
 /// otherwise. The number syntax of every numeric flag.
 [[nodiscard]] std::optional<double> parseDecimal(std::string_view text);
-/// A decimal integer that fits a long long; nullopt otherwise.
-[[nodiscard]] std::optional<long long> parseInteger(std::string_view text);
 
 /// Parses "a,b,c" into numbers; the error names the flag, the item and the expected count.
 Expected<VectorX> parseVector(const std::string& flag,

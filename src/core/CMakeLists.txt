@@ -1,4 +1,4 @@
-softshape_add_module(core SOURCES core.cpp read_file.cpp suggest.cpp version.cpp DEPS Eigen3::Eigen Threads::Threads)
+softshape_add_module(core SOURCES core.cpp read_file.cpp suggest.cpp text.cpp version.cpp DEPS Eigen3::Eigen Threads::Threads)
 set_source_files_properties(version.cpp PROPERTIES
   COMPILE_DEFINITIONS "SOFTSHAPE_PROJECT_VERSION=\"${PROJECT_VERSION}\"")
 

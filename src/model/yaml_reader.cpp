@@ -74,19 +74,6 @@ std::string renderBrief(const YAML::Node& node) {
 
 Reader::Reader(std::string source, ReaderStyle style) : source_(std::move(source)), style_(style) {}
 
-namespace {
-/// At most `n` bytes of quoted input (cut at a character boundary, "…" appended, one line): a
-/// field path or a value can be a whole multi-line block of a broken file.
-std::string excerpt(std::string_view text, std::size_t n) {
-  std::string out;
-  for (const char c : text) out += c == '\n' || c == '\r' ? ' ' : c;
-  if (out.size() <= n) return out;
-  std::size_t cut = n;
-  while (cut > 0 && (static_cast<unsigned char>(out[cut]) & 0xC0U) == 0x80U) --cut;
-  return out.substr(0, cut) + "…";
-}
-}  // namespace
-
 void Reader::fail(const YAML::Mark& mark,
                   std::string_view path_in,
                   std::string_view what_in,
@@ -349,16 +336,6 @@ std::optional<double> quantityIn(Reader& reader,
       fmt::format("{} in {} .. {}", dimensionNoun(dimension), lo, hi),
       [a, b](double v) { return v >= a && v <= b; },
       required);
-}
-
-std::optional<long long> parseInteger(std::string_view text) {
-  long long value = 0;
-  const char* first = text.data();
-  const char* last = text.data() + text.size();
-  if (first != last && *first == '+') ++first;
-  const auto [ptr, ec] = std::from_chars(first, last, value);
-  if (ec != std::errc{} || ptr != last || first == last) return std::nullopt;
-  return value;
 }
 
 std::optional<long long> integerNode(

@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "softshape/core/read_file.hpp"
+#include "softshape/core/text.hpp"
 #include "softshape/core/version.hpp"
 #include "softshape/runlog/columns.hpp"
 
@@ -117,11 +118,8 @@ Status writeText(std::FILE* f, std::string_view text, const std::string& name) {
   return {};
 }
 
-/// At most 40 characters of input for a message, cut with "…".
-std::string excerpt(std::string_view text) {
-  constexpr std::size_t kMax = 40;
-  return text.size() <= kMax ? std::string(text) : std::string(text.substr(0, kMax)) + "…";
-}
+/// Bad input in a message: at most 40 bytes of it.
+constexpr std::size_t kExcerptBytes = 40;
 
 /// Parses one field: optional sign, then what std::from_chars accepts (decimal, exponent, inf,
 /// infinity, nan). The whole field must be consumed.
@@ -342,7 +340,8 @@ Expected<Table> parseCsv(std::string_view text,
             start, comma == std::string_view::npos ? line.size() - start : comma - start);
         if (cell.empty()) return err(start + 1, "empty column name");
         if (!seen.insert(cell).second)
-          return err(start + 1, fmt::format("column '{}' appears twice", excerpt(cell)));
+          return err(start + 1,
+                     fmt::format("column '{}' appears twice", excerpt(cell, kExcerptBytes)));
         table.columns.emplace_back(cell);
         if (comma == std::string_view::npos) break;
         start = comma + 1;
@@ -363,8 +362,8 @@ Expected<Table> parseCsv(std::string_view text,
       if (!parseNumber(cell, v))
         return err(start + 1,
                    fmt::format("column '{}': '{}' is not a number",
-                               excerpt(table.columns[static_cast<std::size_t>(col)]),
-                               excerpt(cell)));
+                               excerpt(table.columns[static_cast<std::size_t>(col)], kExcerptBytes),
+                               excerpt(cell, kExcerptBytes)));
       table.values.push_back(v);
       ++col;
       if (comma == std::string_view::npos) break;

@@ -20,6 +20,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "softshape/core/expected.hpp"
+#include "softshape/core/text.hpp"
 #include "softshape/model/robot_file.hpp"
 
 namespace softshape::yaml_reader {
@@ -191,8 +192,8 @@ enum class Bound { kAny, kPositive, kNonNegative, kNonPositive };
                                                std::string_view hi,
                                                bool required = false);
 
-/// A decimal integer as written (optional '+'): "1.0", "1e3", "0x10" and "2.5" are not integers.
-[[nodiscard]] std::optional<long long> parseInteger(std::string_view text);
+/// A decimal integer as written (softshape/core/text.hpp).
+using softshape::parseInteger;
 [[nodiscard]] std::optional<long long> integerNode(
     Reader& reader, const YAML::Node& node, const std::string& path, long long lo, long long hi);
 /// An integer in lo..hi.
