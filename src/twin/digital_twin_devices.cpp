@@ -37,6 +37,14 @@ Expected<std::unique_ptr<DigitalTwinDevices>> DigitalTwinDevices::create(
       notes->push_back(who + ": " + r.message);
     };
   };
+  // The robot integrates on a thread of its own unless the owner steps it (lockstep): the
+  // emulators' replies then only read its last published state. One step below the bus, like the
+  // BNO055 emulators: it must keep up with the clock, but a reply never waits for it.
+  const int below_bus =
+      options.sched_fifo_priority > 0 ? std::max(1, options.sched_fifo_priority - 1) : 0;
+  if (!options.robot.lockstep) {
+    d->robot_->startRealTime(clock, realtime_hook("robot integrator", below_bus));
+  }
   hw::VirtualDynamixelBusOptions bus = options.bus;
   bus.on_thread_start = realtime_hook("bus emulator", options.sched_fifo_priority);
   if (bus.motors.empty()) {
@@ -65,9 +73,7 @@ Expected<std::unique_ptr<DigitalTwinDevices>> DigitalTwinDevices::create(
   for (std::size_t k = 0; k < d->robot_->imuCount(); ++k) {
     hw::VirtualBno055Config cfg = options.imu;
     cfg.faults.seed += k;
-    cfg.on_thread_start = realtime_hook(
-        "IMU " + std::to_string(k) + " emulator",
-        options.sched_fifo_priority > 0 ? std::max(1, options.sched_fifo_priority - 1) : 0);
+    cfg.on_thread_start = realtime_hook("IMU " + std::to_string(k) + " emulator", below_bus);
     auto imu =
         hw::VirtualBno055::create(clock, hw::plantOrientationSource(*d->robot_, k, start), cfg);
     if (!imu) return Error{"digital twin: IMU " + std::to_string(k) + ": " + imu.error().message};

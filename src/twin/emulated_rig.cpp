@@ -1,5 +1,6 @@
 #include "softshape/twin/emulated_rig.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <utility>
 
@@ -25,6 +26,9 @@ Expected<EmulatedRig> startEmulatedRig(const Model& model,
       std::chrono::nanoseconds(static_cast<std::int64_t>(options.timing.usb_latency_ms * 1e6));
   o.imu.reply_latency =
       std::chrono::nanoseconds(static_cast<std::int64_t>(options.timing.imu_latency_ms * 1e6));
+  // The robot's state lags a reply by at most one integration slice: 1 ms, or half a tick above
+  // 500 Hz.
+  if (options.rate_hz > 0.0) o.robot.realtime_step_s = std::min(1e-3, 0.5 / options.rate_hz);
   o.start_frozen = true;  // the start pose stays exactly straight until release()
   o.sched_fifo_priority = options.sched_fifo_priority;
   EmulatedRig r;

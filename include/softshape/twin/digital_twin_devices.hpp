@@ -31,9 +31,10 @@ struct DigitalTwinOptions {
   hw::VirtualBno055Config imu{};
   /// Start the robot frozen (time runs, state does not) until setFrozen(false) / release().
   bool start_frozen{false};
-  /// SCHED_FIFO priority (1..99) of the bus emulator's thread, the BNO055 emulators one below;
-  /// 0 = the normal scheduler. The emulated rig gives the bus the loop's priority, so that a
-  /// loaded machine delays the devices no more than the loop (docs/rig.md "The emulated rig").
+  /// SCHED_FIFO priority (1..99) of the bus emulator's thread, the BNO055 emulators and the
+  /// robot's integration thread one below; 0 = the normal scheduler. The emulated rig gives the bus
+  /// the loop's priority, so that a loaded machine delays the devices no more than the loop
+  /// (docs/rig.md "The emulated rig").
   int sched_fifo_priority{0};
 };
 
@@ -44,7 +45,9 @@ struct DigitalTwinPaths {
 };
 
 /// The emulators and their robot. The clock drives the BNO055 device time (fusion at 100 Hz, mode
-/// switches); with SteadyClock and robot.lockstep = false everything runs in real time.
+/// switches); with robot.lockstep = false the robot integrates on its own thread with this clock
+/// (SimulatedRobot::startRealTime: it must run by itself, e.g. SteadyClock) and everything runs
+/// in real time.
 class DigitalTwinDevices {
  public:
   /// Builds the robot and starts the emulators. `model` and `clock` must outlive the object.
