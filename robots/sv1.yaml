@@ -16,9 +16,12 @@
 #   manufacturer) is data only: the Delta model has no shear or torsion coordinate.
 # - Tendons. The quadrant layout (+-d, +-d) with d = 20 mm: ASSUMED, the thesis gives no offset.
 #   Pretension 0.5 N. One XH430-W350 per tendon, IDs 1..4.
-# - Motors. Torque constant 2.6 N*m/A (stall torque / stall current at 12 V, XH430-W350 data;
-#   calibrate on hardware), current unit 2.69 mA/LSB, Current Limit 648 LSB (1.74 A), speed limit
-#   32 rpm (thesis VI-A), spool radius 10 mm (ASSUMED), direction +1 (positive current winds).
+# - Motors. XH430-W350 at the 12 V supply (ROBOTIS e-Manual; docs/actuators.md): torque constant
+#   2.6 N*m/A (stall torque / stall current, 3.4 N*m / 1.3 A; calibrate on hardware), stall torque
+#   3.4 N*m (the torque cap), no-load speed 30 rpm as speed_limit (the torque-speed line ends
+#   there; the thesis's VI-A quotes 32 rpm as the motor's maximum velocity), current unit
+#   2.69 mA/LSB, Current Limit 648 LSB (1.74 A, above the 12 V stall current), spool radius 10 mm
+#   (ASSUMED), direction +1 (positive current winds).
 # - The robot stands upright (base = world, gravity -z). Workspace |Delta| <= 1.2 rad,
 #   dL in [-15 mm, +5 mm]. 8 Gauss-Legendre points per segment.
 name: sv1
@@ -59,13 +62,17 @@ tendons:                       # quadrant layout, d = 20 mm (assumed)
 
 motors:                        # Dynamixel XH430-W350
   - {name: M1, id: 1, spool_radius: 10 mm, torque_constant: 2.6 N*m/A, current_unit: 2.69 mA,
-     current_limit: 648, speed_limit: 32 rpm, direction: 1}
+     current_limit: 648, speed_limit: 30 rpm, stall_torque: 3.4 N*m,
+     direction: 1}
   - {name: M2, id: 2, spool_radius: 10 mm, torque_constant: 2.6 N*m/A, current_unit: 2.69 mA,
-     current_limit: 648, speed_limit: 32 rpm, direction: 1}
+     current_limit: 648, speed_limit: 30 rpm, stall_torque: 3.4 N*m,
+     direction: 1}
   - {name: M3, id: 3, spool_radius: 10 mm, torque_constant: 2.6 N*m/A, current_unit: 2.69 mA,
-     current_limit: 648, speed_limit: 32 rpm, direction: 1}
+     current_limit: 648, speed_limit: 30 rpm, stall_torque: 3.4 N*m,
+     direction: 1}
   - {name: M4, id: 4, spool_radius: 10 mm, torque_constant: 2.6 N*m/A, current_unit: 2.69 mA,
-     current_limit: 648, speed_limit: 32 rpm, direction: 1}
+     current_limit: 648, speed_limit: 30 rpm, stall_torque: 3.4 N*m,
+     direction: 1}
 
 imus:
   - {name: imu_S1, segment: S1, mount: [1, 0, 0, 0]}   # IMU axes = S1 tip frame

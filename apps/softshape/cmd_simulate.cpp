@@ -37,7 +37,7 @@ struct SimulateArgs {
   double rate{100.0};
   double rtol{1e-5};  ///< relative tolerance of the integrator [-]
   double sensor_noise{0.0};
-  bool speed_limit{false};
+  bool ideal_actuator{false};
   std::uint64_t seed{1};
 };
 
@@ -88,7 +88,7 @@ Expected<ex::ExperimentSpec> specFromFlags(const SimulateArgs& a, const Model& m
   spec.rtol = a.rtol;
   spec.seed = a.seed;
   spec.noise.angle_std = a.sensor_noise;
-  spec.motor_speed_limit = a.speed_limit;
+  spec.ideal_actuator = a.ideal_actuator;
   auto path = loop::controlPathFromName(a.path);
   if (!path) return Error{"option --path: " + path.error().message};
   spec.control_path = *path;
@@ -118,7 +118,7 @@ int runSimulate(const SimulateArgs& a, const CLI::App& cmd) {
                              "--passive-target",
                              "--rate",
                              "--sensor-noise",
-                             "--speed-limit"}) {
+                             "--ideal-actuator"}) {
       if (given(flag))
         return fail(fmt::format(
             "option {}: the spec file {} sets it: edit the spec instead", flag, a.spec));
@@ -216,6 +216,14 @@ int runSimulate(const SimulateArgs& a, const CLI::App& cmd) {
         "  note: %ld ticks reported a degraded stage (δL demand saturated, current clamped, stale "
         "IMU)\n",
         r.loop.degraded_ticks);
+  if (r.saturation && r.saturation->any())
+    std::printf(
+        "  note: actuator limits bound in %ld ticks (current limit), %ld (stall torque), %ld "
+        "(torque-speed line) of %lld\n",
+        r.saturation->current,
+        r.saturation->tension,
+        r.saturation->speed,
+        static_cast<long long>(r.loop.ticks));
   if (r.loop.workspace_exit_time)
     std::printf("  warning: the robot left its workspace limits at t = %.3f s (%s)\n",
                 *r.loop.workspace_exit_time,
@@ -270,7 +278,10 @@ void addSimulateCommand(CLI::App& app, int& exit_code) {
                   "white noise on what the controller sees [rad] (IMU orientation on the stack "
                   "path, Δx, Δy on the torque path)")
       ->check(numberIn(0.0, 1.0, "rad"));
-  cmd->add_flag("--speed-limit", args->speed_limit, "motor speed limit bounds tendon speed");
+  cmd->add_flag("--ideal-actuator",
+                args->ideal_actuator,
+                "stack path: no stall-torque cap and no torque-speed line (the default is the real "
+                "XH430-W350 at 12 V, docs/actuators.md)");
   cmd->add_flag("--force", args->force, "replace an existing --out log");
   cmd->add_option("--seed", args->seed, "seed of the sensor models (< 2^53)")
       ->capture_default_str()

@@ -49,6 +49,27 @@ double currentLsbToTension(const MotorModel& motor, std::int32_t current_lsb) no
   return currentLsbToAmpere(motor, current_lsb) * motor.torque_constant / motor.spool_radius;
 }
 
+double peakTorque(const MotorModel& motor) noexcept {
+  if (motor.stall_torque > 0.0) return motor.stall_torque;
+  return motor.torque_constant * static_cast<double>(motor.current_limit) * motor.current_unit;
+}
+
+double outputTorqueFromCurrent(const MotorModel& motor, double ampere) noexcept {
+  if (!std::isfinite(ampere)) return 0.0;
+  const double cap = peakTorque(motor);
+  return std::clamp(ampere * motor.torque_constant, -cap, cap);
+}
+
+double availableTorque(const MotorModel& motor, double speed) noexcept {
+  const double peak = peakTorque(motor);
+  if (!(speed > 0.0) || !(motor.speed_limit > 0.0)) return peak;
+  return peak * std::max(0.0, 1.0 - speed / motor.speed_limit);
+}
+
+double availableTension(const MotorModel& motor, double retraction_speed) noexcept {
+  return availableTorque(motor, retraction_speed / motor.spool_radius) / motor.spool_radius;
+}
+
 Expected<CurrentConverter> CurrentConverter::create(const Model& model) {
   return build(model);
 }

@@ -183,6 +183,13 @@ Expected<ReportTable> makeExperimentTable(const Model& model,
     table.addColumn(base->columns()[c]);
     if (base->columns()[c].header == "p") first_metric = c + 1;
   }
+  // Stack path: ticks in which an actuator limit bound, per kind (docs/actuators.md).
+  const bool stack = spec.control_path == ControlPath::kStack;
+  if (stack) {
+    const NumberFormat integer{NumberFormat::Kind::kInteger, 0};
+    for (const char* kind : {"current", "tension", "speed"})
+      table.addColumn({kind, "", "Saturated ticks", integer, Align::kRight});
+  }
   table.addColumn({"Status", "", "", {}, Align::kLeft});
   for (std::size_t i = 0; i < base->rows().size(); ++i) {
     const CaseResult& r = *row_case[i];
@@ -193,6 +200,16 @@ Expected<ReportTable> makeExperimentTable(const Model& model,
         cells.emplace_back(std::monostate{});
       else
         cells.push_back(base->rows()[i][c]);
+    }
+    if (stack) {
+      // Counts over the whole run (a sequence's rows repeat them).
+      if (r.saturation) {
+        cells.emplace_back(static_cast<double>(r.saturation->current));
+        cells.emplace_back(static_cast<double>(r.saturation->tension));
+        cells.emplace_back(static_cast<double>(r.saturation->speed));
+      } else {
+        cells.insert(cells.end(), 3, Cell{std::monostate{}});
+      }
     }
     std::string status = r.ok() ? std::string("ok") : std::string(toString(r.status));
     if (!r.message.empty()) status += ": " + r.message;
@@ -285,6 +302,13 @@ Status writeExperimentReport(const std::string& dir_text,
     c["status"] = toString(r.status);
     c["message"] = r.message;
     c["wall_time"] = r.wall_time;
+    c["ticks"] = r.loop.ticks;
+    if (r.saturation)
+      c["saturated_ticks"] = {{"current", r.saturation->current},
+                              {"tension", r.saturation->tension},
+                              {"speed", r.saturation->speed}};
+    else
+      c["saturated_ticks"] = nullptr;
     if (files.logs && r.log.rows > 0) {
       const std::string name = logName(r);
       nlohmann::json extra = caseMetadata(model, spec, r.spec);

@@ -294,7 +294,9 @@ loop::SimBackendOptions simBackendOptions(const ExperimentSpec& spec,
   o.integrator = integrator;
   o.integrator_options.rtol = spec.rtol;
   o.integrator_options.atol = kAtolPerRtol * spec.rtol;
-  o.plant.speed_limit = spec.control_path == ControlPath::kStack && spec.motor_speed_limit;
+  const bool real_motor = spec.control_path == ControlPath::kStack && !spec.ideal_actuator;
+  o.plant.torque_limit = real_motor;
+  o.plant.speed_limit = real_motor && spec.motor_speed_limit;
   o.state_noise = spec.noise;
   o.imu.noise_std = spec.noise.angle_std;
   o.imu.bias_std = 0.0;
@@ -338,6 +340,7 @@ nlohmann::json caseMetadata(const Model& model, const ExperimentSpec& spec, cons
                 {"angle_rate_std", spec.noise.angle_rate_std},
                 {"length_rate_std", spec.noise.length_rate_std}};
   j["motor_speed_limit"] = spec.motor_speed_limit;
+  j["ideal_actuator"] = spec.ideal_actuator;
   return j;
 }
 
@@ -440,6 +443,7 @@ CaseResult runCase(const Model& model, const ExperimentSpec& spec, const CaseSpe
     const loop::LoopResult result = closed_loop->run(**backend);
     r.log = closed_loop->log();
     r.loop = result;
+    if (spec.control_path == ControlPath::kStack) r.saturation = (*backend)->saturation();
     if (result.status == loop::LoopStatus::kBackendFailure) {
       r.status = result.ticks == 0 ? CaseStatus::kSetupError : CaseStatus::kIntegratorFailure;
       r.message = result.message;

@@ -235,7 +235,8 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
                    "snapshot_times",
                    "divergence_angle",
                    "control_path",
-                   "motor_speed_limit"});
+                   "motor_speed_limit",
+                   "ideal_actuator"});
   if (!m.valid()) return s;
   if (auto n = m.get("id", true, "an experiment id"); n.IsDefined())
     (void)readString(r, n, "id", s.id);
@@ -457,6 +458,7 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
       s.control_path = v == "stack" ? ControlPath::kStack : ControlPath::kTorque;
   }
   optBool(r, m, "motor_speed_limit", s.motor_speed_limit);
+  optBool(r, m, "ideal_actuator", s.ideal_actuator);
   return s;
 }
 

@@ -120,6 +120,7 @@ Evaluation evaluateGains(const TuningProblem& problem, const Gains& gains) {
   if (!closed_loop) return failed(std::move(ev), w, closed_loop.error().message, false);
   loop::SimBackendOptions backend_options;
   backend_options.imu.rate = 1.0 / problem.control_period;  // one fused sample per tick
+  backend_options.plant = problem.plant;
   auto backend = loop::SimBackend::create(pm, backend_options);
   if (!backend)
     return failed(std::move(ev), w, "simulated robot: " + backend.error().message, false);

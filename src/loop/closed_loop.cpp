@@ -295,6 +295,16 @@ void ClosedLoop::record(Backend& backend, double t, double io_s, double compute_
   backend.onRow(row);
 }
 
+void ClosedLoop::holdEnded(Backend& backend) noexcept {
+  if (log_.rows <= 0 || !backend.appliedOverHold(applied_)) return;
+  const std::span<double> row = log_.row(log_.rows - 1);
+  for (int j = 0; j < model_->numTendons(); ++j) {
+    const int col = layout_.f[static_cast<std::size_t>(j)];
+    if (col >= 0 && j < applied_.tension.size())
+      row[static_cast<std::size_t>(col)] = applied_.tension[j];
+  }
+}
+
 Status ClosedLoop::begin(Backend& backend) {
   resetRun();
   if (Status st = backend.start(*model_, options_.path); !st)
@@ -378,6 +388,7 @@ LoopResult ClosedLoop::run(Backend& backend) {
       result.message = backend.failureMessage();
       break;
     }
+    holdEnded(backend);
   }
   end(backend);
   return result;

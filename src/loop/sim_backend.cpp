@@ -76,6 +76,8 @@ SimBackend::SimBackend(const Model& plant_model,
       data_(plant_model),
       input_(sim::Input::zero(plant_model)),
       x_(sim::State::Zero(plant_.stateSize())),
+      applied_start_(VectorX::Zero(plant_model.numTendons())),
+      applied_sum_(VectorX::Zero(plant_model.numTendons())),
       x_hold_start_(sim::State::Zero(plant_.stateSize())) {}
 
 Status SimBackend::start(const Model& controller_model, ControlPath path) {
@@ -144,12 +146,17 @@ StageStatus SimBackend::write(double /*t*/, const Command& command, Applied& app
   if (command.path == ControlPath::kStack) {
     input_.mode = sim::TensionCommand::kCurrent;
     input_.tau.setZero();
+    bool current_at_limit = false;
     for (int k = 0; k < model_->numMotors(); ++k) {
       const MotorModel& motor = model_->motors[static_cast<std::size_t>(k)];
-      input_.current_a[k] = currentLsbToDeviceCurrent(motor, command.current_lsb[k]);
+      const std::int32_t lsb = command.current_lsb[k];
+      current_at_limit =
+          current_at_limit || lsb >= motor.current_limit || lsb <= -motor.current_limit;
+      input_.current_a[k] = currentLsbToDeviceCurrent(motor, lsb);
       applied.current_a[k] =
           currentLsbToDeviceCurrent(motor, deviceCurrentToLsb(motor, input_.current_a[k]));
     }
+    if (current_at_limit) ++saturation_.current;
   } else {
     input_.mode = sim::TensionCommand::kTension;
     input_.tension.setZero();
@@ -157,19 +164,75 @@ StageStatus SimBackend::write(double /*t*/, const Command& command, Applied& app
     applied.current_a.setConstant(std::numeric_limits<double>::quiet_NaN());
   }
   plant_.setInput(input_);
-  applied.tension = plant_.heldTension();
+  if (plant_.torqueLimitedTendons() > 0) ++saturation_.tension;
+  // What the plant applies, not the held demand, which the torque–speed line lowers while a tendon
+  // retracts (docs/log-format.md): here the held tension (stall cap included) through the line at
+  // the tendon speeds of x(t) (Plant::generalizedForce → availableTension); appliedOverHold()
+  // turns it into the hold's average once the hold has been integrated.
+  if (x_.allFinite()) {
+    (void)plant_.generalizedForce(x_);
+    applied.tension = plant_.appliedTension();
+    speed_bound_at_start_ = plant_.speedLimitedTendons() > 0;
+  } else {
+    applied.tension = plant_.heldTension();
+  }
+  applied_start_ = applied.tension;
+  hold_end_known_ = false;
   return StageStatus::kOk;
+}
+
+bool SimBackend::appliedOverHold(Applied& applied) noexcept {
+  if (!hold_end_known_ || applied.tension.size() != applied_start_.size()) return false;
+  // plant_.appliedTension(): the end state's, from advance() (the same held input).
+  applied.tension = applied_sum_;
+  return true;
 }
 
 StageStatus SimBackend::advance(double t, double t_next) noexcept {
   sim::AdvanceStatus status = sim::AdvanceStatus::kSolverFailure;
   x_hold_start_ = x_;
-  try {
-    status = integrator_->advance(plant_, x_, t, t_next, input_);
-  } catch (...) {
-    status = sim::AdvanceStatus::kSolverFailure;
+  hold_end_known_ = false;
+  // With the torque–speed line the applied tension varies over the hold while the line binds (it
+  // follows the tendon speed): its average, logged as F_ (appliedOverHold), is then the composite
+  // trapezoid over kSubHolds sub-intervals. A hold with no tendon on the line at either end holds
+  // its demand: one piece (the trapezoid of its two ends). So the splitting costs only where the
+  // line binds: a hold integrated whole that ends on the line is integrated again, split, from
+  // its start (only a hold on the line in its middle alone is approximated).
+  const bool line = plant_.options().speed_limit && input_.mode == sim::TensionCommand::kCurrent;
+  const auto integrate = [&](int pieces) {
+    applied_sum_ = 0.5 * applied_start_;
+    sim::AdvanceStatus st = sim::AdvanceStatus::kSolverFailure;
+    try {
+      for (int p = 0; p < pieces; ++p) {
+        const double a = t + (t_next - t) * p / pieces;
+        const double b = p + 1 == pieces ? t_next : t + (t_next - t) * (p + 1) / pieces;
+        st = integrator_->advance(plant_, x_, a, b, input_);
+        if (st != sim::AdvanceStatus::kOk || !x_.allFinite()) break;
+        (void)plant_.generalizedForce(x_);
+        applied_sum_ += (p + 1 == pieces ? 0.5 : 1.0) * plant_.appliedTension();
+      }
+    } catch (...) {
+      st = sim::AdvanceStatus::kSolverFailure;
+    }
+    return st;
+  };
+  int pieces = line && speed_bound_at_start_ ? kSubHolds : 1;
+  status = integrate(pieces);
+  if (status == sim::AdvanceStatus::kOk && pieces == 1 && line && x_.allFinite() &&
+      plant_.speedLimitedTendons() > 0) {
+    x_ = x_hold_start_;
+    pieces = kSubHolds;
+    status = integrate(pieces);
   }
-  if (status == sim::AdvanceStatus::kOk) return StageStatus::kOk;
+  if (status == sim::AdvanceStatus::kOk) {
+    if (x_.allFinite()) {
+      (void)plant_.generalizedForce(x_);  // the tensions at the state the interval ends in
+      if (plant_.options().speed_limit && plant_.speedLimitedTendons() > 0) ++saturation_.speed;
+      hold_end_known_ = true;
+      applied_sum_ /= pieces;
+    }
+    return StageStatus::kOk;
+  }
   try {
     const int nq = model_->nq;
     failure_ = fmt::format(

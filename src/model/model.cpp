@@ -63,6 +63,9 @@ Status compileMotors(const RobotDescription& d, Model& m) {
     if (!std::isfinite(md.speed_limit) || md.speed_limit < 0.0)
       return Error{where(d, f + ".speed_limit") + ": value " + num(md.speed_limit) +
                    " rad/s: expected >= 0 rad/s"};
+    if (!std::isfinite(md.stall_torque) || md.stall_torque < 0.0)
+      return Error{where(d, f + ".stall_torque") + ": value " + num(md.stall_torque) +
+                   " N*m: expected >= 0 N*m"};
     if (md.direction != 1 && md.direction != -1)
       return Error{where(d, f + ".direction") + ": value " + std::to_string(md.direction) +
                    ": expected +1 or -1"};
@@ -74,6 +77,7 @@ Status compileMotors(const RobotDescription& d, Model& m) {
     motor.current_unit = md.current_unit;
     motor.current_limit = md.current_limit;
     motor.speed_limit = md.speed_limit;
+    motor.stall_torque = md.stall_torque;
     motor.direction = md.direction;
     m.motors.push_back(motor);
   }

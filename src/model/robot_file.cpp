@@ -470,6 +470,7 @@ void parseMotor(Reader& reader,
                "current_unit",
                "current_limit",
                "speed_limit",
+               "stall_torque",
                "direction"});
   if (!itemName(reader, map, fmt::format("motor{}", index), m.name, marks)) return;
   m.id = static_cast<int>(integer(reader, map, "id", 0, kMaxMotorId).value_or(-1));
@@ -482,6 +483,8 @@ void parseMotor(Reader& reader,
   m.current_limit = static_cast<int>(integer(reader, map, "current_limit", 1, 32767).value_or(0));
   m.speed_limit =
       quantity(reader, map, "speed_limit", dims::kAngularVelocity, Bound::kPositive).value_or(0);
+  m.stall_torque =
+      quantity(reader, map, "stall_torque", dims::kTorque, Bound::kPositive, false).value_or(0);
   constexpr std::string_view kDirection = "+1 or -1";
   if (const Entry* e = map.lookup("direction", true, kDirection)) {
     const auto d = e->value.IsScalar() ? parseInteger(e->value.Scalar()) : std::nullopt;

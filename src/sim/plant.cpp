@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "softshape/actuation/motor_current.hpp"
 #include "softshape/core/assert.hpp"
@@ -23,7 +24,9 @@ Plant::Plant(const Model& model, PlantOptions options)
       data_(model),
       nq_(model.nq),
       num_tendons_(static_cast<int>(model.tendon_jacobian.cols())),
-      max_retraction_speed_(VectorX::Zero(model.tendon_jacobian.cols())),
+      tendon_motor_(static_cast<std::size_t>(model.tendon_jacobian.cols()), -1),
+      max_tension_(
+          VectorX::Constant(model.tendon_jacobian.cols(), std::numeric_limits<double>::infinity())),
       held_tension_(VectorX::Zero(model.tendon_jacobian.cols())),
       applied_tension_(VectorX::Zero(model.tendon_jacobian.cols())),
       tau_ext_(VectorX::Zero(model.nq)),
@@ -32,9 +35,11 @@ Plant::Plant(const Model& model, PlantOptions options)
       dqdd_dv_(MatrixX::Zero(model.nq, model.nq)) {
   SOFTSHAPE_DEMAND(model.tendon_jacobian.rows() == model.nq || num_tendons_ == 0);
   SOFTSHAPE_DEMAND(model.numTendons() == num_tendons_);
-  for (const MotorModel& motor : model.motors) {
-    if (motor.tendon >= 0)
-      max_retraction_speed_[motor.tendon] = motor.spool_radius * motor.speed_limit;
+  for (int k = 0; k < model.numMotors(); ++k) {
+    const MotorModel& motor = model.motors[static_cast<std::size_t>(k)];
+    if (motor.tendon < 0 || motor.tendon >= num_tendons_) continue;
+    tendon_motor_[static_cast<std::size_t>(motor.tendon)] = k;
+    max_tension_[motor.tendon] = peakTorque(motor) / motor.spool_radius;
   }
 }
 
@@ -54,6 +59,15 @@ void Plant::setInput(const Input& u) noexcept {
       held_tension_[j] = (f > 0.0) ? f : 0.0;  // tendons only pull (NaN → 0 as well)
     }
   }
+  torque_limited_ = 0;
+  if (options_.torque_limit) {
+    for (int j = 0; j < num_tendons_; ++j) {
+      if (held_tension_[j] > max_tension_[j]) {
+        held_tension_[j] = max_tension_[j];
+        ++torque_limited_;
+      }
+    }
+  }
   if (u.tau.size() == nq_) {
     tau_ext_ = u.tau;
   } else {
@@ -63,14 +77,19 @@ void Plant::setInput(const Input& u) noexcept {
 
 const VectorX& Plant::generalizedForce(const ConstVectorRef& x) noexcept {
   const auto v = x.tail(nq_);
+  speed_limited_ = 0;
   for (int j = 0; j < num_tendons_; ++j) {
     double f = held_tension_[j];
-    const double s_max = max_retraction_speed_[j];
-    if (options_.speed_limit && f > 0.0 && s_max > 0.0) {
+    const int k = tendon_motor_[static_cast<std::size_t>(j)];
+    if (options_.speed_limit && f > 0.0 && k >= 0) {
+      const MotorModel& motor = model_->motors[static_cast<std::size_t>(k)];
       const double s = model_->tendon_jacobian.col(j).dot(v);  // retraction speed [m/s]
-      if (s > s_max) {
-        const double scale = 1.0 - (s - s_max) / (options_.speed_limit_band * s_max);
-        f *= std::max(0.0, scale);
+      if (s > 0.0 && motor.speed_limit > 0.0) {
+        const double cap = availableTension(motor, s);
+        if (f > cap) {
+          f = cap;
+          ++speed_limited_;
+        }
       }
     }
     applied_tension_[j] = f;

@@ -1,1 +1,2 @@
-softshape_add_test(actuation_test SOURCES allocation_test.cpp current_test.cpp LIBS softshape::actuation)
+softshape_add_test(actuation_test SOURCES actuator_limits_test.cpp allocation_test.cpp current_test.cpp LIBS
+                   softshape::actuation)

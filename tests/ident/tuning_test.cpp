@@ -272,7 +272,15 @@ TEST(TuningTest, EvaluateGainsOnSv1StackPath) {
   ASSERT_TRUE(torque.ok) << torque.failure;
   // Not the torque path's run: the stack path's quantisation and estimation leave a trace.
   EXPECT_NE(good.error, torque.error);
-  const Evaluation bad = evaluateGains(p.problem, {1e5, 0.0, 0.0});
+  // The unstable gain runs on the ideal actuator: the check is that the evaluation flags a
+  // diverging loop. The real motor bounds the loop instead: its stall cap bounds every tension and
+  // its torque–speed line, F ≤ (τ_stall/r)(1 − s/s₀), acts as a damper on a retracting tendon, so
+  // K_P = 1e5 without K_D no longer diverges on it (evaluated ok, not unstable); that is the
+  // actuator's physics, not the detector's subject.
+  TuningProblem ideal = p.problem;
+  ideal.plant.torque_limit = false;
+  ideal.plant.speed_limit = false;
+  const Evaluation bad = evaluateGains(ideal, {1e5, 0.0, 0.0});
   EXPECT_FALSE(bad.ok);
   EXPECT_TRUE(bad.unstable);
 }

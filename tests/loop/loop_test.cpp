@@ -66,7 +66,13 @@ double cell(const runlog::Table& log, int row, const std::string& column) {
 TEST(ClosedLoop, StackPathLogColumnsHoldWhatEachStageProduced) {
   Fixture f("sv2", ControlPath::kStack, {0.3, 0.0});
   ClosedLoop loop = f.makeLoop();
-  auto backend = f.makeBackend();
+  // The ideal actuator: the plant applies the held tension itself, so F_ is the motor model of
+  // F_cmd (the real motor's F_ is the tension after the torque–speed line:
+  // AppliedTensionLogIsTheHoldAverageBelowTheDemand).
+  SimBackendOptions bo;
+  bo.plant.torque_limit = false;
+  bo.plant.speed_limit = false;
+  auto backend = f.makeBackend(bo);
   const LoopResult r = loop.run(*backend);
   ASSERT_EQ(r.status, LoopStatus::kCompleted) << r.message;
   const runlog::Table& log = loop.log();
@@ -116,6 +122,32 @@ TEST(ClosedLoop, StackPathLogColumnsHoldWhatEachStageProduced) {
     EXPECT_EQ(loop.command().current_lsb[k], loop.stackOutput().current_lsb[k]);
 }
 
+// The real motor (the default plant): while a tendon retracts the torque–speed line lowers the
+// tension below the held demand of the goal currents, and F_ logs what the plant applied, averaged
+// over the hold (SimBackend::appliedOverHold), never more than the demand.
+TEST(ClosedLoop, AppliedTensionLogIsTheHoldAverageBelowTheDemand) {
+  Fixture f("sv2", ControlPath::kStack, {0.3, 0.0});
+  ClosedLoop loop = f.makeLoop();
+  auto backend = f.makeBackend();
+  const LoopResult r = loop.run(*backend);
+  ASSERT_EQ(r.status, LoopStatus::kCompleted) << r.message;
+  ASSERT_GT(backend->saturation().speed, 0);
+  const runlog::Table& log = loop.log();
+  const auto tendons = runlog::tendonIds(f.model);
+  int lowered = 0;
+  for (int row = 1; row < log.rows; ++row) {
+    for (int j = 0; j < f.model.numTendons(); ++j) {
+      const int k = f.model.tendons[static_cast<std::size_t>(j)].motor;
+      const MotorModel& motor = f.model.motors[static_cast<std::size_t>(k)];
+      const double f_cmd = cell(log, row, "F_cmd_" + tendons[static_cast<std::size_t>(j)]);
+      const double applied = cell(log, row, "F_" + tendons[static_cast<std::size_t>(j)]);
+      EXPECT_GE(applied, 0.0) << row;
+      EXPECT_LE(applied, f_cmd + 0.5 * tensionPerLsb(motor) + 1e-12) << row;
+      if (applied < f_cmd - 1.0) ++lowered;
+    }
+  }
+  EXPECT_GT(lowered, 0);
+}
 TEST(ClosedLoop, TorquePathAppliesTheControllerOutputAsAGeneralisedForce) {
   Fixture f("sv1", ControlPath::kTorque, {0.2, 0.0, 0.0}, "pdplus", "kp=5,kd=0.5");
   ClosedLoop loop = f.makeLoop();
@@ -417,6 +449,61 @@ TEST(ClosedLoop, ControlPathNames) {
   auto bad = controlPathFromName("direct");
   ASSERT_FALSE(bad);
   EXPECT_EQ(bad.error().message, "path 'direct': expected torque or stack");
+}
+
+}  // namespace
+}  // namespace softshape::loop
+
+namespace softshape::loop {
+namespace {
+
+/// Drives a SimBackend of sv1 directly with goal currents (no controller): `lsb` on M1 for the
+/// first `n_on` ticks, 0 for the next `n_off`; returns its saturation counts.
+sim::SaturationCounts saturationOfAConstructedRun(const SimBackendOptions& options,
+                                                  int lsb,
+                                                  int n_on,
+                                                  int n_off) {
+  const Model m = builtin("sv1");
+  auto backend = SimBackend::create(m, options);
+  EXPECT_TRUE(backend);
+  EXPECT_TRUE((*backend)->start(m, ControlPath::kStack));
+  Command c;
+  c.path = ControlPath::kStack;
+  c.current_lsb = Eigen::VectorXi::Zero(m.numMotors());
+  c.tau = VectorX::Zero(m.nq);
+  Applied applied;
+  applied.tension = VectorX::Zero(m.numTendons());
+  applied.current_a = VectorX::Zero(m.numMotors());
+  const double period = 0.01;
+  for (int k = 0; k < n_on + n_off; ++k) {
+    c.current_lsb[0] = k < n_on ? lsb : 0;
+    const double t = k * period;
+    EXPECT_EQ((*backend)->write(t, c, applied), StageStatus::kOk);
+    EXPECT_EQ((*backend)->advance(t, t + period), StageStatus::kOk);
+  }
+  return (*backend)->saturation();
+}
+
+TEST(SimBackend, CountsTheTicksInWhichAnActuatorLimitBound) {
+  // 648 LSB (the Current Limit, 1.74 A) asks for 453 N: the current is at its limit, the tension
+  // is capped at the stall torque (340 N), and once T1 moves the torque–speed line lowers it
+  // below the stall tension in every interval. Then 5 ticks at 0 LSB: no limit binds.
+  const sim::SaturationCounts real = saturationOfAConstructedRun({}, 648, 5, 5);
+  EXPECT_EQ(real.current, 5);
+  EXPECT_EQ(real.tension, 5);
+  EXPECT_EQ(real.speed, 5);
+  // 50 LSB (0.35 N·m, 35 N): below the stall torque, and T1 stays far below the speed at which
+  // the line falls to 35 N (28 mm/s).
+  const sim::SaturationCounts low = saturationOfAConstructedRun({}, 50, 5, 0);
+  EXPECT_FALSE(low.any());
+  // The ideal actuator: only the device limit is counted.
+  SimBackendOptions ideal;
+  ideal.plant.torque_limit = false;
+  ideal.plant.speed_limit = false;
+  const sim::SaturationCounts id = saturationOfAConstructedRun(ideal, 648, 5, 5);
+  EXPECT_EQ(id.current, 5);
+  EXPECT_EQ(id.tension, 0);
+  EXPECT_EQ(id.speed, 0);
 }
 
 }  // namespace

@@ -214,7 +214,8 @@ void expectS1(const RobotDescription& r) {
     EXPECT_DOUBLE_EQ(m.torque_constant, 2.6);
     EXPECT_DOUBLE_EQ(m.current_unit, 2.69e-3);
     EXPECT_EQ(m.current_limit, 648);
-    EXPECT_NEAR(m.speed_limit, 32.0 * 2.0 * kPi / 60.0, 1e-12);
+    EXPECT_NEAR(m.speed_limit, 30.0 * 2.0 * kPi / 60.0, 1e-12);
+    EXPECT_DOUBLE_EQ(m.stall_torque, 3.4);
     EXPECT_EQ(m.direction, 1);
   }
   EXPECT_NEAR((r.gravity - Vector3(0, 0, -9.81)).norm(), 0.0, 1e-15);
@@ -906,7 +907,7 @@ TEST(RobotFileRobustness, FuzzFindingsAreReportedWithTheirPosition) {
   far.replace(far.find(base), base.size(), "base:\n  translation: [1e9 m, 0 m, 0 m]");
   auto r = parseRobotYaml(far, "far.yaml");
   ASSERT_FALSE(r);
-  EXPECT_NE(r.error().message.find("far.yaml:34:17: field 'base.translation[0]': value 1e9 m: "
+  EXPECT_NE(r.error().message.find("far.yaml:37:17: field 'base.translation[0]': value 1e9 m: "
                                    "expected a length in -10..10 m (plausible range"),
             std::string::npos)
       << r.error().message;

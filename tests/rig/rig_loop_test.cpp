@@ -260,7 +260,19 @@ TEST(RigLoop, IdentifyRecoversStiffnessAndDampingFromAVirtualRigLog) {
   control::ControlStackOptions so;
   so.period = kDt;
   auto stack = control::ControlStack::create(nominal, params, ref, so).value();
-  Rig rig({}, &truth, std::move(stack));
+  // The emulated XH430s are ideal actuators here (no stall cap, no torque–speed line). Why: a rig
+  // log's F_ is the tension of the goal currents written at the tick (rig_runner), the demand, not
+  // the tension applied: the rig has no tension sensor, and the only current it reads, Present
+  // Current, is sampled at the start of the tick, i.e. of the previous hold (see below), so no
+  // column of a rig log carries the tension applied over the hold whose dynamics identify fits.
+  // With the real motor the torque–speed line lowers the applied tension while the tendon retracts
+  // and the missing force reads as damping (S1's η came out 54 % high). In simulation the log's F_
+  // is the hold's applied tension (docs/log-format.md); on a rig, identify from holds where the
+  // line does not bind (docs/actuators.md). This test checks the rig's log pipeline, not the motor.
+  twin::DigitalTwinOptions twin_options;
+  twin_options.robot.plant.torque_limit = false;
+  twin_options.robot.plant.speed_limit = false;
+  Rig rig(twin_options, &truth, std::move(stack));
   {
     const Status setup = rig.runner_->setup();
     ASSERT_TRUE(setup.isOk()) << setup.message();

@@ -104,32 +104,108 @@ TEST(SimPlant, TendonsNeverPush) {
   EXPECT_EQ(plant.heldTension()[3], 0.0);
 }
 
-TEST(SimPlant, SpeedLimitReducesTensionOfAFastRetractingTendon) {
+TEST(SimPlant, TorqueSpeedLineBoundsTheTensionOfARetractingTendon) {
   const Model model = sv1();
-  PlantOptions opt;
-  opt.speed_limit = true;
-  Plant plant(model, opt);
+  Plant plant(model);  // the real motor by default
+  ASSERT_TRUE(plant.options().speed_limit);
   Input u = Input::zero(model);
   u.tension.setConstant(5.0);
   plant.setInput(u);
   const MotorModel& m = model.motors[0];
-  const double s_max = m.spool_radius * m.speed_limit;
+  const double s0 = m.spool_radius * m.speed_limit;  // no-load tendon speed [m/s]
+  const double f_stall = m.stall_torque / m.spool_radius;
   State x = bentState(model);
   // Pure shortening δL̇ < 0: every tendon retracts at −δL̇ (column entry −1).
   const int dl = model.segments[0].q_index[2];
-  x[model.nq + dl] = -0.5 * s_max;
+  x[model.nq + dl] = -0.5 * s0;  // the line allows 170 N: 5 N passes
   (void)plant.generalizedForce(x);
   EXPECT_TRUE(softshape::testing::compareMatrices(plant.appliedTension(), u.tension, 0));
-  x[model.nq + dl] = -(1.0 + 0.5 * opt.speed_limit_band) * s_max;
+  EXPECT_EQ(plant.speedLimitedTendons(), 0);
+  x[model.nq + dl] = -(1.0 - 2.5 / f_stall) * s0;  // the line allows 2.5 N
   (void)plant.generalizedForce(x);
   for (int j = 0; j < 4; ++j) EXPECT_NEAR(plant.appliedTension()[j], 2.5, 1e-9);
-  x[model.nq + dl] = -2.0 * s_max;
+  EXPECT_EQ(plant.speedLimitedTendons(), 4);
+  x[model.nq + dl] = -s0;
+  (void)plant.generalizedForce(x);
+  for (int j = 0; j < 4; ++j) EXPECT_NEAR(plant.appliedTension()[j], 0.0, 1e-12);
+  x[model.nq + dl] = -2.0 * s0;
   (void)plant.generalizedForce(x);
   for (int j = 0; j < 4; ++j) EXPECT_EQ(plant.appliedTension()[j], 0.0);
   // Lengthening is not limited.
-  x[model.nq + dl] = 3.0 * s_max;
+  x[model.nq + dl] = 3.0 * s0;
   (void)plant.generalizedForce(x);
   for (int j = 0; j < 4; ++j) EXPECT_EQ(plant.appliedTension()[j], 5.0);
+  EXPECT_EQ(plant.speedLimitedTendons(), 0);
+  // The ideal actuator: no line.
+  PlantOptions ideal;
+  ideal.speed_limit = false;
+  ideal.torque_limit = false;
+  Plant ideal_plant(model, ideal);
+  ideal_plant.setInput(u);
+  x[model.nq + dl] = -2.0 * s0;
+  (void)ideal_plant.generalizedForce(x);
+  for (int j = 0; j < 4; ++j) EXPECT_EQ(ideal_plant.appliedTension()[j], 5.0);
+}
+
+TEST(SimPlant, ATensionDemandBeyondStallIsCappedAtTheStallTorque) {
+  const Model model = sv1();
+  const MotorModel& m = model.motors[0];
+  const double f_stall = m.stall_torque / m.spool_radius;  // 340 N
+  Plant plant(model);
+  Input u = Input::zero(model);
+  u.tension << 450.0, 100.0, 340.0, 1000.0;
+  plant.setInput(u);
+  EXPECT_DOUBLE_EQ(plant.heldTension()[0], f_stall);
+  EXPECT_DOUBLE_EQ(plant.heldTension()[1], 100.0);
+  EXPECT_DOUBLE_EQ(plant.heldTension()[2], 340.0);
+  EXPECT_DOUBLE_EQ(plant.heldTension()[3], f_stall);
+  EXPECT_EQ(plant.torqueLimitedTendons(), 2);
+  // Current commands: the device's Current Limit (648 LSB = 1.74 A) would give 453 N; the motor
+  // gives its stall torque.
+  u.mode = TensionCommand::kCurrent;
+  u.current_a << 5.0, 1.0, 0.0, 0.0;
+  plant.setInput(u);
+  EXPECT_GT(tendonTensionFromDeviceCurrent(m, 5.0), 450.0);
+  EXPECT_DOUBLE_EQ(plant.heldTension()[0], f_stall);
+  EXPECT_DOUBLE_EQ(plant.heldTension()[1], tendonTensionFromDeviceCurrent(m, 1.0));
+  EXPECT_EQ(plant.torqueLimitedTendons(), 1);
+  // Ideal actuator: the device limit only.
+  PlantOptions ideal;
+  ideal.torque_limit = false;
+  ideal.speed_limit = false;
+  Plant ideal_plant(model, ideal);
+  ideal_plant.setInput(u);
+  EXPECT_DOUBLE_EQ(ideal_plant.heldTension()[0], tendonTensionFromDeviceCurrent(m, 5.0));
+  EXPECT_EQ(ideal_plant.torqueLimitedTendons(), 0);
+}
+
+TEST(SimPlant, ATendonDoesNotRetractFasterThanTheNoLoadSpeed) {
+  // The stall tension on T1 alone bends S1 fast: ideally T1 retracts at ≈ 0.1 m/s within 0.1 s;
+  // the real motor keeps it below r·ω₀ = 31.4 mm/s.
+  const Model model = sv1();
+  const MotorModel& m = model.motors[0];
+  const double s0 = m.spool_radius * m.speed_limit;
+  const auto peakSpeed = [&](PlantOptions options) {
+    Plant plant(model, options);
+    auto integ = makeIntegrator(IntegratorKind::kRosenbrock, plant.stateSize());
+    State x = State::Zero(plant.stateSize());
+    double peak = 0.0;
+    const bool ok = testing_support::holdRun(
+        plant, *integ, x, 0.1, 0.01, [&](int, double, const State& xs, Input& u) {
+          u.tension.setZero();
+          u.tension[0] = 340.0;
+          peak = std::max(peak, model.tendon_jacobian.col(0).dot(xs.tail(model.nq)));
+        });
+    EXPECT_TRUE(ok);
+    return peak;
+  };
+  PlantOptions ideal;
+  ideal.speed_limit = false;
+  ideal.torque_limit = false;
+  EXPECT_GT(peakSpeed(ideal), 2.0 * s0);
+  const double real = peakSpeed(PlantOptions{});
+  EXPECT_LT(real, s0);
+  EXPECT_GT(real, 0.5 * s0);
 }
 
 TEST(SimPlant, JacobianMatchesFiniteDifferencesOfTheRhs) {

@@ -30,7 +30,8 @@ inline MotorDescription sampleXh430(int id) {
   m.torque_constant = 2.6;
   m.current_unit = 2.69e-3;
   m.current_limit = 648;
-  m.speed_limit = 3.1;
+  m.speed_limit = 30.0 * 2.0 * 3.14159265358979323846 / 60.0;  // no-load speed at 12 V
+  m.stall_torque = 3.4;                                        // at 12 V
   m.direction = 1;
   return m;
 }

@@ -3,6 +3,9 @@
 // "Tendons and actuation"):  τ_motor = F·r_spool [N·m],  I = τ_motor / k_t [A],
 //   current_lsb = direction · round(I / current_unit), clamped to ±current_limit,
 // and back: I = direction · current_lsb · current_unit, F = I·k_t / r_spool.
+// The actuator limits of the same motor (docs/actuators.md): the output torque is capped at the
+// stall torque τ_stall, and at output speed ω the available torque falls on the torque–speed line
+// τ_stall · (1 − ω/ω₀) to 0 at the no-load speed ω₀ (MotorModel::speed_limit).
 
 #include <cstdint>
 #include <vector>
@@ -56,6 +59,20 @@ inline double tensionToTorque(const MotorModel& motor, double tension) noexcept 
 inline double tensionPerLsb(const MotorModel& motor) noexcept {
   return motor.current_unit * motor.torque_constant / motor.spool_radius;
 }
+
+/// Largest output torque of the motor [N·m]: MotorModel::stall_torque when set, else the torque of
+/// the device current limit k_t · current_limit · current_unit.
+[[nodiscard]] double peakTorque(const MotorModel& motor) noexcept;
+/// Output torque [N·m] of a winding current [A] (direction applied, positive winds): k_t · I,
+/// capped at ±peakTorque(). Non-finite → 0.
+[[nodiscard]] double outputTorqueFromCurrent(const MotorModel& motor, double ampere) noexcept;
+/// Torque the motor can deliver at output speed ω [rad/s] (positive = winding): the torque–speed
+/// line peakTorque() · (1 − ω/ω₀), ω₀ = speed_limit, clamped to [0, peakTorque()]. ω ≤ 0 (the
+/// tendon pulls the spool back) and speed_limit 0 give peakTorque().
+[[nodiscard]] double availableTorque(const MotorModel& motor, double speed) noexcept;
+/// The same in tendon terms: the largest tension [N] at tendon retraction speed s [m/s]
+/// (availableTorque(s / r_spool) / r_spool).
+[[nodiscard]] double availableTension(const MotorModel& motor, double retraction_speed) noexcept;
 
 /// Report of a vector conversion.
 struct CurrentReport {

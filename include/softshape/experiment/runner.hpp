@@ -77,6 +77,9 @@ struct CaseResult {
   std::vector<BackboneSnapshot> backbones;
   double wall_time{0.0};  ///< [s], informative only (never used in tables)
   loop::LoopResult loop;  ///< how the closed loop ended (ticks, unusable ticks, workspace exit)
+  /// Stack path on the simulated robot: ticks in which an actuator limit bound, per kind
+  /// (loop::SimBackend::saturation); empty where not counted (torque path, rig backends).
+  std::optional<sim::SaturationCounts> saturation;
   [[nodiscard]] bool ok() const { return status == CaseStatus::kOk; }
 };
 
@@ -102,9 +105,9 @@ struct CampaignOptions {
                                                   const ExperimentSpec& spec,
                                                   const CampaignOptions& options = {});
 
-/// Options of the simulated robot of a case: the spec's integrator and tolerance, motor speed
-/// limit (stack path), sensor noise (state noise on the torque path, IMU noise on the stack path)
-/// and the case's seed.
+/// Options of the simulated robot of a case: the spec's integrator and tolerance, the real motor's
+/// limits (stack path unless ideal_actuator), sensor noise (state noise on the torque path, IMU
+/// noise on the stack path) and the case's seed.
 [[nodiscard]] loop::SimBackendOptions simBackendOptions(const ExperimentSpec& spec,
                                                         sim::IntegratorKind integrator,
                                                         std::uint64_t seed);

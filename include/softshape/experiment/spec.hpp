@@ -136,8 +136,12 @@ struct ExperimentSpec {
   /// `rig_file`. Set by `softshape experiment --backend`; the last two need the stack path.
   ExperimentBackend backend{ExperimentBackend::kSim};
   std::string rig_file;  ///< rig.yaml of the devices backend
-  /// Plant motor speed limit (PlantOptions::speed_limit), kStack path only.
-  bool motor_speed_limit{false};
+  /// kStack path: the motor's torque–speed line (PlantOptions::speed_limit); on by default.
+  bool motor_speed_limit{true};
+  /// kStack path: the "ideal actuator" variant: no stall-torque cap and no torque–speed line
+  /// (PlantOptions both off; the device current limit stays). Default false: the real motor
+  /// (docs/actuators.md).
+  bool ideal_actuator{false};
   /// Times [s] at which the backbone is sampled for the 3-D plots.
   std::vector<double> snapshot_times;
   /// A run stops as "diverged" when some |Δ| exceeds this [rad] or |δL| exceeds 0.5·L0.

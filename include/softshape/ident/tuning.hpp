@@ -27,6 +27,7 @@
 #include "softshape/experiment/metrics.hpp"
 #include "softshape/loop/backend.hpp"
 #include "softshape/model/model.hpp"
+#include "softshape/sim/plant.hpp"
 
 namespace softshape::ident {
 
@@ -88,6 +89,9 @@ struct TuningProblem {
   /// with the actuator limits (tension bounds, motor current limit and quantisation). The
   /// response analysed is the true state (the log's q_ columns) on both paths.
   loop::ControlPath path{loop::ControlPath::kTorque};
+  /// The simulated motors (stack path): the real XH430 by default (stall cap, torque–speed line);
+  /// both limits off is the ideal actuator (docs/actuators.md).
+  sim::PlantOptions plant{};
   CostWeights weights;
   /// Metric options for the angle coordinates; band_floor / zero_step_threshold are replaced by
   /// 1e-4 rad and 1e-5 m as in `softshape simulate`.

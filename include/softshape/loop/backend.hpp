@@ -99,6 +99,10 @@ class Backend {
   virtual StageStatus write(double t, const Command& command, Applied& applied) noexcept = 0;
   /// Lets time pass from t to t_next [s] (integrates, or waits for the deadline).
   virtual StageStatus advance(double t, double t_next) noexcept = 0;
+  /// After a successful advance(): the tension each tendon actually received over the hold just
+  /// ended, averaged over it, into applied.tension (true), or false when the backend does not know
+  /// it (devices: the default). The loop then amends the hold's logged F_ (docs/log-format.md).
+  virtual bool appliedOverHold(Applied& /*applied*/) noexcept { return false; }
   /// Stack path, before the first control update: calibrates `estimator` for this backend. The
   /// default zeroes the encoders at the first reading (the robot starts straight); a rig applies
   /// the encoder offsets and IMU alignment it measured at set-up.

@@ -118,6 +118,10 @@ class ClosedLoop {
   StageStatus write(Backend& backend, double t) noexcept;
   /// Appends the tick's row to the log (room reserved by run()).
   void record(Backend& backend, double t, double io_s, double compute_s) noexcept;
+  /// After backend.advance() succeeded: when the backend knows the tension applied over the hold
+  /// (Backend::appliedOverHold), the last row's F_ becomes that hold average. Rows already streamed
+  /// by onRow() are not amended (the backends that stream do not know it).
+  void holdEnded(Backend& backend) noexcept;
 
   [[nodiscard]] const Reading& reading() const noexcept { return reading_; }
   [[nodiscard]] const Command& command() const noexcept { return command_; }

@@ -52,6 +52,10 @@ class SimBackend final : public Backend {
   [[nodiscard]] Status start(const Model& controller_model, ControlPath path) override;
   StageStatus read(double t, Reading& reading) noexcept override;
   StageStatus write(double t, const Command& command, Applied& applied) noexcept override;
+  /// The hold's average applied tension: the trapezoid of the applied tensions at its start and
+  /// end states (the held tension through the torque–speed line; exact without the line, where the
+  /// tension is constant over the hold).
+  bool appliedOverHold(Applied& applied) noexcept override;
   StageStatus advance(double t, double t_next) noexcept override;
   [[nodiscard]] std::string failureMessage() const override { return failure_; }
 
@@ -59,6 +63,10 @@ class SimBackend final : public Backend {
   [[nodiscard]] const sim::Plant& plant() const noexcept { return plant_; }
   [[nodiscard]] const sim::Integrator& integrator() const noexcept { return *integrator_; }
   [[nodiscard]] const SimBackendOptions& options() const noexcept { return options_; }
+  /// Control intervals since construction in which an actuator limit bound, per kind: the goal
+  /// current at ±current_limit (write), a tension capped at the stall torque (write), the
+  /// torque–speed line lowering a tension at the state the interval ends in (advance).
+  [[nodiscard]] const sim::SaturationCounts& saturation() const noexcept { return saturation_; }
 
  private:
   SimBackend(const Model& plant_model, const SimBackendOptions& options, TendonEncoderMap encoders);
@@ -75,8 +83,17 @@ class SimBackend final : public Backend {
   Data data_;
   sim::Input input_;
   sim::State x_;
+  VectorX applied_start_;    ///< tensions applied at the start of the current hold [N] (write())
+  VectorX applied_sum_;      ///< the hold's average applied tension, accumulated by advance() [N]
   sim::State x_hold_start_;  ///< x_ at the start of the last advance(), for the failure message
   ControlPath path_{ControlPath::kStack};
+  sim::SaturationCounts saturation_{};
+  bool hold_end_known_{false};
+  bool speed_bound_at_start_{false};  ///< a tendon on the torque–speed line at the hold's start
+  /// Sub-intervals of a hold over which advance() averages the applied tension when the
+  /// torque–speed line is on: 20 (0.5 ms at 100 Hz) leaves < 1e-3 of η on the stack-path
+  /// identification test (10: 2e-3; the hold's end state alone: 2.5e-2).
+  static constexpr int kSubHolds = 20;  ///< advance() ended the hold begun by the last write()
   std::string failure_;
 };
 

@@ -72,7 +72,8 @@ struct MotorDescription {
   double torque_constant{};      ///< output torque per current [N·m/A]
   double current_unit{2.69e-3};  ///< [A per LSB]
   int current_limit{648};        ///< [LSB]
-  double speed_limit{};          ///< output shaft speed limit [rad/s]
+  double speed_limit{};          ///< no-load output speed at the supply voltage [rad/s]
+  double stall_torque{};         ///< stall torque at the supply voltage [N·m]; 0 = none given
   int direction{1};              ///< +1 or -1: sign of positive current that winds the tendon
 };
 

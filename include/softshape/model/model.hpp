@@ -80,9 +80,14 @@ struct MotorModel {
   double torque_constant{};      ///< k_t, output torque per current [N·m/A], > 0
   double current_unit{2.69e-3};  ///< [A per LSB], > 0
   int current_limit{648};        ///< |goal current| limit [LSB], > 0
-  double speed_limit{};          ///< output shaft speed limit [rad/s], >= 0 (0 = none)
-  int direction{1};              ///< +1 or −1: sign of the device current that winds the tendon
-  int tendon{-1};                ///< index into Model::tendons of the tendon it winds, −1 = none
+  /// No-load output speed ω₀ at the supply voltage [rad/s], >= 0 (0 = none): the end of the
+  /// torque–speed line (actuation/motor_current.hpp availableTorque).
+  double speed_limit{};
+  /// Stall torque τ_stall at the supply voltage [N·m], >= 0: the output torque cap and the start
+  /// of the torque–speed line. 0 = k_t · current_limit · current_unit (the device limit only).
+  double stall_torque{};
+  int direction{1};  ///< +1 or −1: sign of the device current that winds the tendon
+  int tendon{-1};    ///< index into Model::tendons of the tendon it winds, −1 = none
 };
 
 /// An IMU fixed at a segment tip; `mount` rotates IMU axes into the tip frame (R_tip_imu).

@@ -2,7 +2,8 @@
 // The simulated plant: continuous robot dynamics driven by held tendon tensions (or motor currents)
 // and an optional generalised force. Currents become tensions through the one motor model
 // (actuation/motor_current.hpp: quantisation, limit, direction, torque constant, spool radius);
-// the motor speed limit bounds tendon retraction speed.
+// the motor's stall torque caps the tensions and its torque–speed line bounds them while the
+// tendon retracts (PlantOptions, docs/actuators.md).
 // Sensor models live in sensors.hpp and are kept apart from the physics.
 //
 // State x = (q, q̇) of size 2·nq. ẋ = (q̇, q̈(q, q̇, τ)), τ = J_T F_eff + τ_ext.
@@ -37,15 +38,26 @@ struct Input {
   static Input zero(const Model& model);
 };
 
-/// Plant options.
+/// Plant options. The defaults are the real motor (docs/actuators.md); both false is the "ideal
+/// actuator" variant (only the device current limit of current commands remains).
 struct PlantOptions {
-  /// Apply the motor speed limit: when tendon j retracts at speed s_j = J_T(:,j)ᵀ q̇ faster than
-  /// s_max = spool_radius · speed_limit of its motor, its tension is scaled by max(0, 1 − (s_j −
-  /// s_max)/(w·s_max)) with w = speed_limit_band (a continuous ramp: the motor cannot keep pulling
-  /// faster than it turns). Tendons without a motor, or motors with speed_limit 0, are not
-  /// limited. The integrators' Jacobians ignore this factor (it only affects Newton convergence).
-  bool speed_limit{false};
-  double speed_limit_band{0.1};  ///< relative width w of the ramp [-]
+  /// Cap each tendon's held tension at its motor's peak torque over the spool radius
+  /// (peakTorque(): the stall torque at the supply voltage), for tension and current commands.
+  bool torque_limit{true};
+  /// The torque–speed line: while tendon j retracts at s_j = J_T(:,j)ᵀ q̇ > 0, its tension is at
+  /// most availableTension(motor, s_j) = (τ_stall / r)(1 − s_j / (r ω₀)), 0 from the no-load speed
+  /// on (the motor cannot pull faster than it turns). Tendons without a motor, or motors with
+  /// speed_limit 0, are not limited. The integrators' Jacobians ignore it (it only affects Newton
+  /// convergence).
+  bool speed_limit{true};
+};
+
+/// Control intervals in which an actuator limit bound, per kind (counted by loop::SimBackend).
+struct SaturationCounts {
+  long current{0};  ///< a goal current at ±current_limit (the device's Current Limit)
+  long tension{0};  ///< a held tension capped at the stall torque (PlantOptions::torque_limit)
+  long speed{0};    ///< the torque–speed line lowered a tension at the end of the interval
+  [[nodiscard]] bool any() const noexcept { return current > 0 || tension > 0 || speed > 0; }
 };
 
 /// Continuous dynamics of one robot with its motors. Owns its Data; not thread-safe.
@@ -60,14 +72,18 @@ class Plant {
   [[nodiscard]] int numTendons() const noexcept { return num_tendons_; }
   [[nodiscard]] const PlantOptions& options() const noexcept { return options_; }
 
-  /// Holds `u`: converts device currents to tensions (motor model), clamps tensions to ≥ 0,
-  /// stores τ_ext. Sizes must match (tension: numTendons(), current: model.numMotors(), or empty =
-  /// 0; tau: nq or empty). No allocation.
+  /// Holds `u`: converts device currents to tensions (motor model), clamps tensions to ≥ 0 and
+  /// (torque_limit) to the stall torque, stores τ_ext. Sizes must match (tension: numTendons(),
+  /// current: model.numMotors(), or empty = 0; tau: nq or empty). No allocation.
   void setInput(const Input& u) noexcept;
   /// Held tensions after current conversion and clamping, before the speed limit [N].
   [[nodiscard]] const VectorX& heldTension() const noexcept { return held_tension_; }
+  /// Tendons whose held tension the last setInput() capped at the stall torque.
+  [[nodiscard]] int torqueLimitedTendons() const noexcept { return torque_limited_; }
   /// Tensions actually applied at the last rhs() call (after the speed limit) [N].
   [[nodiscard]] const VectorX& appliedTension() const noexcept { return applied_tension_; }
+  /// Tendons whose tension the torque–speed line lowered at the last generalizedForce() call.
+  [[nodiscard]] int speedLimitedTendons() const noexcept { return speed_limited_; }
 
   /// Generalised force τ = J_T F_eff(q̇) + τ_ext at state x; result in an internal buffer.
   const VectorX& generalizedForce(const ConstVectorRef& x) noexcept;
@@ -93,13 +109,16 @@ class Plant {
   Data data_;
   int nq_;
   int num_tendons_;
-  VectorX max_retraction_speed_;  ///< per tendon [m/s]; 0 = not limited
+  std::vector<int> tendon_motor_;  ///< motor index per tendon; −1 = none
+  VectorX max_tension_;            ///< per tendon [N]: peak torque / spool radius; +inf = none
   VectorX held_tension_;
   VectorX applied_tension_;
   VectorX tau_ext_;
   VectorX tau_;
   MatrixX dqdd_dq_;
   MatrixX dqdd_dv_;
+  int torque_limited_{0};
+  int speed_limited_{0};
   long rhs_count_{0};
   long jacobian_count_{0};
 };
