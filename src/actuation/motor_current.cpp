@@ -70,6 +70,13 @@ double availableTension(const MotorModel& motor, double retraction_speed) noexce
   return availableTorque(motor, retraction_speed / motor.spool_radius) / motor.spool_radius;
 }
 
+double availableTensionSlope(const MotorModel& motor, double retraction_speed) noexcept {
+  if (!(motor.speed_limit > 0.0) || !(retraction_speed > 0.0)) return 0.0;
+  const double no_load = motor.spool_radius * motor.speed_limit;  // [m/s]
+  if (!(retraction_speed < no_load)) return 0.0;
+  return -peakTorque(motor) / (motor.spool_radius * no_load);
+}
+
 Expected<CurrentConverter> CurrentConverter::create(const Model& model) {
   return build(model);
 }

@@ -7,6 +7,7 @@
 #include "softshape/actuation/motor_current.hpp"
 #include "softshape/core/assert.hpp"
 #include "softshape/dynamics/dynamics.hpp"
+#include "softshape/math/small_dense.hpp"
 
 namespace softshape::sim {
 
@@ -32,7 +33,8 @@ Plant::Plant(const Model& model, PlantOptions options)
       tau_ext_(VectorX::Zero(model.nq)),
       tau_(VectorX::Zero(model.nq)),
       dqdd_dq_(MatrixX::Zero(model.nq, model.nq)),
-      dqdd_dv_(MatrixX::Zero(model.nq, model.nq)) {
+      dqdd_dv_(MatrixX::Zero(model.nq, model.nq)),
+      line_scratch_(MatrixX::Zero(model.nq, model.nq)) {
   SOFTSHAPE_DEMAND(model.tendon_jacobian.rows() == model.nq || num_tendons_ == 0);
   SOFTSHAPE_DEMAND(model.numTendons() == num_tendons_);
   for (int k = 0; k < model.numMotors(); ++k) {
@@ -114,12 +116,38 @@ void Plant::jacobian(const ConstVectorRef& x, Eigen::Ref<MatrixX> jac) {
   jac.setZero();
   jac.topRightCorner(nq_, nq_).setIdentity();
   jac.bottomLeftCorner(nq_, nq_) = dqdd_dq_;
+  addSpeedLineTerm(x, dqdd_dv_);
   jac.bottomRightCorner(nq_, nq_) = dqdd_dv_;
 }
 
 void Plant::velocityJacobian(const ConstVectorRef& x, Eigen::Ref<MatrixX> block) noexcept {
   ++jacobian_count_;
   softshape::velocityJacobian(*model_, data_, x.head(nq_), x.tail(nq_), block);
+  (void)generalizedForce(x);
+  addSpeedLineTerm(x, block);
+}
+
+void Plant::addSpeedLineTerm(const ConstVectorRef& x, Eigen::Ref<MatrixX> dqdd_dv) noexcept {
+  if (!options_.speed_limit || num_tendons_ == 0) return;
+  const auto v = x.tail(nq_);
+  bool any = false;
+  for (int j = 0; j < num_tendons_; ++j) {
+    const int k = tendon_motor_[static_cast<std::size_t>(j)];
+    // On the line: the applied tension is the line's value, below the held demand.
+    if (k < 0 || !(applied_tension_[j] < held_tension_[j]) || !(applied_tension_[j] > 0.0))
+      continue;
+    const auto col = model_->tendon_jacobian.col(j);
+    const double slope =
+        availableTensionSlope(model_->motors[static_cast<std::size_t>(k)], col.dot(v));
+    if (slope == 0.0) continue;
+    if (!any) line_scratch_.setZero();
+    any = true;
+    line_scratch_.noalias() += slope * col * col.transpose();
+  }
+  if (!any) return;
+  for (int c = 0; c < nq_; ++c)
+    math::choleskySolveInPlace(data_.M_factor.data(), nq_, line_scratch_.col(c).data());
+  dqdd_dv += line_scratch_;
 }
 
 double Plant::energy(const ConstVectorRef& x) noexcept {

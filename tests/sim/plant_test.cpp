@@ -224,6 +224,52 @@ TEST(SimPlant, JacobianMatchesFiniteDifferencesOfTheRhs) {
   EXPECT_EQ(jac.topLeftCorner(model.nq, model.nq).cwiseAbs().maxCoeff(), 0.0);
 }
 
+// While tendons retract on the torque–speed line the tension depends on q̇ (slope −τ_stall /
+// (r² ω₀), ≈ −1.1e4 N/(m/s) for the XH430 on a 10 mm spool): both Jacobians carry that term, and
+// without it the velocity block would be off by far more than the tolerance.
+TEST(SimPlant, JacobiansIncludeTheTorqueSpeedLineWhereItBinds) {
+  const Model model = sv1();
+  Plant plant(model);
+  Input u = Input::zero(model);
+  u.tension.setConstant(5.0);
+  plant.setInput(u);
+  const MotorModel& m = model.motors[0];
+  const double s0 = m.spool_radius * m.speed_limit;
+  const double f_stall = m.stall_torque / m.spool_radius;
+  State x = bentState(model);
+  // Shortening so that the line allows 2.5 N (< the 5 N held): all four tendons on the slope,
+  // plus a bending rate that spreads their speeds (all still on the sloped part).
+  const int dl = model.segments[0].q_index[2];
+  x[model.nq + dl] = -(1.0 - 2.5 / f_stall) * s0;
+  x[model.nq + model.segments[0].q_index[0]] = 1e-4;
+  (void)plant.generalizedForce(x);
+  ASSERT_EQ(plant.speedLimitedTendons(), 4);
+  const MatrixX fd = rhsFiniteDifferences(plant, x);
+  const MatrixX fd_block = fd.bottomRightCorner(model.nq, model.nq);
+  MatrixX jac(plant.stateSize(), plant.stateSize());
+  plant.jacobian(x, jac);
+  MatrixX block(model.nq, model.nq);
+  plant.velocityJacobian(x, block);
+  {
+    const softshape::testing::AllocationCounter counter;
+    plant.velocityJacobian(x, block);
+    plant.jacobian(x, jac);
+    EXPECT_EQ(counter.count(), 0u);
+  }
+  const double scale = 1.0 + fd_block.cwiseAbs().maxCoeff();
+  EXPECT_TRUE(softshape::testing::compareMatrices(block, fd_block, 1e-5 * scale));
+  EXPECT_TRUE(
+      softshape::testing::compareMatrices(jac, fd, 1e-4 * (1.0 + fd.cwiseAbs().maxCoeff())));
+  // The line's term is most of the block here: the plant without the line differs by far more.
+  PlantOptions no_line;
+  no_line.speed_limit = false;
+  Plant free_plant(model, no_line);
+  free_plant.setInput(u);
+  MatrixX free_block(model.nq, model.nq);
+  free_plant.velocityJacobian(x, free_block);
+  EXPECT_GT((free_block - fd_block).cwiseAbs().maxCoeff(), 1e3 * 1e-5 * scale);
+}
+
 // The exact stiff block alone (what the Rosenbrock refreshes) matches central differences of the
 // rhs in q̇ and the block of jacobian(), and evaluating either allocates nothing.
 TEST(SimPlant, VelocityJacobianIsTheVelocityBlockOfTheJacobian) {

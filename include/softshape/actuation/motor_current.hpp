@@ -73,6 +73,11 @@ inline double tensionPerLsb(const MotorModel& motor) noexcept {
 /// The same in tendon terms: the largest tension [N] at tendon retraction speed s [m/s]
 /// (availableTorque(s / r_spool) / r_spool).
 [[nodiscard]] double availableTension(const MotorModel& motor, double retraction_speed) noexcept;
+/// d availableTension / d retraction_speed [N/(m/s)]: −peakTorque() / (r_spool² ω₀) on the line's
+/// sloped part (0 < s < r_spool ω₀), 0 elsewhere (at rest or paying out, beyond the no-load speed,
+/// speed_limit 0).
+[[nodiscard]] double availableTensionSlope(const MotorModel& motor,
+                                           double retraction_speed) noexcept;
 
 /// Report of a vector conversion.
 struct CurrentReport {

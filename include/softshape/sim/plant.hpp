@@ -47,8 +47,8 @@ struct PlantOptions {
   /// The torque–speed line: while tendon j retracts at s_j = J_T(:,j)ᵀ q̇ > 0, its tension is at
   /// most availableTension(motor, s_j) = (τ_stall / r)(1 − s_j / (r ω₀)), 0 from the no-load speed
   /// on (the motor cannot pull faster than it turns). Tendons without a motor, or motors with
-  /// speed_limit 0, are not limited. The integrators' Jacobians ignore it (it only affects Newton
-  /// convergence).
+  /// speed_limit 0, are not limited. The Jacobians include the line's slope (jacobian()): the
+  /// implicit integrators then take the stiff damping it adds in their stride.
   bool speed_limit{true};
 };
 
@@ -89,12 +89,13 @@ class Plant {
   const VectorX& generalizedForce(const ConstVectorRef& x) noexcept;
   /// ẋ = f(x) with the held input. No allocation.
   void rhs(const ConstVectorRef& x, VectorRef xdot) noexcept;
-  /// ∂f/∂x (2nq × 2nq) = [[0, I], [∂q̈/∂q, ∂q̈/∂q̇]] at x with τ frozen at its value at x
-  /// (uses forwardDynamicsJacobians; allocates).
+  /// ∂f/∂x (2nq × 2nq) = [[0, I], [∂q̈/∂q, ∂q̈/∂q̇]] at x (forwardDynamicsJacobians with τ at its
+  /// value at x). ∂q̈/∂q̇ includes τ's dependence on q̇ through the torque–speed line: a tendon j on
+  /// its sloped part adds M⁻¹ J_j (∂F_j/∂s_j) J_jᵀ (availableTensionSlope; J_T is constant), the
+  /// stiff damping that makes the line costly to integrate without it. Allocates.
   void jacobian(const ConstVectorRef& x, Eigen::Ref<MatrixX> jac);
-  /// The block ∂q̈/∂q̇ = −M⁻¹(2C + D) of ∂f/∂x alone (nq × nq), exact and cheap (one evaluation of
-  /// the C matrix); τ's dependence on q̇ through the motor speed limit is not included, as in
-  /// jacobian(). No allocation.
+  /// The block ∂q̈/∂q̇ of ∂f/∂x alone (nq × nq): −M⁻¹(2C + D), exact and cheap (one evaluation of
+  /// the C matrix), plus the torque–speed line's term as in jacobian(). No allocation.
   void velocityJacobian(const ConstVectorRef& x, Eigen::Ref<MatrixX> block) noexcept;
   /// Total mechanical energy T + U_g + U_e [J] at x.
   [[nodiscard]] double energy(const ConstVectorRef& x) noexcept;
@@ -117,6 +118,10 @@ class Plant {
   VectorX tau_;
   MatrixX dqdd_dq_;
   MatrixX dqdd_dv_;
+  MatrixX line_scratch_;  ///< nq × nq: J_T diag(∂F/∂s) J_Tᵀ, then M⁻¹ of it
+  /// Adds the torque–speed line's ∂q̈/∂q̇ term at x (needs data_.M_factor at x and
+  /// applied_tension_ from generalizedForce(x)). No allocation.
+  void addSpeedLineTerm(const ConstVectorRef& x, Eigen::Ref<MatrixX> dqdd_dv) noexcept;
   int torque_limited_{0};
   int speed_limited_{0};
   long rhs_count_{0};
