@@ -39,6 +39,7 @@ struct ExperimentArgs {
   std::string backend{"sim"};
   std::string rig;
   std::string plot_script;
+  std::string variant;  ///< --variant: a named variant of the spec(s), empty = as written
   std::vector<std::string> given;  ///< the flags given explicitly on the command line
   [[nodiscard]] bool isGiven(const std::string& flag) const {
     return std::find(given.begin(), given.end(), flag) != given.end();
@@ -54,11 +55,15 @@ const char* signalName(int signo) {
   return signo == SIGINT ? "SIGINT" : signo == SIGTERM ? "SIGTERM" : "a signal";
 }
 
+/// <out>/<robot>/<experiment>[-<variant>]: variants of an experiment do not share a folder.
 std::string reportFolder(const ExperimentArgs& a,
                          const Model& model,
                          const experiment::ExperimentSpec& spec) {
-  return fmt::format(
-      "{}/{}/{}", a.out, model.name, spec.id == "Vp" ? "vp_exponent" : experiment::slug(spec.id));
+  return fmt::format("{}/{}/{}{}",
+                     a.out,
+                     model.name,
+                     spec.id == "Vp" ? "vp_exponent" : experiment::slug(spec.id),
+                     spec.variant.empty() ? std::string() : "-" + spec.variant);
 }
 
 /// The plot script: --plot-script, $SOFTSHAPE_PLOT_SCRIPT, or python/plot_experiment.py next to
@@ -112,7 +117,8 @@ int runExperiment(const ExperimentArgs& a) {
                              "--python",
                              "--plot-script",
                              "--path",
-                             "--force"})
+                             "--force",
+                             "--variant"})
       if (a.isGiven(flag))
         return fail(std::string("option ") + flag + ": has no effect with --print-spec");
   }
@@ -125,6 +131,10 @@ int runExperiment(const ExperimentArgs& a) {
   } else if (spec_file) {
     auto spec = ex::parseExperimentFile(a.experiment);
     if (!spec) return fail(spec.error().message);
+    if (a.isGiven("--variant")) {
+      spec = ex::selectVariant(*spec, a.variant);
+      if (!spec) return fail(spec.error().message);
+    }
     // A spec file names its robot and control path; an explicit flag overrides them, saying so.
     if (a.isGiven("--robot") && a.robot != spec->robot) {
       std::printf(
@@ -152,15 +162,19 @@ int runExperiment(const ExperimentArgs& a) {
     return fail((specs.empty() ? "" : specs.front().source + ": robot: ") +
                 model_or.error().message);
   const Model& model = *model_or;
-  const int variant = model.numUnactuated() > 0 ? 2 : 1;
+  const int m_variant = model.numUnactuated() > 0 ? 2 : 1;  // M1 or M2 spec
   for (const auto& id : ids) {
-    auto spec = ex::builtinExperiment(id, variant);
+    auto spec = ex::builtinExperiment(id, m_variant);
     if (!spec) return fail(spec.error().message);
+    if (a.isGiven("--variant") && !a.print_spec) {
+      spec = ex::selectVariant(*spec, a.variant);
+      if (!spec) return fail(spec.error().message);
+    }
     spec->robot = a.robot;
     if (a.path == "stack") spec->control_path = ex::ControlPath::kStack;
     if (a.path == "torque") spec->control_path = ex::ControlPath::kTorque;
     if (a.print_spec) {
-      std::printf("%s\n", ex::builtinExperimentText(id, variant)->c_str());
+      std::printf("%s\n", ex::builtinExperimentText(id, m_variant)->c_str());
       continue;
     }
     specs.push_back(std::move(*spec));
@@ -318,8 +332,12 @@ void addExperimentCommand(CLI::App& app, int& exit_code) {
                   "built-in robot (sv1: M1 variant, sv2: M2 variant) or robot YAML file; "
                   "overrides a spec file's")
       ->capture_default_str();
-  cmd->add_option("--out", args->out, "output folder (<out>/<robot>/<experiment>/)")
+  cmd->add_option("--out", args->out, "output folder (<out>/<robot>/<experiment>[-<variant>]/)")
       ->capture_default_str();
+  cmd->add_option("--variant",
+                  args->variant,
+                  "run the spec's named variant (its 'variants:' map; every built-in spec has "
+                  "'plain': no deadband, no integral reset, the 5 s records)");
   cmd->add_option("--jobs,-j", args->jobs, "worker threads, ≥ 1 (default: all cores)")
       ->check(integerIn(1));
   cmd->add_option("--backend",

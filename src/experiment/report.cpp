@@ -158,13 +158,14 @@ Expected<ReportTable> makeExperimentTable(const Model& model,
     }
   }
   ControllerTableOptions options;
-  options.title = fmt::format("{} — {} on {}{}",
-                              spec.id,
-                              spec.title.empty() ? std::string("controller results") : spec.title,
-                              model.name,
-                              spec.sweep.kind == SweepKind::kNone
-                                  ? std::string()
-                                  : fmt::format(" (sweep: {})", toString(spec.sweep.kind)));
+  options.title = fmt::format(
+      "{} — {} on {}{}{}",
+      spec.id,
+      spec.title.empty() ? std::string("controller results") : spec.title,
+      model.name,
+      spec.variant.empty() ? std::string() : fmt::format(", variant {}", spec.variant),
+      spec.sweep.kind == SweepKind::kNone ? std::string()
+                                          : fmt::format(" (sweep: {})", toString(spec.sweep.kind)));
   auto base = makeControllerTable(rows, options);
   if (!base) return base.error();
 
@@ -263,6 +264,8 @@ Status writeExperimentReport(const std::string& dir_text,
   summary["title"] = spec.title;
   summary["robot"] = model.name;
   summary["source"] = spec.source;
+  summary["variant"] =
+      spec.variant.empty() ? nlohmann::json(nullptr) : nlohmann::json(spec.variant);
   summary["sweep"] = toString(spec.sweep.kind);
   summary["duration"] = spec.duration;
   summary["control_rate"] = spec.control_rate;
@@ -298,6 +301,9 @@ Status writeExperimentReport(const std::string& dir_text,
     c["kd"] = first(r.spec.controller.kd);
     c["ki"] = first(r.spec.controller.ki);
     c["p"] = r.spec.controller.p;
+    c["deadband"] =
+        std::vector<double>(r.spec.controller.deadband.begin(), r.spec.controller.deadband.end());
+    c["reset_integral"] = r.spec.controller.reset_integral;
     c["seed"] = r.spec.seed;
     c["status"] = toString(r.status);
     c["message"] = r.message;

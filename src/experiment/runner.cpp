@@ -401,7 +401,7 @@ CaseResult runCase(const Model& model, const ExperimentSpec& spec, const CaseSpe
     config.kd = c.controller.kd;
     config.ki = control::hasIntegral(*law) ? c.controller.ki : VectorX();
     config.p = c.controller.p;
-    if (c.controller.deadband > 0.0) config.deadband = VectorX::Constant(1, c.controller.deadband);
+    config.deadband = c.controller.deadband;  // empty = none; one value or one per coordinate
     config.reset_integral_on_zero_crossing = c.controller.reset_integral;
     config.psatid_gravity_compensation = c.controller.gravity_compensation;
     auto params = control::makeControllerParams(model, config);

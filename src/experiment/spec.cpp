@@ -155,6 +155,45 @@ bool readVector(
   return ok;
 }
 
+/// "<source>:<line>:<col>" of a node.
+std::string where(const Reader& r, const YAML::Node& node) {
+  return fmt::format("{}:{}:{}", r.source(), node.Mark().line + 1, node.Mark().column + 1);
+}
+
+constexpr std::string_view kDeadbandExpectation =
+    "a half-width >= 0 [rad on Δx, Δy; m on δL]: one number or one per actuated coordinate";
+
+/// A deadband: a half-width >= 0 or a list of them (one per actuated coordinate).
+bool readDeadband(Reader& r, const YAML::Node& node, const std::string& path, VectorX& out) {
+  const auto element = [&](const YAML::Node& n, const std::string& p, double& v) {
+    const auto x = scalarAs<double>(n);
+    if (!x || !std::isfinite(*x) || *x < 0.0) {
+      r.failValue(n, p, "a half-width >= 0 [rad on Δx, Δy; m on δL]");
+      return false;
+    }
+    v = *x;
+    return true;
+  };
+  if (node.IsScalar()) {
+    double v = 0.0;
+    if (!element(node, path, v)) return false;
+    out = VectorX::Constant(1, v);
+    return true;
+  }
+  if (!node.IsSequence() || node.size() == 0) {
+    r.failValue(node, path, kDeadbandExpectation);
+    return false;
+  }
+  out.resize(static_cast<Index>(node.size()));
+  bool ok = true;
+  for (std::size_t i = 0; i < node.size(); ++i) {
+    double v = 0.0;
+    ok = element(node[i], fmt::format("{}[{}]", path, i), v) && ok;
+    out[static_cast<Index>(i)] = v;
+  }
+  return ok;
+}
+
 void parseController(Reader& r,
                      const YAML::Node& node,
                      const std::string& path,
@@ -206,9 +245,134 @@ void parseController(Reader& r,
     else
       (void)readInt(r, p, m.childPath("p"), 1, 1000, c.p);
   }
-  optDouble(r, m, "deadband", Bound::kNonNegative, c.deadband);
-  optBool(r, m, "reset_integral", c.reset_integral);
+  if (const YAML::Node d = m.get("deadband", false, kDeadbandExpectation); d.IsDefined()) {
+    c.own_deadband = true;
+    (void)readDeadband(r, d, m.childPath("deadband"), c.deadband);
+    c.deadband_where = where(r, d);
+  }
+  if (const YAML::Node n = m.get("reset_integral", false, "true or false"); n.IsDefined()) {
+    c.own_reset_integral = true;
+    (void)readBool(r, n, m.childPath("reset_integral"), c.reset_integral);
+  }
   optBool(r, m, "gravity_compensation", c.gravity_compensation);
+}
+
+/// `controller_defaults:` at `path` (of the document or of a variant).
+void parseControllerDefaults(Reader& r,
+                             const YAML::Node& node,
+                             const std::string& path,
+                             ControllerDefaults& d) {
+  const MapView m(r, node, path, {"deadband", "reset_integral"});
+  if (!m.valid()) return;
+  if (const YAML::Node n = m.get("deadband", false, kDeadbandExpectation); n.IsDefined()) {
+    VectorX v;
+    if (readDeadband(r, n, m.childPath("deadband"), v)) d.deadband = v;
+    d.deadband_field = m.childPath("deadband");
+    d.deadband_where = where(r, n);
+  }
+  if (const YAML::Node n = m.get("reset_integral", false, "true or false"); n.IsDefined()) {
+    bool v = false;
+    if (readBool(r, n, m.childPath("reset_integral"), v)) d.reset_integral = v;
+  }
+}
+
+/// Every controller that does not set a key itself takes it from `d` (or the built-in default).
+void applyControllerDefaults(const ControllerDefaults& d,
+                             std::vector<ControllerSpec>& controllers) {
+  for (auto& c : controllers) {
+    if (!c.own_deadband) c.deadband = d.deadband.value_or(VectorX());
+    if (!c.own_reset_integral) c.reset_integral = d.reset_integral.value_or(false);
+  }
+}
+
+/// The duration [s] a spec or variant may have: (0, kMaxDuration], after the last set-point, not
+/// before the last snapshot. `node` holds it (for the message), `path` names it.
+void checkDuration(Reader& r,
+                   const YAML::Node& node,
+                   const std::string& path,
+                   double duration,
+                   const ExperimentSpec& s) {
+  if (duration > kMaxDuration) {
+    r.failValue(node, path, fmt::format("a duration in (0, {:g}] s", kMaxDuration));
+    return;
+  }
+  double last_time = 0.0;
+  for (const auto& sp : s.reference) last_time = std::max(last_time, sp.time);
+  if (!s.reference.empty() && duration <= last_time) {
+    r.failValue(
+        node, path, fmt::format("a duration > {} s (the last set-point's time)", last_time));
+    return;
+  }
+  double last_snapshot = 0.0;
+  for (const double t : s.snapshot_times) last_snapshot = std::max(last_snapshot, t);
+  if (duration < last_snapshot)
+    r.failValue(
+        node, path, fmt::format("a duration >= {} s (the last of snapshot_times)", last_snapshot));
+}
+
+/// A variant name: it becomes part of a folder name.
+bool validVariantName(const std::string& name) {
+  if (name.empty() || name.size() > 40) return false;
+  if (std::isalnum(static_cast<unsigned char>(name.front())) == 0) return false;
+  return std::all_of(name.begin(), name.end(), [](char ch) {
+    const auto u = static_cast<unsigned char>(ch);
+    return (std::islower(u) != 0) || (std::isdigit(u) != 0) || ch == '-' || ch == '_';
+  });
+}
+
+/// `variants:` — a map from a name to overrides; checked against the parsed base spec `s`.
+void parseVariants(Reader& r, const YAML::Node& node, ExperimentSpec& s) {
+  if (!node.IsMap() || node.size() == 0) {
+    r.failValue(node, "variants", "a map from a variant name to its overrides");
+    return;
+  }
+  for (const auto& entry : node) {
+    const YAML::Node key = entry.first;
+    const std::string name = key.IsScalar() ? key.Scalar() : std::string();
+    const std::string path = fmt::format("variants.{}", name);
+    if (!validVariantName(name)) {
+      r.fail(key.Mark(),
+             "variants",
+             fmt::format("variant name {}", yaml_reader::renderBrief(key)),
+             "a name of at most 40 lower-case letters, digits, '-' and '_', starting with a "
+             "letter or digit");
+      continue;
+    }
+    if (std::any_of(s.variants.begin(), s.variants.end(), [&](const VariantSpec& v) {
+          return v.name == name;
+        })) {
+      r.fail(key.Mark(), path, fmt::format("duplicate variant '{}'", name), "one entry per name");
+      continue;
+    }
+    VariantSpec v;
+    v.name = name;
+    const MapView m(
+        r, entry.second, path, {"duration", "control_rate", "control_path", "controller_defaults"});
+    if (m.valid()) {
+      if (const YAML::Node n = m.get("duration", false, "a duration [s]"); n.IsDefined()) {
+        double d = 0.0;
+        if (readDouble(r, n, m.childPath("duration"), Bound::kPositive, d)) {
+          checkDuration(r, n, m.childPath("duration"), d, s);
+          v.duration = d;
+        }
+      }
+      if (const YAML::Node n = m.get("control_rate", false, "a rate [Hz]"); n.IsDefined()) {
+        const auto rate = scalarAs<double>(n);
+        if (!rate || !std::isfinite(*rate) || *rate < 1.0 || *rate > 10000.0)
+          r.failValue(n, m.childPath("control_rate"), "a rate in [1, 10000] Hz");
+        else
+          v.control_rate = *rate;
+      }
+      if (const YAML::Node n = m.get("control_path", false, "torque or stack"); n.IsDefined()) {
+        std::string p;
+        if (readChoice(r, n, m.childPath("control_path"), {"torque", "stack"}, p))
+          v.control_path = p == "stack" ? ControlPath::kStack : ControlPath::kTorque;
+      }
+      if (const YAML::Node n = m.get("controller_defaults", false, "a map"); n.IsDefined())
+        parseControllerDefaults(r, n, m.childPath("controller_defaults"), v.controller_defaults);
+    }
+    s.variants.push_back(std::move(v));
+  }
 }
 
 ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
@@ -236,7 +400,9 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
                    "divergence_angle",
                    "control_path",
                    "motor_speed_limit",
-                   "ideal_actuator"});
+                   "ideal_actuator",
+                   "controller_defaults",
+                   "variants"});
   if (!m.valid()) return s;
   if (auto n = m.get("id", true, "an experiment id"); n.IsDefined())
     (void)readString(r, n, "id", s.id);
@@ -308,6 +474,8 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
     }
   }
 
+  if (auto n = m.get("controller_defaults", false, "a map"); n.IsDefined())
+    parseControllerDefaults(r, n, "controller_defaults", s.controller_defaults);
   if (auto n = m.get("controllers", true, "a list of controllers"); n.IsDefined()) {
     if (isNonEmptyList(r, n, "controllers", "controllers")) {
       for (std::size_t i = 0; i < n.size(); ++i) {
@@ -317,6 +485,7 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
       }
     }
   }
+  applyControllerDefaults(s.controller_defaults, s.controllers);
 
   if (auto n = m.get("sweep", false, "a sweep map"); n.IsDefined()) {
     const MapView w(r, n, "sweep", {"kind", "levels", "goals", "p"});
@@ -459,6 +628,8 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
   }
   optBool(r, m, "motor_speed_limit", s.motor_speed_limit);
   optBool(r, m, "ideal_actuator", s.ideal_actuator);
+  // Last: a variant's values are checked against the base spec's reference and snapshots.
+  if (auto n = m.get("variants", false, "a map of variants"); n.IsDefined()) parseVariants(r, n, s);
   return s;
 }
 
@@ -491,8 +662,72 @@ Status checkSpecForModel(const ExperimentSpec& spec, const Model& model) {
   if (spec.sweep.kind == SweepKind::kGoal)
     for (std::size_t i = 0; i < spec.sweep.goals.size(); ++i)
       check(spec.sweep.goals[i], std::string(), fmt::format("sweep.goals[{}]", i));
+  // Deadbands act on the controller's coordinates, the actuated ones: one value or one each.
+  std::string actuated;
+  for (const int k : model.actuated_indices)
+    actuated += (actuated.empty() ? "" : ", ") + model.coordinateName(k);
+  const auto checkDeadband =
+      [&](const VectorX& band, const std::string& at, const std::string& path) {
+        const auto n = static_cast<std::size_t>(band.size());
+        if (n == 1 || n == model.actuated_indices.size()) return;
+        if (!errors.empty()) errors += '\n';
+        errors += fmt::format("{}: field '{}': {} entries: expected 1 or {} ({} of {})",
+                              at.empty() ? spec.source : at,
+                              path,
+                              n,
+                              model.actuated_indices.size(),
+                              actuated,
+                              model.name);
+      };
+  for (std::size_t i = 0; i < spec.controllers.size(); ++i)
+    if (spec.controllers[i].own_deadband)
+      checkDeadband(spec.controllers[i].deadband,
+                    spec.controllers[i].deadband_where,
+                    fmt::format("controllers[{}].deadband", i));
+  const auto checkDefaults = [&](const ControllerDefaults& d) {
+    if (d.deadband) checkDeadband(*d.deadband, d.deadband_where, d.deadband_field);
+  };
+  // The spec's defaults (a selected variant's among them) and every declared variant's.
+  checkDefaults(spec.controller_defaults);
+  for (const auto& v : spec.variants)
+    if (v.controller_defaults.deadband_field != spec.controller_defaults.deadband_field)
+      checkDefaults(v.controller_defaults);
   if (!errors.empty()) return Error{errors};
   return {};
+}
+
+Expected<ExperimentSpec> selectVariant(const ExperimentSpec& spec, const std::string& name) {
+  const auto v = std::find_if(spec.variants.begin(),
+                              spec.variants.end(),
+                              [&](const VariantSpec& candidate) { return candidate.name == name; });
+  if (v == spec.variants.end()) {
+    if (spec.variants.empty())
+      return Error{
+          fmt::format("{}: variant '{}': the spec declares no variants (no 'variants:' map)",
+                      spec.source,
+                      name)};
+    std::vector<std::string_view> names;
+    for (const auto& candidate : spec.variants) names.emplace_back(candidate.name);
+    return Error{
+        fmt::format("{}: variant '{}': expected one of {} (the variants the spec declares)",
+                    spec.source,
+                    name,
+                    join(names))};
+  }
+  ExperimentSpec out = spec;
+  out.variant = name;
+  if (v->duration) out.duration = *v->duration;
+  if (v->control_rate) out.control_rate = *v->control_rate;
+  if (v->control_path) out.control_path = *v->control_path;
+  const ControllerDefaults& d = v->controller_defaults;
+  if (d.deadband) {
+    out.controller_defaults.deadband = d.deadband;
+    out.controller_defaults.deadband_field = d.deadband_field;
+    out.controller_defaults.deadband_where = d.deadband_where;
+  }
+  if (d.reset_integral) out.controller_defaults.reset_integral = d.reset_integral;
+  applyControllerDefaults(out.controller_defaults, out.controllers);
+  return out;
 }
 
 const char* toString(SweepKind kind) noexcept {
@@ -578,33 +813,32 @@ const std::vector<std::string>& builtinExperimentIds() {
   return kIds;
 }
 
-Expected<std::string> builtinExperimentText(const std::string& id, int variant) {
+Expected<std::string> builtinExperimentText(const std::string& id, int model) {
   const auto& ids = builtinExperimentIds();
   if (std::find(ids.begin(), ids.end(), id) == ids.end())
     return Error{fmt::format("experiment '{}': expected one of SI, M2D, M3D, MG, VP, VI, Vp", id)};
-  if (variant != 1 && variant != 2)
-    return Error{
-        fmt::format("experiment variant {}: expected 1 (M1, SV1) or 2 (M2, SV2)", variant)};
+  if (model != 1 && model != 2)
+    return Error{fmt::format("experiment model {}: expected 1 (M1, SV1) or 2 (M2, SV2)", model)};
   std::string stem = id == "Vp" ? std::string("vsmallp") : id;
   std::transform(stem.begin(), stem.end(), stem.begin(), [](unsigned char ch) {
     return static_cast<char>(std::tolower(ch));
   });
-  const std::string name = fmt::format("m{}_{}", variant, stem);
+  const std::string name = fmt::format("m{}_{}", model, stem);
   for (const auto& entry : builtinSpecFiles()) {
     if (entry.name == name) return std::string(entry.text);
   }
   return Error{
-      fmt::format("experiment '{}' has no built-in spec for M{} ({}.yaml)", id, variant, name)};
+      fmt::format("experiment '{}' has no built-in spec for M{} ({}.yaml)", id, model, name)};
 }
 
-Expected<ExperimentSpec> builtinExperiment(const std::string& id, int variant) {
-  auto text = builtinExperimentText(id, variant);
+Expected<ExperimentSpec> builtinExperiment(const std::string& id, int model) {
+  auto text = builtinExperimentText(id, model);
   if (!text) return text.error();
   std::string stem = id == "Vp" ? std::string("vsmallp") : id;
   std::transform(stem.begin(), stem.end(), stem.begin(), [](unsigned char ch) {
     return static_cast<char>(std::tolower(ch));
   });
-  return parseExperimentYaml(*text, fmt::format("experiments/m{}_{}.yaml", variant, stem));
+  return parseExperimentYaml(*text, fmt::format("experiments/m{}_{}.yaml", model, stem));
 }
 
 }  // namespace softshape::experiment

@@ -7,6 +7,7 @@
 // Setup tier: everything here allocates and returns Expected; nothing throws on bad input.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,7 +19,9 @@
 namespace softshape::experiment {
 
 /// One controller of an experiment. Gains are scalars (broadcast to every actuated coordinate) or
-/// one value per actuated coordinate, in the controller's units (controller.hpp).
+/// one value per actuated coordinate, in the controller's units (controller.hpp). `deadband` and
+/// `reset_integral` hold the values the controller runs with: its own keys, or else the spec's
+/// `controller_defaults` (ControllerDefaults), or else none / false.
 struct ControllerSpec {
   std::string label;  ///< table label, e.g. "PD", "P-SatI-D s_p"
   std::string law;  ///< control::parseControlLaw name: pd, pid, pdplus, pidplus, psatid-tanh, -poly
@@ -26,9 +29,34 @@ struct ControllerSpec {
   VectorX kd;       ///< K_D [N·m·s/rad, N·s/m]
   VectorX ki;       ///< K_I [N·m/(rad·s), N/(m·s)]; empty for laws without integral
   int p{2};         ///< exponent of s_p (psatid-poly only)
-  double deadband{0.0};             ///< half-width [rad, m] (same on every coordinate), 0 = none
-  bool reset_integral{false};       ///< reset the integral at error zero crossings
+  /// Half-width of the deadband on ẽ [rad for Δ, m for δL]: one value (every actuated
+  /// coordinate) or one per actuated coordinate; empty = none.
+  VectorX deadband;
+  bool reset_integral{false};       ///< reset the integral at error zero crossings (integral laws)
   bool gravity_compensation{true};  ///< P-SatI-D only: keep G_a(q) of eq. 20
+  bool own_deadband{false};         ///< the controller's entry sets `deadband` itself
+  bool own_reset_integral{false};   ///< the controller's entry sets `reset_integral` itself
+  std::string deadband_where{};     ///< "<source>:<line>:<col>" of its own deadband (messages)
+};
+
+/// `controller_defaults:` of a spec or of a variant: values for every controller that does not set
+/// the key itself. Unset keys leave the controllers' values as they are.
+struct ControllerDefaults {
+  std::optional<VectorX> deadband;     ///< [rad, m], one value or one per actuated coordinate
+  std::optional<bool> reset_integral;  ///< ignored by the laws without integral (PD, PD+)
+  std::string deadband_field{};  ///< field path of `deadband`, e.g. "controller_defaults.deadband"
+  std::string deadband_where{};  ///< "<source>:<line>:<col>" of `deadband` (messages)
+};
+
+/// A named variant of a spec (`variants: {<name>: {...}}`): overrides of a small set of fields.
+/// Each set field replaces the base spec's; `controller_defaults` keys replace the base's
+/// `controller_defaults` keys one by one (a controller that sets a key itself keeps it).
+struct VariantSpec {
+  std::string name;
+  std::optional<double> duration;      ///< [s]
+  std::optional<double> control_rate;  ///< [Hz]
+  std::optional<loop::ControlPath> control_path;
+  ControllerDefaults controller_defaults;
 };
 
 /// Where the set-point targets live.
@@ -146,15 +174,27 @@ struct ExperimentSpec {
   std::vector<double> snapshot_times;
   /// A run stops as "diverged" when some |Δ| exceeds this [rad] or |δL| exceeds 0.5·L0.
   double divergence_angle{6.0};
+  /// `controller_defaults:` (after a selected variant's keys replaced the base's).
+  ControllerDefaults controller_defaults;
+  /// The variants the spec declares, in file order (all checked when the spec is parsed).
+  std::vector<VariantSpec> variants;
+  /// The variant this spec is (selectVariant), empty for the spec as written.
+  std::string variant;
 };
 
 /// Parses an experiment from YAML text; `source` names it in error messages. Errors are
 /// "<source>:<line>:<col>: field '<path>': <what>: expected <expectation>", one per line.
 [[nodiscard]] Expected<ExperimentSpec> parseExperimentYaml(const std::string& text,
                                                            const std::string& source);
+/// The spec with its variant `name` applied (ExperimentSpec::variant = name). Error when the spec
+/// declares no such variant: "<source>: variant '<name>': expected one of plain, ... (the variants
+/// the spec declares)" (or "... declares no variants").
+[[nodiscard]] Expected<ExperimentSpec> selectVariant(const ExperimentSpec& spec,
+                                                     const std::string& name);
 /// Checks a parsed spec against the robot it runs on: every target (reference and sweep goals)
-/// has one entry per actuated coordinate (or per passive one with `targets: passive`), and the
-/// gains' vectors fit too. Error "<file>:<line>:<col>: field 'reference[0].target': 2 entries:
+/// has one entry per actuated coordinate (or per passive one with `targets: passive`), and every
+/// deadband (the controllers', `controller_defaults`', each variant's) has one entry or one per
+/// actuated coordinate. Error "<file>:<line>:<col>: field 'reference[0].target': 2 entries:
 /// expected 3 (S1.dx, S1.dy, S1.dL of sv1)". Run before a campaign: bad input is refused before
 /// anything runs.
 [[nodiscard]] Status checkSpecForModel(const ExperimentSpec& spec, const Model& model);
@@ -165,10 +205,10 @@ struct ExperimentSpec {
 
 /// Built-in experiment ids in campaign order: SI, M2D, M3D, MG, VP, VI, Vp.
 [[nodiscard]] const std::vector<std::string>& builtinExperimentIds();
-/// The built-in spec `id` (case-sensitive as above, "vp"/"VP" distinguished) for variant `variant`
-/// (1 = M1 on SV1, 2 = M2 on SV2).
-[[nodiscard]] Expected<ExperimentSpec> builtinExperiment(const std::string& id, int variant);
+/// The built-in spec `id` (case-sensitive as above, "vp"/"VP" distinguished) of model `model`
+/// (1 = M1 on SV1, 2 = M2 on SV2), as written (no named variant applied).
+[[nodiscard]] Expected<ExperimentSpec> builtinExperiment(const std::string& id, int model);
 /// YAML text of a built-in spec (for `--print-spec` and docs).
-[[nodiscard]] Expected<std::string> builtinExperimentText(const std::string& id, int variant);
+[[nodiscard]] Expected<std::string> builtinExperimentText(const std::string& id, int model);
 
 }  // namespace softshape::experiment
