@@ -18,6 +18,12 @@ duration: 12.0
 control_rate: 100.0
 snapshot_times: [2.9, 5.9, 8.9, 11.9]
 seed: 1
+# The controller features of the thesis (§IV-D) on every controller: a deadband of 1 mrad on Δx, Δy
+# and 0.05 mm on δL, and the integral's reset at the error's zero crossing (laws with an integral).
+controller_defaults: {deadband: [1.0e-3, 1.0e-3, 5.0e-5], reset_integral: true}
+variants:
+  # Without the §IV-D features: run with --variant plain.
+  plain: {controller_defaults: {deadband: 0, reset_integral: false}}
 controllers:
   - {label: "PID", law: pid, kp: 16, kd: 2, ki: 11}
   - {label: "PID+", law: pidplus, kp: 15, kd: 0.5, ki: 10}

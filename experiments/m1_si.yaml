@@ -11,10 +11,16 @@ targets: actuated
 title: single set-point (q = (0.2, 0, 0), the MG tuning goal)
 reference:
   - {time: 0.0, target: [0.2, 0.0, 0.0]}
-duration: 5.0
+duration: 10.0               # long enough to settle (docs/experiments.md "Durations")
 control_rate: 100.0
 snapshot_times: [0.0, 0.25, 0.5, 1.0, 5.0]
 seed: 1
+# The controller features of the thesis (§IV-D) on every controller: a deadband of 1 mrad on Δx, Δy
+# and 0.05 mm on δL, and the integral's reset at the error's zero crossing (laws with an integral).
+controller_defaults: {deadband: [1.0e-3, 1.0e-3, 5.0e-5], reset_integral: true}
+variants:
+  # Without the §IV-D features, on the 5 s records: run with --variant plain.
+  plain: {duration: 5.0, controller_defaults: {deadband: 0, reset_integral: false}}
 controllers:
   - {label: "PD", law: pd, kp: 32, kd: 3}
   - {label: "PID", law: pid, kp: 16, kd: 2, ki: 11}

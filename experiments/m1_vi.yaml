@@ -11,9 +11,15 @@ targets: actuated
 title: integral gain variation
 reference:
   - {time: 0.0, target: [0.2, 0.0, 0.0]}
-duration: 5.0
+duration: 10.0               # long enough to settle (docs/experiments.md "Durations")
 sweep: {kind: ki, levels: [-0.20, -0.15, -0.10, -0.05, 0.0, 0.05, 0.10, 0.15, 0.20]}
 seed: 1
+# The controller features of the thesis (§IV-D) on every controller: a deadband of 1 mrad on Δx, Δy
+# and 0.05 mm on δL, and the integral's reset at the error's zero crossing (laws with an integral).
+controller_defaults: {deadband: [1.0e-3, 1.0e-3, 5.0e-5], reset_integral: true}
+variants:
+  # Without the §IV-D features, on the 5 s records: run with --variant plain.
+  plain: {duration: 5.0, controller_defaults: {deadband: 0, reset_integral: false}}
 controllers:
   - {label: "PID", law: pid, kp: 16, kd: 2, ki: 11}
   - {label: "PID+", law: pidplus, kp: 15, kd: 0.5, ki: 10}

@@ -11,8 +11,14 @@ targets: actuated
 title: saturation exponent p of s_p(y) = y / (1 + |y|^p)^(1/p)
 reference:
   - {time: 0.0, target: [0.2, 0.0, 0.0]}
-duration: 5.0
+duration: 10.0               # long enough to settle (docs/experiments.md "Durations")
 sweep: {kind: p, p: [1, 2, 3, 5, 10, 20]}
 seed: 1
+# The controller features of the thesis (§IV-D) on every controller: a deadband of 1 mrad on Δx, Δy
+# and 0.05 mm on δL, and the integral's reset at the error's zero crossing (laws with an integral).
+controller_defaults: {deadband: [1.0e-3, 1.0e-3, 5.0e-5], reset_integral: true}
+variants:
+  # Without the §IV-D features, on the 5 s records: run with --variant plain.
+  plain: {duration: 5.0, controller_defaults: {deadband: 0, reset_integral: false}}
 controllers:
   - {label: "P-SatI-D s_p", law: psatid-poly, kp: 15, kd: 1, ki: 11, p: 2}
