@@ -439,3 +439,47 @@ softshape_cli_test(run_rig_file_is_a_device 2
 add_test(NAME cli.emulate_links
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/emulate_links.sh ${cli} ${CMAKE_CURRENT_BINARY_DIR}/cli_emulate_links)
 set_tests_properties(cli.emulate_links PROPERTIES LABELS integration)
+
+# Named variants of a spec (`variants:`, `--variant`): the variant runs into a folder of its own
+# (<out>/<robot>/<experiment>-<variant>/), the table title names it; an unknown one is refused
+# naming the spec and the variants it declares.
+softshape_cli_test(experiment_variant_folder 0
+  "tables, logs and summary in .*/cli_variant/sv2/si-plain$"
+  experiment SI --robot sv2 --variant plain --no-plots --no-logs
+  --out ${CMAKE_CURRENT_BINARY_DIR}/cli_variant --force)
+softshape_cli_test(experiment_variant_title 0
+  "^SI — single set-point .* on sv2, variant plain$"
+  experiment SI --robot sv2 --variant plain --no-plots --no-logs
+  --out ${CMAKE_CURRENT_BINARY_DIR}/cli_variant_title --force)
+softshape_cli_test(experiment_unknown_variant 2
+  "^softshape experiment: experiments/m2_si\\.yaml: variant 'plian': expected one of plain \\(the variants the spec declares\\)$"
+  experiment SI --robot sv2 --variant plian --no-plots --out ${CMAKE_CURRENT_BINARY_DIR}/cli_variant)
+softshape_cli_test(experiment_variant_of_a_spec_without_variants 2
+  "tiny_sv1_spec\\.yaml: variant 'plain': the spec declares no variants"
+  experiment ${CMAKE_CURRENT_SOURCE_DIR}/tiny_sv1_spec.yaml --variant plain --no-plots
+  --out ${CMAKE_CURRENT_BINARY_DIR}/cli_variant)
+softshape_cli_test(experiment_print_spec_with_variant 2
+  "^softshape experiment: option --variant: has no effect with --print-spec$"
+  experiment SI --print-spec --variant plain)
+softshape_cli_test(experiment_print_spec_shows_the_variants 0
+  "^  plain: \\{duration: 5\\.0, controller_defaults: \\{deadband: 0, reset_integral: false\\}\\}$"
+  experiment SI --robot sv1 --print-spec)
+# The base spec and a variant side by side: neither replaces the other's folder, and each
+# summary.json says which variant ran (null for the spec as written).
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/variant_spec.yaml
+"id: T
+robot: sv1
+reference:
+  - {time: 0.0, target: [0.2, 0.0, 0.0]}
+duration: 0.5
+controller_defaults: {deadband: [1.0e-3, 1.0e-3, 5.0e-5], reset_integral: true}
+controllers:
+  - {label: \"PID+\", law: pidplus, kp: 15, kd: 0.5, ki: 10}
+variants:
+  plain: {duration: 0.3, controller_defaults: {deadband: 0, reset_integral: false}}
+")
+set(variant_dir ${CMAKE_CURRENT_BINARY_DIR}/cli_variant_pair)
+add_test(NAME cli.experiment_variants_keep_their_own_folders
+  COMMAND sh -c "rm -rf \"$1\" && \"$0\" experiment \"$2\" --out \"$1\" --no-plots --no-logs --force && \"$0\" experiment \"$2\" --variant plain --out \"$1\" --no-plots --no-logs --force && grep -q '\"variant\": null' \"$1/sv1/t/summary.json\" && grep -q '\"duration\": 0.5' \"$1/sv1/t/summary.json\" && grep -q '\"variant\": \"plain\"' \"$1/sv1/t-plain/summary.json\" && grep -q '\"duration\": 0.3' \"$1/sv1/t-plain/summary.json\""
+          ${cli} ${variant_dir} ${CMAKE_CURRENT_BINARY_DIR}/variant_spec.yaml)
+set_tests_properties(cli.experiment_variants_keep_their_own_folders PROPERTIES LABELS integration)
