@@ -21,6 +21,9 @@ controller_defaults: {deadband: [1.0e-3, 1.0e-3, 5.0e-5], reset_integral: true}
 variants:
   # Without the §IV-D features, on the 5 s records: run with --variant plain.
   plain: {duration: 5.0, controller_defaults: {deadband: 0, reset_integral: false}}
+  # One feature at a time, on the 10 s record: the reset without a deadband, the deadband alone.
+  no-deadband: {controller_defaults: {deadband: 0}}
+  no-reset: {controller_defaults: {reset_integral: false}}
 controllers:
   - {label: "PD", law: pd, kp: 32, kd: 3}
   - {label: "PID", law: pid, kp: 16, kd: 2, ki: 11}
