@@ -452,7 +452,7 @@ softshape_cli_test(experiment_variant_title 0
   experiment SI --robot sv2 --variant plain --no-plots --no-logs
   --out ${CMAKE_CURRENT_BINARY_DIR}/cli_variant_title --force)
 softshape_cli_test(experiment_unknown_variant 2
-  "^softshape experiment: experiments/m2_si\\.yaml: variant 'plian': expected one of plain \\(the variants the spec declares\\)$"
+  "^softshape experiment: experiments/m2_si\\.yaml: variant 'plian': expected one of plain, no-deadband, no-reset \\(the variants the spec declares\\)$"
   experiment SI --robot sv2 --variant plian --no-plots --out ${CMAKE_CURRENT_BINARY_DIR}/cli_variant)
 softshape_cli_test(experiment_variant_of_a_spec_without_variants 2
   "tiny_sv1_spec\\.yaml: variant 'plain': the spec declares no variants"
