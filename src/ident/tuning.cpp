@@ -40,6 +40,7 @@ TraceStep traceOf(TuningStage stage, const Evaluation& ev, bool oscillating, std
   s.settling_time = ev.ok && ev.metrics.settled ? ev.metrics.settling_time
                                                 : std::numeric_limits<double>::infinity();
   s.overshoot = ev.ok ? ev.metrics.overshoot : 0.0;
+  s.saturated = ev.saturatedPercent();
   s.note = ev.ok ? std::move(note) : (note.empty() ? ev.failure : note + ": " + ev.failure);
   return s;
 }
@@ -57,14 +58,55 @@ std::string formatGains(const Gains& gains, bool with_integral) {
   return fmt::format("kp={:.6g},kd={:.6g}", gains.kp, gains.kd);
 }
 
+double Evaluation::saturatedPercent() const noexcept {
+  if (ticks <= 0) return 0.0;
+  const long worst = std::max({saturation.current, saturation.tension, saturation.speed});
+  return 100.0 * static_cast<double>(worst) / static_cast<double>(ticks);
+}
+
 double tuningCost(const Evaluation& evaluation, const CostWeights& weights, double duration) {
   if (!evaluation.ok) return weights.failure_penalty;
   const auto& m = evaluation.metrics;
   const double ts = m.settled ? m.settling_time : duration;
+  const double saturated = evaluation.saturatedPercent();
   double cost = weights.steady_state_error * std::abs(m.steady_state_error) +
-                weights.settling_time * ts + weights.overshoot * m.overshoot;
+                weights.settling_time * ts + weights.overshoot * m.overshoot +
+                weights.saturation * saturated;
   if (!m.settled) cost += weights.unsettled_penalty;
+  if (m.overshoot > weights.overshoot_bound)
+    cost += weights.violation_penalty +
+            weights.violation_slope * (m.overshoot - weights.overshoot_bound);
+  if (saturated > weights.saturation_bound)
+    cost += weights.violation_penalty +
+            weights.violation_slope * (saturated - weights.saturation_bound);
   return std::isfinite(cost) ? cost : weights.failure_penalty;
+}
+
+bool satisfiesConstraints(const Evaluation& evaluation, const CostWeights& weights) {
+  return evaluation.ok && evaluation.metrics.overshoot <= weights.overshoot_bound &&
+         evaluation.saturatedPercent() <= weights.saturation_bound;
+}
+
+std::string constraintViolations(const Evaluation& evaluation, const CostWeights& weights) {
+  if (!evaluation.ok) return "run failed: " + evaluation.failure;
+  std::string out;
+  if (evaluation.metrics.overshoot > weights.overshoot_bound)
+    out = fmt::format(
+        "overshoot {:.4g} % > {:.4g} %", evaluation.metrics.overshoot, weights.overshoot_bound);
+  const double saturated = evaluation.saturatedPercent();
+  if (saturated > weights.saturation_bound) {
+    if (!out.empty()) out += "; ";
+    out += fmt::format(
+        "saturated {:.4g} % of the control intervals > {:.4g} % (current {}, tension {}, speed {} "
+        "of {})",
+        saturated,
+        weights.saturation_bound,
+        evaluation.saturation.current,
+        evaluation.saturation.tension,
+        evaluation.saturation.speed,
+        evaluation.ticks);
+  }
+  return out;
 }
 
 Evaluation evaluateGains(const TuningProblem& problem, const Gains& gains) {
@@ -125,6 +167,8 @@ Evaluation evaluateGains(const TuningProblem& problem, const Gains& gains) {
   if (!backend)
     return failed(std::move(ev), w, "simulated robot: " + backend.error().message, false);
   const loop::LoopResult result = closed_loop->run(**backend);
+  ev.ticks = static_cast<long>(result.ticks);
+  if (problem.path == loop::ControlPath::kStack) ev.saturation = (*backend)->saturation();
   if (result.status == loop::LoopStatus::kBackendFailure && result.ticks == 0)
     return failed(std::move(ev), w, result.message, false);  // set-up (e.g. no motors), not a run
 
@@ -405,6 +449,40 @@ Expected<TuningResult> runAlgorithm1(const Evaluator& evaluate, const Algorithm1
   result.gains = {kp, kd, o.has_integral ? ki : 0.0};
   result.evaluation = current;
   result.trace.push_back(traceOf(TuningStage::kFinal, current, false, "Algorithm 1 result"));
+  return result;
+}
+
+Expected<TuningResult> backOffToConstraints(const Evaluator& evaluate,
+                                            const TuningResult& start,
+                                            const CostWeights& weights,
+                                            const ConstraintBackoffOptions& o) {
+  if (!evaluate) return Error{"backOffToConstraints: no evaluator"};
+  if (!(o.factor > 0.0 && o.factor < 1.0) || o.max_steps < 0)
+    return Error{fmt::format(
+        "backOffToConstraints: factor {} (expected in (0, 1)), max_steps {} (expected >= 0)",
+        o.factor,
+        o.max_steps)};
+  TuningResult result = start;
+  Gains gains = start.gains;
+  for (int i = 0; i < o.max_steps && !satisfiesConstraints(result.evaluation, weights); ++i) {
+    const Evaluation& last = result.evaluation;
+    if (!last.ok || last.saturatedPercent() > weights.saturation_bound)
+      gains = {o.factor * gains.kp, o.factor * gains.kd, o.factor * gains.ki};
+    else  // overshoot alone: less integral action, more damping
+      gains = {gains.kp, gains.kd / o.factor, o.factor * gains.ki};
+    ++result.evaluations;
+    Evaluation ev = evaluate(gains);
+    const bool within = satisfiesConstraints(ev, weights);
+    result.trace.push_back(traceOf(TuningStage::kFinal,
+                                   ev,
+                                   false,
+                                   within ? "constraint back-off: within the constraints"
+                                   : ev.ok
+                                       ? "constraint back-off: " + constraintViolations(ev, weights)
+                                       : "constraint back-off"));
+    result.gains = gains;
+    result.evaluation = std::move(ev);
+  }
   return result;
 }
 

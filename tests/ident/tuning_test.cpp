@@ -133,6 +133,47 @@ TEST(TuningTest, CostWeighsTheMetrics) {
   ev.ok = false;
   EXPECT_DOUBLE_EQ(tuningCost(ev, w, 5.0), w.failure_penalty);
 
+  // Within the constraints: the saturation term is linear in the saturated share.
+  ev.ok = true;
+  ev.metrics.settled = true;
+  const double base = tuningCost(ev, w, 5.0);
+  EXPECT_EQ(ev.saturatedPercent(), 0.0);  // no ticks: nothing counted
+  ev.ticks = 500;
+  ev.saturation.speed = 5;    // 1 % of the intervals
+  ev.saturation.current = 3;  // the largest kind counts, not the sum
+  ev.saturation.tension = 4;
+  EXPECT_DOUBLE_EQ(ev.saturatedPercent(), 1.0);
+  EXPECT_DOUBLE_EQ(tuningCost(ev, w, 5.0), base + w.saturation * 1.0);
+  EXPECT_TRUE(satisfiesConstraints(ev, w));
+  EXPECT_EQ(constraintViolations(ev, w), "");
+  // Beyond the saturation bound (2 %): the steep penalty on top of the linear term.
+  ev.saturation.speed = 20;  // 4 %
+  EXPECT_DOUBLE_EQ(tuningCost(ev, w, 5.0),
+                   base + w.saturation * 4.0 + w.violation_penalty + w.violation_slope * 2.0);
+  EXPECT_FALSE(satisfiesConstraints(ev, w));
+  EXPECT_NE(constraintViolations(ev, w).find("saturated 4 % of the control intervals > 2 %"),
+            std::string::npos)
+      << constraintViolations(ev, w);
+  // Beyond the overshoot bound (5 %) alone.
+  ev.saturation = {};
+  ev.metrics.overshoot = 6.0;
+  EXPECT_DOUBLE_EQ(tuningCost(ev, w, 5.0),
+                   base + w.overshoot * 3.0 + w.violation_penalty + w.violation_slope * 1.0);
+  EXPECT_FALSE(satisfiesConstraints(ev, w));
+  EXPECT_EQ(constraintViolations(ev, w), "overshoot 6 % > 5 %");
+  ev.metrics.overshoot = 5.0;  // at the bound: within
+  EXPECT_TRUE(satisfiesConstraints(ev, w));
+  // A feasible run costs less than any infeasible one (the constraints dominate the weights).
+  Evaluation worst_feasible = ev;
+  worst_feasible.metrics.steady_state_error = 100.0;
+  worst_feasible.metrics.settled = false;
+  worst_feasible.ticks = 500;
+  worst_feasible.saturation.current = 10;  // 2 %, at the bound
+  Evaluation barely_infeasible = ev;
+  barely_infeasible.metrics.overshoot = 5.001;
+  EXPECT_LT(tuningCost(worst_feasible, w, 5.0), tuningCost(barely_infeasible, w, 5.0));
+  ev.metrics.overshoot = 3.0;
+
   EXPECT_EQ(formatGains({1.5, 0.25, 3.0}, true), "kp=1.5,kd=0.25,ki=3");
   EXPECT_EQ(formatGains({1.5, 0.25, 3.0}, false), "kp=1.5,kd=0.25");
   EXPECT_EQ(*parseOptimizerAlgorithm("subplex"), OptimizerAlgorithm::kSubplex);
@@ -231,6 +272,7 @@ struct Sv1Problem {
 
 TEST(TuningTest, EvaluateGainsOnSv1) {
   Sv1Problem p;
+  p.problem.path = loop::ControlPath::kTorque;  // the ideal path: no motor, no saturation
   // PID+ overshoots 7 % and creeps back into the ±2 % band of the target at 3.24 s: a 5 s record
   // shows it settled (3 s ends before it).
   p.problem.duration = 5.0;
@@ -241,6 +283,8 @@ TEST(TuningTest, EvaluateGainsOnSv1) {
   EXPECT_NEAR(good.cost, tuningCost(good, p.problem.weights, p.problem.duration), 1e-12);
   ASSERT_EQ(good.times.size(), good.error.size());
   EXPECT_DOUBLE_EQ(good.error.front(), 1.0);  // normalised error at rest
+  EXPECT_EQ(good.ticks, 501);                 // 5 s at 100 Hz, both ends logged
+  EXPECT_FALSE(good.saturation.any());        // no motor on the torque path
   // A proportional gain far beyond the sampled loop's limit is flagged as unstable.
   const Evaluation bad = evaluateGains(p.problem, {1e5, 0.0, 0.0});
   EXPECT_FALSE(bad.ok);
@@ -283,6 +327,127 @@ TEST(TuningTest, EvaluateGainsOnSv1StackPath) {
   const Evaluation bad = evaluateGains(ideal, {1e5, 0.0, 0.0});
   EXPECT_FALSE(bad.ok);
   EXPECT_TRUE(bad.unstable);
+}
+
+// The saturation term on the simulated motors: a proportional gain of 1e4 N·m/rad asks for
+// 2000 N·m on the 0.2 rad step, far beyond k_t · Current Limit = 2.6 N·m/A · 1.743 A, so the goal
+// current sits at the limit from the first tick on; it is counted, and the cost carries it.
+TEST(TuningTest, SaturationTermCountsTheCurrentLimit) {
+  Sv1Problem p;
+  p.problem.duration = 1.0;
+  ASSERT_EQ(p.problem.path, loop::ControlPath::kStack);  // the default
+  const Evaluation huge = evaluateGains(p.problem, {1e4, 1.0, 1.0});
+  ASSERT_TRUE(huge.ok) << huge.failure;  // the real motor bounds the loop (see above)
+  EXPECT_EQ(huge.ticks, 101);
+  EXPECT_GE(huge.saturation.current, 1);
+  EXPECT_GE(huge.saturation.tension, huge.saturation.current);  // 4.5 N·m > 3.4 N·m stall
+  EXPECT_GT(huge.saturatedPercent(), p.problem.weights.saturation_bound);
+  EXPECT_FALSE(satisfiesConstraints(huge, p.problem.weights));
+  CostWeights no_saturation = p.problem.weights;
+  no_saturation.saturation = 0.0;
+  no_saturation.saturation_bound = 100.0;
+  const double s = huge.saturatedPercent();
+  const CostWeights& w = p.problem.weights;
+  EXPECT_NEAR(huge.cost - tuningCost(huge, no_saturation, p.problem.duration),
+              w.saturation * s + w.violation_penalty + w.violation_slope * (s - w.saturation_bound),
+              1e-9);
+  // Moderate gains stay off the current limit; the torque path has no motor to count.
+  const Evaluation moderate = evaluateGains(p.problem, {1.0, 0.1, 0.1});
+  ASSERT_TRUE(moderate.ok) << moderate.failure;
+  EXPECT_EQ(moderate.saturation.current, 0);
+  TuningProblem torque = p.problem;
+  torque.path = loop::ControlPath::kTorque;
+  const Evaluation ideal = evaluateGains(torque, {1e4, 1.0, 1.0});
+  EXPECT_FALSE(ideal.saturation.any());
+}
+
+// The tuner on the stack path (default): Algorithm 1 lands on the real motor's limits, the
+// constraint back-off and NLopt end within the constraints. Short (2 s) runs, coarse steps and a
+// small budget keep it quick.
+TEST(TuningTest, TunedGainsOnTheStackPathSatisfyTheConstraints) {
+  Sv1Problem p;
+  p.problem.duration = 2.0;
+  const CostWeights& w = p.problem.weights;
+  const Evaluator eval = makeEvaluator(p.problem);
+  Algorithm1Options o;
+  o.kp_growth = 2.0;
+  o.kp_refinements = 2;
+  auto alg1 = runAlgorithm1(eval, o);
+  ASSERT_TRUE(alg1) << alg1.error().message;
+  // Algorithm 1 knows no actuator: its gains drive the motor into its limits.
+  EXPECT_FALSE(satisfiesConstraints(alg1->evaluation, w))
+      << formatGains(alg1->gains, true) << ": " << alg1->evaluation.metrics.overshoot << " %, "
+      << alg1->evaluation.saturatedPercent() << " % saturated";
+  auto backed = backOffToConstraints(eval, *alg1, w);
+  ASSERT_TRUE(backed) << backed.error().message;
+  ASSERT_TRUE(satisfiesConstraints(backed->evaluation, w))
+      << constraintViolations(backed->evaluation, w);
+  EXPECT_LT(backed->gains.kp, alg1->gains.kp);
+  OptimizerOptions oo;
+  oo.max_evaluations = 15;
+  oo.bound_factor = 100.0;
+  oo.initial_step = 1.0;
+  auto opt = optimizeGains(eval, backed->gains, oo);
+  ASSERT_TRUE(opt) << opt.error().message;
+  EXPECT_LE(opt->evaluation.cost, backed->evaluation.cost);
+  const Evaluation& r = opt->evaluation;
+  ASSERT_TRUE(r.ok) << r.failure;
+  EXPECT_TRUE(satisfiesConstraints(r, w)) << constraintViolations(r, w);
+  EXPECT_LE(r.metrics.overshoot, w.overshoot_bound);
+  EXPECT_LE(r.saturatedPercent(), w.saturation_bound);
+  // The reported evaluation is that of the reported gains (deterministic re-run).
+  const Evaluation again = eval(opt->gains);
+  EXPECT_DOUBLE_EQ(again.cost, r.cost);
+  EXPECT_EQ(again.saturation.current, r.saturation.current);
+  EXPECT_EQ(again.saturation.tension, r.saturation.tension);
+  EXPECT_EQ(again.saturation.speed, r.saturation.speed);
+  std::printf(
+      "stack-path PID+ on SV1 (2 s): %s, cost %.4g, OS %.3g %%, saturated %.3g %%, %d + %d "
+      "+ %d evaluations\n",
+      formatGains(opt->gains, true).c_str(),
+      r.cost,
+      r.metrics.overshoot,
+      r.saturatedPercent(),
+      alg1->evaluations,
+      backed->evaluations - alg1->evaluations,
+      opt->evaluations);
+}
+
+TEST(TuningTest, BackOffLeavesFeasibleGainsAlone) {
+  CostWeights w;
+  int calls = 0;
+  const Evaluator eval = [&](const Gains& g) {
+    ++calls;
+    Evaluation ev;
+    ev.gains = g;
+    ev.ok = true;
+    ev.metrics.settled = true;
+    ev.ticks = 100;
+    ev.metrics.overshoot = g.ki > 1.0 ? 10.0 : 0.0;  // integral overshoot above K_I = 1
+    ev.saturation.current = g.kp > 10.0 ? 50 : 0;    // current limit above K_P = 10
+    return ev;
+  };
+  TuningResult start;
+  start.gains = {5.0, 1.0, 0.5};
+  start.evaluation = eval(start.gains);
+  auto same = backOffToConstraints(eval, start, w);
+  ASSERT_TRUE(same);
+  EXPECT_EQ(calls, 1);
+  EXPECT_DOUBLE_EQ(same->gains.kp, 5.0);
+  // Saturated: all gains × 0.8 until K_P ≤ 10; then overshoot: K_I × 0.8, K_D / 0.8, K_P kept.
+  start.gains = {20.0, 1.0, 4.0};
+  start.evaluation = eval(start.gains);
+  auto r = backOffToConstraints(eval, start, w);
+  ASSERT_TRUE(r);
+  ASSERT_TRUE(satisfiesConstraints(r->evaluation, w));
+  // 20 · 0.8⁴ = 8.19 (4 steps), K_I 4 · 0.8⁴ = 1.64 → 1.64 · 0.8³ = 0.84 (3 more steps).
+  EXPECT_NEAR(r->gains.kp, 20.0 * std::pow(0.8, 4), 1e-12);
+  EXPECT_NEAR(r->gains.ki, 4.0 * std::pow(0.8, 7), 1e-12);
+  EXPECT_NEAR(r->gains.kd, 1.0 * std::pow(0.8, 4) / std::pow(0.8, 3), 1e-12);
+  EXPECT_EQ(r->trace.size(), 7U);
+  ConstraintBackoffOptions bad;
+  bad.factor = 1.0;
+  EXPECT_FALSE(backOffToConstraints(eval, start, w, bad));
 }
 
 TEST(TuningTest, Algorithm1AndNloptOnSv1PidPlus) {

@@ -11,11 +11,24 @@
 // with a known critical gain.
 //
 // Cost (lower is better), the thesis's priorities (§IV "primary focus lies on optimizing
-// steady-state error ... minimizing settling time ... prevent excessive overshooting"):
-//   J = w_ss |e_ss %| + w_ts t_s [s] + w_os overshoot %
+// steady-state error ... minimizing settling time ... prevent excessive overshooting"), plus the
+// actuator: on the stack path the XH430-W350's limits (docs/actuators.md) bind at high gains, and a
+// tuning that leans on them is one the rig cannot follow:
+//   J = w_ss |e_ss %| + w_ts t_s [s] + w_os overshoot % + w_sat saturated %
 //       + unsettled_penalty (t_s := duration)  when the response does not settle,
+//       + violation_penalty + violation_slope · (overshoot % − overshoot_bound)
+//                                              when overshoot % > overshoot_bound,
+//       + violation_penalty + violation_slope · (saturated % − saturation_bound)
+//                                              when saturated % > saturation_bound,
 //   J = failure_penalty                        when the run fails (integrator failure, non-finite
 //                                              state, unusable controller output).
+// "saturated %" is Evaluation::saturatedPercent(): the share of the run's control intervals in
+// which an actuator limit bound, in % — the largest of the three kinds loop::SimBackend counts
+// (goal current at ±Current Limit, tension capped at the stall torque, torque–speed line lowering a
+// tension); 0 on the torque path, which has no motor. The two bounds are constraints: with the
+// default weights an ok run within both costs less than violation_penalty unless its
+// |e_ss| exceeds about 200 %, and any run outside one costs more, so the optimiser prefers every
+// feasible point to every infeasible one; satisfiesConstraints() is the check.
 
 #include <functional>
 #include <string>
@@ -41,13 +54,21 @@ struct Gains {
 /// "kp=…,kd=…[,ki=…]" (ki only when `with_integral`), %.6g.
 [[nodiscard]] std::string formatGains(const Gains& gains, bool with_integral);
 
-/// Weights of the tuning cost (see the header comment).
+/// Weights and constraints of the tuning cost (see the header comment).
 struct CostWeights {
   double steady_state_error{4.0};  ///< per % of |e_ss|
   double settling_time{1.0};       ///< per s
   double overshoot{0.5};           ///< per %
+  double saturation{1.0};          ///< per % of the control intervals with a limit bound
   double unsettled_penalty{100.0};
   double failure_penalty{1.0e4};
+  /// Constraint: overshoot ≤ this [% of the step].
+  double overshoot_bound{5.0};
+  /// Constraint: saturated share ≤ this [% of the control intervals]; 2 % is 10 ticks of a 5 s
+  /// run at 100 Hz (the thesis's Table IV gains on SV1 bind in 0–7 of 500).
+  double saturation_bound{2.0};
+  double violation_penalty{1000.0};  ///< added once per violated bound
+  double violation_slope{10.0};      ///< per % beyond a bound
 };
 
 /// Result of one closed-loop evaluation.
@@ -66,12 +87,25 @@ struct Evaluation {
   /// with the largest normalised step), for the oscillation test.
   std::vector<double> times;
   std::vector<double> error;
+  /// Control intervals of the run [ticks] and those in which an actuator limit bound, per kind
+  /// (loop::SimBackend::saturation(); all zero on the torque path). Filled whenever the loop ran.
+  long ticks{0};
+  sim::SaturationCounts saturation;
+  /// 100 · max(current, tension, speed) / ticks [% of the control intervals]; 0 without ticks.
+  [[nodiscard]] double saturatedPercent() const noexcept;
 };
 
-/// The cost of `evaluation` (uses ok, metrics); `duration` [s] replaces t_s when not settled.
+/// The cost of `evaluation` (uses ok, metrics, ticks, saturation); `duration` [s] replaces t_s
+/// when not settled.
 [[nodiscard]] double tuningCost(const Evaluation& evaluation,
                                 const CostWeights& weights,
                                 double duration);
+/// The run is ok, its overshoot ≤ overshoot_bound and its saturated share ≤ saturation_bound.
+[[nodiscard]] bool satisfiesConstraints(const Evaluation& evaluation, const CostWeights& weights);
+/// Why `evaluation` is outside the constraints ("overshoot 7.2 % > 5 %; saturated 3.4 % of the
+/// control intervals > 2 % (current 0, tension 0, speed 17 of 500)"); empty when it is within.
+[[nodiscard]] std::string constraintViolations(const Evaluation& evaluation,
+                                               const CostWeights& weights);
 
 using Evaluator = std::function<Evaluation(const Gains&)>;
 
@@ -85,10 +119,11 @@ struct TuningProblem {
   const control::SetpointReference* reference{nullptr};
   double duration{5.0};         ///< [s]
   double control_period{0.01};  ///< zero-order hold [s]
-  /// kTorque: ideal generalised force; kStack: sensors → ControlStack → currents → motor model,
-  /// with the actuator limits (tension bounds, motor current limit and quantisation). The
+  /// kStack (default): sensors → ControlStack → currents → motor model, with the actuator limits
+  /// (tension bounds, motor current limit and quantisation, and `plant`'s stall cap and
+  /// torque–speed line), the rig's path; kTorque: ideal generalised force, no actuator limits. The
   /// response analysed is the true state (the log's q_ columns) on both paths.
-  loop::ControlPath path{loop::ControlPath::kTorque};
+  loop::ControlPath path{loop::ControlPath::kStack};
   /// The simulated motors (stack path): the real XH430 by default (stall cap, torque–speed line);
   /// both limits off is the ideal actuator (docs/actuators.md).
   sim::PlantOptions plant{};
@@ -151,6 +186,7 @@ struct TraceStep {
   double steady_state_error{0.0};  ///< [%]
   double settling_time{0.0};       ///< [s], +inf if not settled
   double overshoot{0.0};           ///< [%]
+  double saturated{0.0};           ///< Evaluation::saturatedPercent() [% of the control intervals]
   std::string note;
 };
 
@@ -172,6 +208,26 @@ struct TuningResult {
 /// is gone. Fails when no oscillation is found within max_kp_steps or no K_D gives a usable run.
 [[nodiscard]] Expected<TuningResult> runAlgorithm1(const Evaluator& evaluate,
                                                    const Algorithm1Options& options = {});
+
+/// Settings of backOffToConstraints().
+struct ConstraintBackoffOptions {
+  double factor{0.8};  ///< K_P, K_D, K_I ← factor · (K_P, K_D, K_I) per step (the thesis's 0.8)
+  int max_steps{30};   ///< 0.8^30 ≈ 1e-3
+};
+
+/// When `start` is outside the constraints of `weights` (satisfiesConstraints), backs its gains off
+/// step by step until a run is within them (at most max_steps evaluations, each added to the trace
+/// as stage kFinal): while the saturated share is beyond its bound (or the run failed) all gains
+/// are scaled by options.factor (less current, slower tendon retraction); while only the overshoot
+/// is beyond its bound, K_I ← factor · K_I and K_D ← K_D / factor (Algorithm 1's overshoot
+/// remedies, K_P kept). Returns `start` unchanged when it is within the constraints already, and
+/// the last run when none is (the caller checks satisfiesConstraints). It gives the optimiser a
+/// feasible start.
+[[nodiscard]] Expected<TuningResult> backOffToConstraints(
+    const Evaluator& evaluate,
+    const TuningResult& start,
+    const CostWeights& weights,
+    const ConstraintBackoffOptions& options = {});
 
 enum class OptimizerAlgorithm { kNelderMead, kSubplex, kBobyqa };
 /// "neldermead", "subplex", "bobyqa".
