@@ -439,3 +439,18 @@ softshape_cli_test(run_rig_file_is_a_device 2
 add_test(NAME cli.emulate_links
   COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/emulate_links.sh ${cli} ${CMAKE_CURRENT_BINARY_DIR}/cli_emulate_links)
 set_tests_properties(cli.emulate_links PROPERTIES LABELS integration)
+# softshape tune --out: the tuned gains as an experiment spec that `softshape experiment` runs with
+# the tuner's gains and metrics; an existing file is refused without --force (before any tuning).
+add_test(NAME cli.tune_out
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/tune_out.sh ${cli} ${CMAKE_CURRENT_BINARY_DIR}/cli_tune_out)
+set_tests_properties(cli.tune_out PROPERTIES LABELS integration)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/tune_existing.yaml "# an earlier spec\n")
+softshape_cli_test(tune_out_refuses_an_existing_file 2
+  "^softshape tune: option --out: .*tune_existing\\.yaml: exists. give --force to replace it"
+  tune --robot sv1 --controller pdplus --out ${CMAKE_CURRENT_BINARY_DIR}/tune_existing.yaml)
+softshape_cli_test(tune_rejects_an_unknown_controller_in_a_list 2
+  "^softshape tune: option --controller: controller 'pdx' is unknown: expected one of .* \\(or all\\)$"
+  tune --robot sv1 --controller pd,pdx)
+softshape_cli_test(tune_start_gains_need_one_controller 2
+  "^softshape tune: option --start-gains: give one --controller with it"
+  tune --robot sv1 --controller pd,pdplus --start-gains kp=1,kd=0.1)
