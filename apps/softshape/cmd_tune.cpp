@@ -167,13 +167,13 @@ void printEvaluation(const char* title,
   }
   const auto& m = ev.metrics;
   std::printf(
-      "  cost %.4g | e_ss %.4g %% | t_s %s | overshoot %.4g %% | peak time %.3f s | %s | "
+      "  cost %.4g | e_ss %.4g %% | t_s %s | overshoot %.4g %% | peak time %s | %s | "
       "%d evaluations\n",
       ev.cost,
       m.steady_state_error,
       settlingText(m).c_str(),
       m.overshoot,
-      m.peak_time,
+      std::isfinite(m.peak_time) ? fmt::format("{:.3f} s", m.peak_time).c_str() : "—",
       saturationText(ev).c_str(),
       evaluations);
 }
