@@ -27,8 +27,9 @@
 // (goal current at ±Current Limit, tension capped at the stall torque, torque–speed line lowering a
 // tension); 0 on the torque path, which has no motor. The two bounds are constraints: with the
 // default weights an ok run within both costs less than violation_penalty unless its
-// |e_ss| exceeds about 200 %, and any run outside one costs more, so the optimiser prefers every
-// feasible point to every infeasible one; satisfiesConstraints() is the check.
+// |e_ss| exceeds about 220 % (4·|e_ss| + 5 + 2.5 + 2 + 100 < 1000), and any run outside one costs
+// more, so the optimiser prefers every feasible point to every infeasible one;
+// satisfiesConstraints() is the check.
 
 #include <functional>
 #include <string>
