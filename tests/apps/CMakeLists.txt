@@ -483,3 +483,19 @@ add_test(NAME cli.experiment_variants_keep_their_own_folders
   COMMAND sh -c "rm -rf \"$1\" && \"$0\" experiment \"$2\" --out \"$1\" --no-plots --no-logs --force && \"$0\" experiment \"$2\" --variant plain --out \"$1\" --no-plots --no-logs --force && grep -q '\"variant\": null' \"$1/sv1/t/summary.json\" && grep -q '\"duration\": 0.5' \"$1/sv1/t/summary.json\" && grep -q '\"variant\": \"plain\"' \"$1/sv1/t-plain/summary.json\" && grep -q '\"duration\": 0.3' \"$1/sv1/t-plain/summary.json\""
           ${cli} ${variant_dir} ${CMAKE_CURRENT_BINARY_DIR}/variant_spec.yaml)
 set_tests_properties(cli.experiment_variants_keep_their_own_folders PROPERTIES LABELS integration)
+
+# softshape tune --out: the tuned gains as an experiment spec that `softshape experiment` runs with
+# the tuner's gains and metrics; an existing file is refused without --force (before any tuning).
+add_test(NAME cli.tune_out
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/tune_out.sh ${cli} ${CMAKE_CURRENT_BINARY_DIR}/cli_tune_out)
+set_tests_properties(cli.tune_out PROPERTIES LABELS integration)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/tune_existing.yaml "# an earlier spec\n")
+softshape_cli_test(tune_out_refuses_an_existing_file 2
+  "^softshape tune: option --out: .*tune_existing\\.yaml: exists. give --force to replace it"
+  tune --robot sv1 --controller pdplus --out ${CMAKE_CURRENT_BINARY_DIR}/tune_existing.yaml)
+softshape_cli_test(tune_rejects_an_unknown_controller_in_a_list 2
+  "^softshape tune: option --controller: controller 'pdx' is unknown: expected one of .* \\(or all\\)$"
+  tune --robot sv1 --controller pd,pdx)
+softshape_cli_test(tune_start_gains_need_one_controller 2
+  "^softshape tune: option --start-gains: give one --controller with it"
+  tune --robot sv1 --controller pd,pdplus --start-gains kp=1,kd=0.1)
