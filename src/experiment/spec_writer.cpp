@@ -157,9 +157,9 @@ Expected<std::string> experimentYaml(const ExperimentSpec& spec,
       emitGain(out, c.ki, field + ".ki", problems);
     }
     if (c.law == "psatid-poly") out << YAML::Key << "p" << YAML::Value << c.p;
-    if (c.deadband != 0.0) {
+    if (c.deadband.size() > 0 && c.deadband.cwiseAbs().maxCoeff() != 0.0) {
       out << YAML::Key << "deadband" << YAML::Value;
-      emitNumber(out, c.deadband, field + ".deadband", problems);
+      emitGain(out, c.deadband, field + ".deadband", problems);  // one value or one per coordinate
     }
     if (c.reset_integral) out << YAML::Key << "reset_integral" << YAML::Value << true;
     if (!c.gravity_compensation) out << YAML::Key << "gravity_compensation" << YAML::Value << false;

@@ -40,7 +40,7 @@ ExperimentSpec tunedLikeSpec() {
   sp.kd = VectorX::Constant(1, 1e-5);
   sp.ki = VectorX::Constant(1, 0.1199);
   sp.p = 3;
-  sp.deadband = 1e-4;
+  sp.deadband = (VectorX(3) << 1e-3, 1e-3, 5e-5).finished();  // per coordinate [rad, rad, m]
   sp.reset_integral = true;
   sp.gravity_compensation = false;
   s.controllers = {pd, sp};
@@ -86,7 +86,11 @@ void expectSameSpec(const ExperimentSpec& a, const ExperimentSpec& b) {
     expectSameVector(x.kd, y.kd, x.label + " kd");
     expectSameVector(x.ki, y.ki, x.label + " ki");
     EXPECT_EQ(x.p, y.p);
-    EXPECT_EQ(x.deadband, y.deadband);
+    // No deadband is "none" however it is held (an empty vector or zeros).
+    const auto deadband = [](const VectorX& d) {
+      return d.size() == 0 || d.cwiseAbs().maxCoeff() == 0.0 ? VectorX(VectorX::Zero(1)) : d;
+    };
+    expectSameVector(deadband(x.deadband), deadband(y.deadband), x.label + " deadband");
     EXPECT_EQ(x.reset_integral, y.reset_integral);
     EXPECT_EQ(x.gravity_compensation, y.gravity_compensation);
   }
