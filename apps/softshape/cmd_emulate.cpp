@@ -89,7 +89,7 @@ void addEmulateCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<EmulateArgs>();
   auto* cmd =
       app.add_subcommand("emulate", "Emulated rig (Dynamixel bus + BNO055s on pseudo-terminals)");
-  cmd->add_option("--robot", args->robot, "built-in robot (sv1, sv2) or robot YAML file")
+  cmd->add_option("--robot", args->robot, "built-in robot (sv1, sv1_rig, sv2) or robot YAML file")
       ->capture_default_str();
   cmd->add_option("--dir", args->dir, "directory for symlinks dxl_bus, imu_0, ...");
   cmd->add_option("--baud", args->baud, "bus line rate [bit/s]")

@@ -49,7 +49,7 @@ void addModelCommand(CLI::App& app, int& exit_code) {
   auto q_text = std::make_shared<std::string>();
   auto v_text = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
-  cmd->add_option("--robot", *robot, "built-in robot name (sv1, sv2) or a robot YAML file")
+  cmd->add_option("--robot", *robot, "built-in robot name (sv1, sv1_rig, sv2) or a robot YAML file")
       ->capture_default_str();
   cmd->add_option(
       "--q", *q_text, "configuration, comma separated (Δx [rad], Δy [rad], δL [m] per segment)");

@@ -76,8 +76,10 @@ std::string hardwareGains(const std::string& robot, const std::string& controlle
       {"sv2", "psatid-tanh", "kp=1.1,kd=0.3,ki=0.5"},
       {"sv2", "psatid-poly", "kp=0.55,kd=0.2,ki=0.5,p=2"},
   };
+  // sv1_rig is SV1 with its rig-fitted stiffness: the same rig, the same hardware gains.
+  const std::string rig = robot == "sv1_rig" ? "sv1" : robot;
   for (const Row& r : kRows)
-    if (robot == r.robot && controller == r.controller) return r.gains;
+    if (rig == r.robot && controller == r.controller) return r.gains;
   return {};
 }
 
@@ -112,10 +114,10 @@ int runRun(RunArgs a) {
     a.gains = hardwareGains(a.robot, a.controller);
     if (a.gains.empty())
       return failRun("option --gains: required for robot '" + a.robot +
-                     "' (the thesis's hardware gains exist for sv1 and sv2 only)");
+                     "' (the thesis's hardware gains exist for sv1, sv1_rig and sv2 only)");
     std::printf("softshape run: gains %s (the thesis's hardware gains, Table %s)\n",
                 a.gains.c_str(),
-                a.robot == "sv1" ? "VI" : "VII");
+                a.robot == "sv2" ? "VII" : "VI");
   }
   auto model_or = loadModel(a.robot);
   if (!model_or) return failRun(model_or.error().message);
@@ -227,7 +229,7 @@ void addRunCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<RunArgs>();
   auto* cmd = app.add_subcommand(
       "run", "Closed loop on the rig (--devices rig.yaml) or the emulated rig (--virtual)");
-  cmd->add_option("--robot", args->robot, "built-in robot (sv1, sv2) or robot YAML file")
+  cmd->add_option("--robot", args->robot, "built-in robot (sv1, sv1_rig, sv2) or robot YAML file")
       ->capture_default_str();
   cmd->add_option(
          "--controller", args->controller, "pd, pid, pdplus, pidplus, psatid-tanh, psatid-poly")

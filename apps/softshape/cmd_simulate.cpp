@@ -243,7 +243,7 @@ int runSimulate(const SimulateArgs& a, const CLI::App& cmd) {
 void addSimulateCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<SimulateArgs>();
   auto* cmd = app.add_subcommand("simulate", "One closed-loop run on the simulated robot");
-  cmd->add_option("--robot", args->robot, "built-in robot (sv1, sv2) or robot YAML file")
+  cmd->add_option("--robot", args->robot, "built-in robot (sv1, sv1_rig, sv2) or robot YAML file")
       ->capture_default_str();
   cmd->add_option(
          "--controller", args->controller, "pd, pid, pdplus, pidplus, psatid-tanh, psatid-poly")

@@ -541,7 +541,7 @@ void addTuneCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<TuneArgs>();
   auto* cmd = app.add_subcommand(
       "tune", "Tune a controller on the simulated robot (thesis Algorithm 1 and/or NLopt)");
-  cmd->add_option("--robot", args->robot, "built-in robot (sv1, sv2) or robot YAML file")
+  cmd->add_option("--robot", args->robot, "built-in robot (sv1, sv1_rig, sv2) or robot YAML file")
       ->capture_default_str();
   cmd->add_option("--controller",
                   args->controller,

@@ -145,5 +145,47 @@ controllers:
   EXPECT_GT(e_s2, -6.0);
 }
 
+TEST(ThesisClaims, TheRigVariantHasTheStiffnessTableVIsPdErrorImpliesByStatics) {
+  // Table VI (SV1 hardware): PD with K_P = 9.5, K_D = 0.6 keeps −3.83 % at q̄ = (0.2, 0, 0). At rest
+  // K_P (q̄ − q) = K q + G(q): the bending stiffness that balances it, with sv1's own gravity term.
+  const Model nominal = builtin("sv1");
+  const Model rig = builtin("sv1_rig");
+  const double e = 0.0383;
+  VectorX q(3);
+  q << 0.2 * (1.0 - e), 0.0, 0.0;
+  Data data(nominal);
+  const double g = computeGravity(nominal, data, q)[0];
+  const double k_fit = (9.5 * e * 0.2 - g) / q[0];  // [N·m/rad]; measured 0.4683 (G = −0.0173)
+  EXPECT_NEAR(rig.stiffness[0], k_fit, 1e-4 * k_fit);
+  EXPECT_NEAR(rig.stiffness[1], k_fit, 1e-4 * k_fit);
+  EXPECT_NEAR(rig.stiffness[2], nominal.stiffness[2], 1e-4 * nominal.stiffness[2]);  // axial kept
+  for (int i = 0; i < 3; ++i)  // the damping stays the nominal η K
+    EXPECT_NEAR(rig.damping[i], nominal.damping[i], 1e-3 * nominal.damping[i]) << i;
+  EXPECT_LT(k_fit, 0.2 * nominal.stiffness[0]);  // the rig is far softer than E I/L0 says
+
+  // The hardware gains on the stack path (the real actuator, current quantum 2.69 mA, which
+  // moves PD's resting point by up to ±0.5 points between neighbouring stiffnesses), with the
+  // thesis's deadband and integral reset, 10 s.
+  const std::string spec = R"(id: C
+robot: sv1
+reference: [{time: 0, target: [0.2, 0, 0]}]
+duration: 10.0
+control_rate: 100.0
+control_path: stack
+controller_defaults: {deadband: [1.0e-3, 1.0e-3, 5.0e-5], reset_integral: true}
+controllers:
+  - {label: "PD", law: pd, kp: 9.5, kd: 0.6}
+)";
+  const CaseResult on_rig = runOne(rig, spec);
+  const CaseResult on_nominal = runOne(nominal, spec);
+  ASSERT_TRUE(on_rig.ok()) << on_rig.message;
+  ASSERT_TRUE(on_nominal.ok()) << on_nominal.message;
+  const double e_rig = on_rig.steps.at(0).coordinates.at(0).steady_state_error;
+  const double e_nominal = on_nominal.steps.at(0).coordinates.at(0).steady_state_error;
+  // Measured: −4.14 % on sv1_rig, −26.2 % on sv1, against the thesis's −3.83 %.
+  EXPECT_NEAR(e_rig, -3.83, 0.6);
+  EXPECT_LT(e_nominal, -20.0);
+}
+
 }  // namespace
 }  // namespace softshape::experiment

@@ -147,7 +147,7 @@ TEST(RobotFileUnits, RejectsWrongDimensionAndBareNumbers) {
 // Built-in robots
 
 TEST(RobotFileBuiltins, ListsAndEmbedsTheFilesUnderRobots) {
-  EXPECT_EQ(listBuiltinRobots(), (std::vector<std::string>{"sv1", "sv2"}));
+  EXPECT_EQ(listBuiltinRobots(), (std::vector<std::string>{"sv1", "sv1_rig", "sv2"}));
   for (const auto& name : listBuiltinRobots()) {
     const auto text = builtinRobotYaml(name);
     ASSERT_TRUE(text.has_value()) << name;
@@ -278,7 +278,7 @@ TEST(RobotFileBuiltins, LoadsAFileByPathAndReportsUnknownNames) {
   const auto unknown = loadRobot("sv9");
   ASSERT_FALSE(unknown.hasValue());
   EXPECT_EQ(unknown.error().message,
-            "robot 'sv9': not a built-in robot (sv1, sv2) and not a readable file");
+            "robot 'sv9': not a built-in robot (sv1, sv1_rig, sv2) and not a readable file");
   const auto missing = parseRobotFile("/nonexistent/robot.yaml");
   ASSERT_FALSE(missing.hasValue());
   EXPECT_EQ(missing.error().message,
