@@ -69,9 +69,14 @@ TEST(LateReplies, DynamixelSetupRefusesWithATimeoutInsteadOfAMisreadItem) {
   LateBus rig;
   const Status s = rig.bus->checkAndConfigure(DynamixelMotorConfig{});
   ASSERT_FALSE(s);
-  EXPECT_NE(s.message().find("motor ID 1: no valid reply to ping"), std::string::npos)
-      << s.message();
+  // Normally the ping already fails. On a machine so loaded that the emulator thread wakes more
+  // than the guard late, the first attempt's ping reply can still pass for the retry's (a ping
+  // reply carries nothing to tell them apart); then the next read fails. Either way set-up refuses
+  // with a timeout, never with an item read as another (the Baud Rate value taken for Hardware
+  // Error Status, the failure this guards against).
+  EXPECT_EQ(s.message().rfind("motor ID 1: ", 0), 0u) << s.message();
   EXPECT_NE(s.message().find("timeout"), std::string::npos) << s.message();
+  EXPECT_EQ(s.message().find("Hardware Error"), std::string::npos) << s.message();
 }
 
 TEST(LateReplies, DynamixelReadsNeverReturnTheValueOfAnotherItem) {
