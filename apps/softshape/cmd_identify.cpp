@@ -112,10 +112,11 @@ void addIdentifyCommand(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<IdentifyArgs>();
   auto* cmd = app.add_subcommand(
       "identify", "Identify stiffness (equilibrium) and damping (equation of motion) from a log");
-  cmd->add_option("--robot",
-                  args->robot,
-                  "built-in robot (sv1, sv1_rig, sv2) or robot YAML file (default: the log's sidecar's, "
-                  "else sv2); must be the robot the log was recorded on")
+  cmd->add_option(
+         "--robot",
+         args->robot,
+         "built-in robot (sv1, sv1_rig, sv2) or robot YAML file (default: the log's sidecar's, "
+         "else sv2); must be the robot the log was recorded on")
       ->capture_default_str();
   cmd->add_option("--log", args->log, "CSV log (softshape simulate --out …)")->required();
   cmd->add_option("--parametrization",

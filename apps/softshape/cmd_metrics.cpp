@@ -214,9 +214,10 @@ void addMetricsCommand(CLI::App& app, int& exit_code) {
       "metrics",
       "Step metrics of a run log (steady-state error, settling time, overshoot, peak time)");
   cmd->add_option("log", args->log, "run log (CSV; robot from its <log>.json sidecar)")->required();
-  cmd->add_option("--robot",
-                  args->robot,
-                  "built-in robot (sv1, sv1_rig, sv2) or robot YAML file; default: the sidecar's robot");
+  cmd->add_option(
+      "--robot",
+      args->robot,
+      "built-in robot (sv1, sv1_rig, sv2) or robot YAML file; default: the sidecar's robot");
   cmd->add_flag("--json", args->json, "print the metrics as JSON");
   cmd->callback([args, cmd, &exit_code]() { exit_code = runMetrics(*args, *cmd); });
 }
