@@ -32,6 +32,18 @@ METRICS = [("steady_state_error", "Steady-state error (%)"),
            ("peak_time", "Peak time (s)")]
 
 
+def save_figure(fig, path, dpi):
+    """Writes the figure atomically: to a temporary file in the same folder, then renamed over
+    `path`, so a plot is either the old one or the new one, never a half-written PNG."""
+    tmp = path + ".tmp.png"
+    try:
+        fig.savefig(tmp, dpi=dpi)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
 def read_log(path):
     """A softshape run log (docs/log-format.md): plain CSV, metadata in the <log>.json sidecar."""
     meta = {}
@@ -106,7 +118,7 @@ def plot_responses(folder, summary, plots):
         axes[0][0].legend(fontsize=7, ncol=3)
     fig.suptitle(f"{summary['experiment']} on {summary['robot']}: responses")
     fig.tight_layout()
-    fig.savefig(os.path.join(plots, "responses.png"), dpi=120)
+    save_figure(fig, os.path.join(plots, "responses.png"), 120)
     plt.close(fig)
 
 
@@ -138,7 +150,7 @@ def plot_metrics(summary, plots):
     axes[0][0].legend()
     fig.suptitle(f"{summary['experiment']} on {summary['robot']}: metrics")
     fig.tight_layout()
-    fig.savefig(os.path.join(plots, "metrics.png"), dpi=120)
+    save_figure(fig, os.path.join(plots, "metrics.png"), 120)
     plt.close(fig)
 
 
@@ -175,7 +187,7 @@ def plot_sweep(summary, plots):
     axes[0][0].legend(fontsize=7)
     fig.suptitle(f"{summary['experiment']} on {summary['robot']}: sweep over {summary['sweep']}")
     fig.tight_layout()
-    fig.savefig(os.path.join(plots, "sweep.png"), dpi=120)
+    save_figure(fig, os.path.join(plots, "sweep.png"), 120)
     plt.close(fig)
 
 
@@ -194,7 +206,7 @@ def plot_saturation(summary, plots):
     ax.legend(fontsize=7)
     ax.set_title("Saturation functions")
     fig.tight_layout()
-    fig.savefig(os.path.join(plots, "saturation.png"), dpi=120)
+    save_figure(fig, os.path.join(plots, "saturation.png"), 120)
     plt.close(fig)
 
 
@@ -226,7 +238,7 @@ def plot_backbone(folder, summary, plots):
         ax.legend(fontsize=6)
     fig.suptitle(f"{summary['experiment']} on {summary['robot']}: backbone")
     fig.tight_layout()
-    fig.savefig(os.path.join(plots, "backbone.png"), dpi=110)
+    save_figure(fig, os.path.join(plots, "backbone.png"), 110)
     plt.close(fig)
 
 
