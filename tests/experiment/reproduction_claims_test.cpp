@@ -12,8 +12,10 @@
 #include <string>
 #include <vector>
 
+#include "softshape/dynamics/dynamics.hpp"
 #include "softshape/experiment/runner.hpp"
 #include "softshape/experiment/spec.hpp"
+#include "softshape/model/data.hpp"
 #include "softshape/model/robot_file.hpp"
 
 namespace softshape::experiment {
@@ -312,6 +314,56 @@ TEST(ReproductionClaims, PSatIDOnM2NeedsMoreThanAFiveSecondRecord) {
   const auto plain = run("SI", 2, "plain");
   EXPECT_FALSE(cell(plain, "P-SatI-D s_t", 0).settled);
   EXPECT_NEAR(cell(plain, "P-SatI-D s_t", 0).steady_state_error, -2.463, 0.05);
+}
+
+TEST(ReproductionClaims, TheTwinsPdErrorOnSv1ImpliesASofterBendingThanTheModels) {
+  // Thesis Table VI (SV1 hardware): PD 9.5 / 0.6 keeps −3.83 %. The nominal twin (stack path, the
+  // hardware spec's PD) keeps −26.15 %, and the statics K_P (q̄ − q) = K q + G(q) on Δx hold at the
+  // reached state to 2.4 % (the realised
+  // torque is below the commanded one). Solving the same statics for the stiffness at
+  // the thesis's error gives K_eff = (K_P · 0.2 · 0.0383 − G(q)) / q ≈ 0.47 N·m/rad against the
+  // model's 3.385 (E I / L0 with E = 0.367 MPa), i.e. E ≈ 0.051 MPa.
+  const Model& model = robot(1);
+  ExperimentSpec s = spec("SI", 1);
+  s.control_path = ControlPath::kStack;
+  s.controllers.resize(1);
+  s.controllers[0].label = "PD";
+  s.controllers[0].law = "pd";
+  s.controllers[0].kp = VectorX::Constant(1, 9.5);
+  s.controllers[0].kd = VectorX::Constant(1, 0.6);
+  const auto cases = expandCases(s);
+  const CaseResult r = runCase(model, s, cases.at(0));
+  ASSERT_TRUE(r.ok()) << r.message;
+  const StepMetrics& dx = r.steps.at(0).coordinates.at(0);
+  EXPECT_NEAR(dx.steady_state_error, -26.15, 0.3);
+  const int col = r.log.column("q_S1_dx");
+  ASSERT_GE(col, 0);
+  VectorX q = VectorX::Zero(3);
+  q[0] = r.log.at(r.log.rows - 1, col);
+  const int col_dl = r.log.column("q_S1_dL");
+  ASSERT_GE(col_dl, 0);
+  q[2] = r.log.at(r.log.rows - 1, col_dl);
+  Data data(model);
+  const double g = computeGravity(model, data, q)[0];
+  const double statics = model.stiffness[0] * q[0] + g;
+  const int col_est = r.log.column("q_est_S1_dx");
+  const int col_tau = r.log.column("tau_S1_dx");
+  ASSERT_GE(col_est, 0);
+  ASSERT_GE(col_tau, 0);
+  const double q_est = r.log.at(r.log.rows - 1, col_est);
+  const double tau = r.log.at(r.log.rows - 1, col_tau);
+  // Measured: commanded τ = 0.4988 N·m ≈ K_P (q̄ − q_est) = 0.4990 (q_est 0.14767), the plant's
+  // K q + G = 0.4869 N·m, 2.4 % below it: the tendon realisation of τ (not analysed here).
+  EXPECT_NEAR(tau, 9.5 * (0.2 - q_est), 0.002);
+  EXPECT_NEAR(statics / tau, 0.976, 0.01);
+
+  VectorX q_thesis = VectorX::Zero(3);
+  q_thesis[0] = 0.2 * (1.0 - 0.0383);
+  const double g_thesis = computeGravity(model, data, q_thesis)[0];
+  const double k_eff = (9.5 * 0.2 * 0.0383 - g_thesis) / q_thesis[0];
+  EXPECT_NEAR(model.stiffness[0], 3.385, 0.005);
+  EXPECT_NEAR(k_eff, 0.47, 0.02) << "G " << g_thesis;
+  EXPECT_NEAR(0.367 * k_eff / model.stiffness[0], 0.051, 0.003);  // [MPa]
 }
 
 }  // namespace
