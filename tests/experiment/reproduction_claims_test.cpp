@@ -225,6 +225,13 @@ TEST(ReproductionClaims, PSatIDSettlesFasterThanPidPlusAcrossKiOnlyWithoutTheRes
             << "M" << m << " " << label << " level " << level;
     }
   }
+  // P-SatI-D's settling is set by its integral: it falls monotonically with K_I (M1 s_t 2.809 s at
+  // −20 % to 0.993 s at +20 %; the thesis's 1.195 s lies between our +5 % and +10 %).
+  const auto m1 = run(only(spec("VI", 1), {"P-SatI-D s_t"}), robot(1));
+  for (std::size_t level = 1; level < 9; ++level)
+    EXPECT_LT(ts(cell(m1, "P-SatI-D s_t", 0, level)), ts(cell(m1, "P-SatI-D s_t", 0, level - 1)));
+  EXPECT_NEAR(ts(cell(m1, "P-SatI-D s_t", 0, 0)), 2.809, 0.02);
+  EXPECT_NEAR(ts(cell(m1, "P-SatI-D s_t", 0, 8)), 0.993, 0.02);
   const auto plain = run(only(spec("VI", 1, "plain"), {"PID+", "P-SatI-D s_t"}), robot(1));
   double reduction = 0.0;
   for (std::size_t level = 0; level < 9; ++level) {
@@ -364,6 +371,20 @@ TEST(ReproductionClaims, TheTwinsPdErrorOnSv1ImpliesASofterBendingThanTheModels)
   EXPECT_NEAR(model.stiffness[0], 3.385, 0.005);
   EXPECT_NEAR(k_eff, 0.47, 0.02) << "G " << g_thesis;
   EXPECT_NEAR(0.367 * k_eff / model.stiffness[0], 0.051, 0.003);  // [MPa]
+}
+
+TEST(ReproductionClaims, PidOnM1CreepsInsideTheDeadband) {
+  // Table IV: PID 0.323 % overshoot, peak 1.08 s. With the deadband (default) PID on M1 enters its
+  // band at 1.154 s and then creeps inside the 1 mrad deadband (the P and I terms see zero error)
+  // to 0.263 % beyond the target, reached at the end of the 10 s record (peak time 10 s);
+  // without the features (plain) it has no overshoot and the peak time is the settling time.
+  const StepMetrics features = cell(run("SI", 1), "PID");
+  EXPECT_NEAR(features.settling_time, 1.154, 0.01);
+  EXPECT_NEAR(features.overshoot, 0.263, 0.05);
+  EXPECT_NEAR(features.peak_time, 10.0, 0.02);
+  const StepMetrics plain = cell(run("SI", 1, "plain"), "PID");
+  EXPECT_EQ(plain.overshoot, 0.0);
+  EXPECT_NEAR(plain.peak_time, 1.154, 0.01);
 }
 
 }  // namespace
