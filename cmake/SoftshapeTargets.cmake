@@ -22,6 +22,17 @@ function(softshape_add_module name)
     target_link_libraries(${target} INTERFACE ${ARG_DEPS})
   endif()
   add_library(softshape::${name} ALIAS ${target})
+  softshape_install_library(${target} ${name})
+endfunction()
+
+# softshape_install_library(<target> <export name>): installs a library of the package and exports
+# it as softshape::<export name> (docs/install.md).
+function(softshape_install_library target export_name)
+  set_target_properties(${target} PROPERTIES EXPORT_NAME ${export_name})
+  install(TARGETS ${target} EXPORT softshapeTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  set_property(GLOBAL APPEND PROPERTY SOFTSHAPE_PACKAGE_LIBRARIES ${target})
 endfunction()
 
 # softshape_add_test(<name> SOURCES ... [LIBS ...] [LABELS ...])

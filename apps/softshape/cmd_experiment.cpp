@@ -66,8 +66,8 @@ std::string reportFolder(const ExperimentArgs& a,
                      spec.variant.empty() ? std::string() : "-" + spec.variant);
 }
 
-/// The plot script: --plot-script, $SOFTSHAPE_PLOT_SCRIPT, or python/plot_experiment.py next to
-/// the source tree / the executable.
+/// The plot script: --plot-script, $SOFTSHAPE_PLOT_SCRIPT, or python/plot_experiment.py in the
+/// current folder, the source tree above the executable, or the installed share/softshape/.
 std::string findPlotScript(const ExperimentArgs& a) {
   namespace fs = std::filesystem;
   if (!a.plot_script.empty()) return a.plot_script;
@@ -77,8 +77,11 @@ std::string findPlotScript(const ExperimentArgs& a) {
   if (fs::exists(fs::current_path() / rel, ec)) return (fs::current_path() / rel).string();
   // Walk up from the executable (build/<folder>/apps/softshape/softshape) to the source tree.
   fs::path dir = fs::read_symlink("/proc/self/exe", ec).parent_path();
+  // Installed: <prefix>/bin/softshape and <prefix>/share/softshape/python/plot_experiment.py.
+  const fs::path installed = fs::path("share") / "softshape" / rel;
   for (int up = 0; up < 6 && !ec && !dir.empty(); ++up, dir = dir.parent_path()) {
     if (fs::exists(dir / rel, ec)) return (dir / rel).string();
+    if (fs::exists(dir / installed, ec)) return (dir / installed).string();
     if (dir == dir.parent_path()) break;
   }
   return {};

@@ -16,3 +16,10 @@ add_dependencies(softshape_buildinfo softshape_git_hash)
 target_link_libraries(softshape_buildinfo PUBLIC softshape::core)
 softshape_target_warnings(softshape_buildinfo)
 add_library(softshape::buildinfo ALIAS softshape_buildinfo)
+softshape_install_library(softshape_buildinfo buildinfo)
+# Instruction-set flags across the package boundary (docs/install.md): a native build exports
+# -march=native to its consumers, so that inline code (Eigen, the standard library) is compiled
+# for one instruction set on both sides.
+if(SOFTSHAPE_NATIVE)
+  target_compile_options(softshape_core INTERFACE $<INSTALL_INTERFACE:-march=native>)
+endif()
