@@ -39,6 +39,9 @@ foreach(module IN LISTS SOFTSHAPE_MODULES)
 endforeach()
 
 include(SoftshapePackage)  # the installed CMake package, pkg-config file and data (docs/install.md)
+if(EXISTS ${PROJECT_SOURCE_DIR}/src/python/CMakeLists.txt AND TARGET softshape_experiment)
+  add_subdirectory(src/python)  # the Python module (docs/python.md), when pybind11 is found
+endif()
 
 if(SOFTSHAPE_BUILD_APPS AND EXISTS ${PROJECT_SOURCE_DIR}/apps/softshape/CMakeLists.txt)
   add_subdirectory(apps/softshape)
@@ -49,7 +52,7 @@ if(SOFTSHAPE_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   add_subdirectory(tests/testing)
-  foreach(module IN LISTS SOFTSHAPE_MODULES ITEMS apps fuzz packaging)
+  foreach(module IN LISTS SOFTSHAPE_MODULES ITEMS apps fuzz packaging python)
     if(EXISTS ${PROJECT_SOURCE_DIR}/tests/${module}/CMakeLists.txt)
       add_subdirectory(tests/${module})
     endif()

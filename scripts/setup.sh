@@ -9,8 +9,9 @@ packages=(
   nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev libceres-dev
   python3 python3-numpy python3-matplotlib python3-pytest python3-pandas
 )
-# Optional parts, installed when available: OpenCV for tip tracking, pybind11 bindings.
-optional=(libopencv-dev pybind11-dev)
+# Optional parts, installed when available: OpenCV for tip tracking, pybind11 and the Python
+# headers for the Python module (docs/python.md).
+optional=(libopencv-dev pybind11-dev python3-dev)
 
 missing=()
 for p in "${packages[@]}" "${optional[@]}"; do

@@ -34,7 +34,14 @@ pkg-config --exists softshape || { echo "package_test: pkg-config does not find 
 c++ $cxxflags "$src/examples/cpp/main.cpp" -o "$work/pc-consumer" $(pkg-config --cflags --libs softshape) \
   $ldflags || exit 1
 "$work/pc-consumer"
-# The installed CLI runs and finds its plot script (printed by experiment when plots are on).
+# The installed CLI runs.
 "$prefix/bin/softshape" --version
+# The Python module, when this build has it, imports from the relocated prefix's site-packages.
+init=$(find "$prefix" -path '*/softshape/__init__.py' | head -n 1)
+if [ -n "$init" ]; then
+  site=$(dirname "$(dirname "$init")")
+  PYTHONPATH="$site" /usr/bin/python3 -c \
+    'import softshape; r = softshape.Robot("sv2"); assert r.nq == 5; print("python module", softshape.version(), "from", softshape.__file__)'
+fi
 echo "package_test: installed, relocated, built and ran against $prefix"
 rm -rf "$work"  # about 0.5 GB of static libraries with debug information

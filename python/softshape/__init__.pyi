@@ -1,0 +1,46 @@
+# Type hints of the softshape Python module. Units: SI; q = (Δx [rad], Δy [rad], δL [m]) per
+# segment; arrays are numpy float64.
+from typing import Any, Dict, List, Optional, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+Array = npt.NDArray[np.float64]
+
+class Error(RuntimeError): ...
+
+def version() -> str: ...
+def git_hash() -> str: ...
+def builtin_robots() -> List[str]: ...
+def builtin_experiments() -> List[str]: ...
+
+class Robot:
+    def __init__(self, name_or_path: str) -> None: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def nq(self) -> int: ...
+    @property
+    def coordinates(self) -> List[str]: ...
+    @property
+    def actuated_indices(self) -> List[int]: ...
+    @property
+    def unactuated_indices(self) -> List[int]: ...
+    @property
+    def stiffness(self) -> Array: ...  # (nq,) [N·m/rad | N/m]
+    @property
+    def damping(self) -> Array: ...  # (nq,) [N·m·s/rad | N·s/m]
+    def mass_matrix(self, q: npt.ArrayLike) -> Array: ...  # (nq, nq)
+    def coriolis(self, q: npt.ArrayLike, qdot: npt.ArrayLike) -> Array: ...  # (nq, nq)
+    def gravity(self, q: npt.ArrayLike) -> Array: ...  # (nq,)
+    def energies(self, q: npt.ArrayLike, qdot: npt.ArrayLike) -> Dict[str, float]: ...  # [J]
+    def forward_dynamics(self, q: npt.ArrayLike, qdot: npt.ArrayLike,
+                         tau: npt.ArrayLike) -> Array: ...  # q̈ (nq,)
+    def inverse_dynamics(self, q: npt.ArrayLike, qdot: npt.ArrayLike,
+                         qddot: npt.ArrayLike) -> Array: ...  # τ (nq,)
+    def backbone(self, q: npt.ArrayLike, points_per_segment: int = 10) -> Array: ...  # (N, 3) [m]
+
+def run_experiment(spec: Union[str, Dict[str, Any]], robot: Optional[str] = None,
+                   variant: Optional[str] = None, jobs: int = 1) -> List[Dict[str, Any]]: ...
+def read_log(path: str) -> Tuple[Dict[str, Array], Dict[str, Any]]: ...
+def log_frame(columns: Dict[str, Array]) -> Any: ...  # pandas.DataFrame

@@ -1,0 +1,114 @@
+"""The softshape Python module against the library: model terms and their properties, dynamics
+round trips, kinematics, the experiment runner with specs as IDs, text and dicts, the log reader,
+and errors raised with the library's messages."""
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+import softshape
+
+Q = np.array([0.3, -0.1, -0.002, 0.2, 0.1])
+V = np.array([0.1, 0.0, 0.0, 0.2, 0.0])
+
+
+def test_version_and_builtins():
+    assert softshape.__version__ == softshape.version()
+    assert len(softshape.git_hash()) > 0
+    assert {"sv1", "sv2"} <= set(softshape.builtin_robots())
+    assert "SI" in softshape.builtin_experiments()
+
+
+def test_mass_matrix_is_symmetric_positive_definite_and_gives_the_kinetic_energy():
+    robot = softshape.Robot("sv2")
+    assert robot.nq == 5
+    assert robot.coordinates[0] == "S1.dx"
+    m = robot.mass_matrix(Q)
+    assert m.shape == (5, 5)
+    assert np.max(np.abs(m - m.T)) == 0.0
+    assert np.all(np.linalg.eigvalsh(m) > 0.0)
+    e = robot.energies(Q, V)
+    assert e["kinetic"] == pytest.approx(0.5 * V @ m @ V, rel=1e-12)
+    assert e["total"] == pytest.approx(e["kinetic"] + e["gravity"] + e["elastic"], rel=1e-14)
+    assert e["elastic"] == pytest.approx(0.5 * Q @ (robot.stiffness * Q), rel=1e-12)
+
+
+def test_mdot_minus_2c_is_skew_symmetric():
+    robot = softshape.Robot("sv2")
+    h = 1e-6
+    mdot = (robot.mass_matrix(Q + h * V) - robot.mass_matrix(Q - h * V)) / (2 * h)
+    n = mdot - 2.0 * robot.coriolis(Q, V)
+    assert np.max(np.abs(n + n.T)) < 1e-7 * np.max(np.abs(mdot))
+
+
+def test_forward_and_inverse_dynamics_are_inverse():
+    robot = softshape.Robot("sv2")
+    tau = np.array([0.05, -0.02, 1.0, 0.0, 0.0])
+    qdd = robot.forward_dynamics(Q, V, tau)
+    assert np.allclose(robot.inverse_dynamics(Q, V, qdd), tau, rtol=0, atol=1e-10)
+    # At rest with τ = G + K q nothing accelerates.
+    hold = robot.gravity(Q) + robot.stiffness * Q
+    assert np.max(np.abs(robot.forward_dynamics(Q, np.zeros(5), hold))) < 1e-9
+
+
+def test_backbone_of_the_straight_robot_is_the_z_axis():
+    robot = softshape.Robot("sv1")
+    points = robot.backbone(np.zeros(3), points_per_segment=8)
+    assert points.shape == (9, 3)
+    assert np.allclose(points[:, :2], 0.0, atol=1e-15)
+    assert points[-1, 2] == pytest.approx(0.095, rel=1e-12)  # SV1's rest length [m]
+    bent = robot.backbone(np.array([0.3, 0.0, 0.0]))
+    assert bent[-1, 0] > 0.005  # bends toward +x
+
+
+def test_errors_are_raised_with_the_librarys_message():
+    with pytest.raises(softshape.Error, match="robot 'sv9': not a built-in robot"):
+        softshape.Robot("sv9")
+    robot = softshape.Robot("sv2")
+    with pytest.raises(softshape.Error, match=r"q has 2 entries: expected nq = 5 \(S1\.dx"):
+        robot.mass_matrix([0.0, 0.0])
+    with pytest.raises(softshape.Error, match="controllers"):
+        softshape.run_experiment({"id": "X", "robot": "sv1", "reference": [{"time": 0, "target": [0.1, 0, 0]}]})
+
+
+def test_a_spec_as_a_dict_runs_and_reaches_its_target():
+    spec = {"id": "T", "robot": "sv1", "duration": 2.0,
+            "reference": [{"time": 0, "target": [0.2, 0, 0]}],
+            "controllers": [{"label": "PD+", "law": "pdplus", "kp": 21, "kd": 1}]}
+    cases = softshape.run_experiment(spec)
+    assert len(cases) == 1
+    case = cases[0]
+    assert case["status"] == "ok", case["message"]
+    dx = case["steps"][0]["coordinates"]["S1.dx"]
+    assert dx["settled"] and dx["settling_time_s"] < 1.5
+    assert abs(dx["steady_state_error_pct"]) < 0.5
+    log = case["log"]
+    assert log["t"][0] == 0.0 and len(log["t"]) == len(log["q_S1_dx"])
+    assert log["q_S1_dx"][-1] == pytest.approx(0.2, abs=2e-3)
+
+
+def test_a_builtin_experiment_by_id_and_variant():
+    cases = softshape.run_experiment("SI", robot="sv2", variant="plain", jobs=2)
+    assert [c["label"] for c in cases][:3] == ["PD", "PID", "PD+"]
+    assert all(c["status"] == "ok" for c in cases)
+    pdplus = cases[2]["steps"][0]["coordinates"]["S2.dx"]
+    assert pdplus["settled"]
+
+
+def test_read_log_returns_the_columns_and_the_sidecar():
+    out = os.path.join(os.environ.get("SOFTSHAPE_TEST_DIR", "."), "py_run.csv")
+    subprocess.run([os.environ["SOFTSHAPE_CLI"], "simulate", "--robot", "sv1", "--controller",
+                    "pdplus", "--gains", "kp=21,kd=1", "--target", "0.2,0,0", "--duration", "0.5",
+                    "--out", out, "--force"], check=True, capture_output=True)
+    columns, meta = softshape.read_log(out)
+    assert columns["t"][-1] == pytest.approx(0.5)
+    assert meta["robot"] == "sv1"
+    try:
+        import pandas  # noqa: F401
+    except ImportError:
+        return
+    frame = softshape.log_frame(columns)
+    assert list(frame.columns)[0] == "t" and len(frame) == len(columns["t"])
+    with pytest.raises(softshape.Error, match="no_such.csv"):
+        softshape.read_log(os.path.join(os.path.dirname(out), "no_such.csv"))
