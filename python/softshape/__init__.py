@@ -12,11 +12,11 @@ raised as softshape.Error with the library's message.
 import json
 import os
 
-from ._softshape import (Error, Robot, builtin_experiments, builtin_robots, git_hash,
-                         version)
+from ._softshape import (Controller, Error, Robot, builtin_experiments, builtin_robots,
+                         git_hash, version)
 from . import _softshape
 
-__all__ = ["Error", "Robot", "builtin_experiments", "builtin_robots", "git_hash", "version",
+__all__ = ["Controller", "Error", "Robot", "builtin_experiments", "builtin_robots", "git_hash", "version",
            "run_experiment", "read_log", "log_frame"]
 __version__ = version()
 

@@ -39,6 +39,21 @@ class Robot:
     def inverse_dynamics(self, q: npt.ArrayLike, qdot: npt.ArrayLike,
                          qddot: npt.ArrayLike) -> Array: ...  # τ (nq,)
     def backbone(self, q: npt.ArrayLike, points_per_segment: int = 10) -> Array: ...  # (N, 3) [m]
+    def equilibrium(self, tau: npt.ArrayLike,
+                    q0: Optional[npt.ArrayLike] = None) -> Dict[str, Any]: ...
+    def underactuated_reference(self, q_u: npt.ArrayLike,
+                                q_a_guess: Optional[npt.ArrayLike] = None) -> Dict[str, Any]: ...
+
+class Controller:
+    def __init__(self, robot: Robot, law: str, gains: str,
+                 deadband: npt.ArrayLike = ..., reset_integral: bool = False) -> None: ...
+    @property
+    def law(self) -> str: ...
+    @property
+    def integral(self) -> Array: ...  # (n_a,)
+    def compute(self, q: npt.ArrayLike, qdot: npt.ArrayLike, q_bar_a: npt.ArrayLike,
+                dt: float) -> Array: ...  # tau_a (n_a,)
+    def reset(self) -> None: ...
 
 def run_experiment(spec: Union[str, Dict[str, Any]], robot: Optional[str] = None,
                    variant: Optional[str] = None, jobs: int = 1) -> List[Dict[str, Any]]: ...

@@ -4,6 +4,7 @@
 // library's message. The Python package (python/softshape/__init__.py) adds spec dicts and pandas.
 
 #include <memory>
+#include <optional>
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -11,8 +12,10 @@
 #include <string>
 #include <vector>
 
+#include "softshape/control/controller.hpp"
 #include "softshape/core/version.hpp"
 #include "softshape/dynamics/dynamics.hpp"
+#include "softshape/dynamics/equilibrium.hpp"
 #include "softshape/experiment/metrics.hpp"
 #include "softshape/experiment/runner.hpp"
 #include "softshape/experiment/spec.hpp"
@@ -98,6 +101,38 @@ class Robot {
     check(a, "qddot");
     return inverseDynamics(*model_, data_, q, v, a);
   }
+  py::dict equilibrium(const VectorX& tau, const std::optional<VectorX>& q0) {
+    check(tau, "tau");
+    const VectorX start = q0 ? *q0 : VectorX::Zero(model_->nq);
+    check(start, "q0");
+    const EquilibriumResult r = solveEquilibrium(*model_, data_, tau, start);
+    py::dict d;
+    d["status"] = toString(r.status);
+    d["q"] = r.q;
+    d["residual"] = r.residual;
+    d["iterations"] = r.iterations;
+    d["message"] = r.message;
+    return d;
+  }
+  py::dict reference(const VectorX& q_u, const std::optional<VectorX>& q_a_guess) {
+    if (q_u.size() != model_->numUnactuated())
+      raise("q_u has " + std::to_string(q_u.size()) + " entries: expected " +
+            std::to_string(model_->numUnactuated()) + " (the passive coordinates)");
+    const VectorX guess = q_a_guess ? *q_a_guess : VectorX::Zero(model_->numActuated());
+    if (guess.size() != model_->numActuated())
+      raise("q_a_guess has " + std::to_string(guess.size()) + " entries: expected " +
+            std::to_string(model_->numActuated()));
+    const ReferenceResult r = solveUnderactuatedReference(*model_, data_, q_u, guess);
+    py::dict d;
+    d["status"] = toString(r.status);
+    d["q_bar"] = r.q_bar;
+    d["q_bar_a"] = r.q_bar_a;
+    d["tau_bar_a"] = r.tau_bar_a;
+    d["residual"] = r.residual;
+    d["condition"] = r.condition;
+    d["message"] = r.message;
+    return d;
+  }
   Eigen::MatrixX3d backbone(const VectorX& q, int points_per_segment) {
     check(q, "q");
     if (points_per_segment < 1)
@@ -109,6 +144,45 @@ class Robot {
  private:
   std::shared_ptr<Model> model_;
   Data data_;
+};
+
+/// One controller (law, gains, deadband, reset) with its memory, on a robot's model.
+class Controller {
+ public:
+  Controller(const Robot& robot,
+             const std::string& law,
+             const std::string& gains,
+             const VectorX& deadband,
+             bool reset_integral)
+      : model_(robot.shared()), data_(*model_) {
+    control::ControllerConfig base;
+    base.deadband = deadband;
+    base.reset_integral_on_zero_crossing = reset_integral;
+    params_ = take(control::makeController(*model_, law, gains, base));
+    state_ = control::ControllerState(*model_);
+    tau_a_ = VectorX::Zero(model_->numActuated());
+  }
+  VectorX compute(const VectorX& q, const VectorX& v, const VectorX& q_bar_a, double dt) {
+    if (q.size() != model_->nq || v.size() != model_->nq)
+      raise("q and qdot: expected nq = " + std::to_string(model_->nq) + " entries each");
+    if (q_bar_a.size() != model_->numActuated())
+      raise("q_bar_a has " + std::to_string(q_bar_a.size()) + " entries: expected " +
+            std::to_string(model_->numActuated()) + " (the actuated coordinates)");
+    const control::ControlStatus s =
+        control::compute(*model_, data_, params_, state_, q, v, q_bar_a, dt, tau_a_);
+    if (!control::isUsable(s)) raise(std::string("controller: ") + control::toString(s));
+    return tau_a_;
+  }
+  void reset() { state_.reset(); }
+  [[nodiscard]] VectorX integral() const { return state_.integral; }
+  [[nodiscard]] std::string law() const { return control::toString(params_.law); }
+
+ private:
+  std::shared_ptr<const Model> model_;
+  Data data_;
+  control::ControllerParams params_;
+  control::ControllerState state_;
+  VectorX tau_a_;
 };
 
 py::dict tableColumns(const runlog::Table& t) {
@@ -280,11 +354,45 @@ PYBIND11_MODULE(_softshape, m) {
            py::arg("qdot"),
            py::arg("qddot"),
            "τ = M q̈ + C q̇ + D q̇ + G + K q, shape (nq,).")
+      .def("equilibrium",
+           &Robot::equilibrium,
+           py::arg("tau"),
+           py::arg("q0") = py::none(),
+           "Solves G(q) + K q = tau from q0 (default 0): dict status, q, residual [N·m | N], "
+           "iterations, message.")
+      .def("underactuated_reference",
+           &Robot::reference,
+           py::arg("q_u"),
+           py::arg("q_a_guess") = py::none(),
+           "The actuated reference that holds the passive shape q_u at rest: dict status, q_bar "
+           "(nq), q_bar_a, tau_bar_a = G_a + K_aa q_bar_a, residual, condition, message.")
       .def("backbone",
            &Robot::backbone,
            py::arg("q"),
            py::arg("points_per_segment") = 10,
            "Backbone points [m], world frame, base to tip, shape (N·points_per_segment + 1, 3).");
+
+  py::class_<Controller>(m, "Controller", "One shape controller with its integral memory.")
+      .def(py::init<const Robot&, const std::string&, const std::string&, const VectorX&, bool>(),
+           py::arg("robot"),
+           py::arg("law"),
+           py::arg("gains"),
+           py::arg("deadband") = VectorX(),
+           py::arg("reset_integral") = false,
+           "law: pd, pid, pdplus, pidplus, psatid-tanh, psatid-poly; gains "
+           "'kp=..,kd=..[,ki=..][,p=..]' [N·m/rad, N·m·s/rad, N·m/(rad·s); per m for dL]; "
+           "deadband [rad | m], one value or one per actuated coordinate.")
+      .def_property_readonly("law", &Controller::law)
+      .def_property_readonly("integral", &Controller::integral, "The integral state (n_a,).")
+      .def("compute",
+           &Controller::compute,
+           py::arg("q"),
+           py::arg("qdot"),
+           py::arg("q_bar_a"),
+           py::arg("dt"),
+           "One tick: tau_a (n_a,) from the state (nq each), the actuated target and the period "
+           "dt [s] since the last tick.")
+      .def("reset", &Controller::reset, "Zeroes the integral and the error memory.");
 
   m.def("_run_experiment",
         &runExperiment,

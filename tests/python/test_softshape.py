@@ -112,3 +112,44 @@ def test_read_log_returns_the_columns_and_the_sidecar():
     assert list(frame.columns)[0] == "t" and len(frame) == len(columns["t"])
     with pytest.raises(softshape.Error, match="no_such.csv"):
         softshape.read_log(os.path.join(os.path.dirname(out), "no_such.csv"))
+
+
+def test_controllers_compute_the_laws_torque():
+    robot = softshape.Robot("sv1")
+    q = np.array([0.15, -0.05, -0.001])
+    v = np.array([0.2, 0.1, 0.0])
+    q_bar = np.array([0.2, 0.0, 0.0])
+    pd = softshape.Controller(robot, "pd", "kp=32,kd=3")
+    assert pd.law == "pd"
+    assert np.allclose(pd.compute(q, v, q_bar, 0.01), 32 * (q_bar - q) - 3 * v, rtol=0, atol=1e-12)
+    # PD+ adds G_a(q) + K_aa q̄_a (every coordinate of SV1 is actuated).
+    pdplus = softshape.Controller(robot, "pdplus", "kp=21,kd=1")
+    expected = 21 * (q_bar - q) - v + robot.gravity(q) + robot.stiffness * q_bar
+    assert np.allclose(pdplus.compute(q, v, q_bar, 0.01), expected, rtol=0, atol=1e-12)
+    # PID integrates the error with the period: forward Euler.
+    pid = softshape.Controller(robot, "pid", "kp=16,kd=2,ki=11")
+    pid.compute(q, v, q_bar, 0.01)
+    assert np.allclose(pid.integral, 0.01 * (q_bar - q), rtol=0, atol=1e-15)
+    pid.reset()
+    assert np.all(pid.integral == 0.0)
+    with pytest.raises(softshape.Error, match="q_bar_a has 2 entries: expected 3"):
+        pd.compute(q, v, q_bar[:2], 0.01)
+    with pytest.raises(softshape.Error, match="ki"):
+        softshape.Controller(robot, "pid", "kp=16,kd=2")
+
+
+def test_equilibrium_and_the_underactuated_reference():
+    robot = softshape.Robot("sv2")
+    q_star = np.array([0.2, -0.1, -0.001, 0.15, 0.05])
+    tau = robot.gravity(q_star) + robot.stiffness * q_star
+    eq = robot.equilibrium(tau)
+    assert eq["residual"] < 1e-9, eq["message"]
+    assert np.allclose(eq["q"], q_star, rtol=0, atol=1e-8)
+    ref = robot.underactuated_reference([0.3, 0.0])
+    assert ref["residual"] < 1e-8, ref["message"]
+    q_bar = ref["q_bar"]
+    assert q_bar[robot.unactuated_indices[0]] == pytest.approx(0.3)
+    # Held by τ̄_a on the actuated coordinates (0 on the passive ones), the robot stays at rest.
+    tau_full = np.zeros(robot.nq)
+    tau_full[robot.actuated_indices] = ref["tau_bar_a"]
+    assert np.max(np.abs(robot.forward_dynamics(q_bar, np.zeros(robot.nq), tau_full))) < 1e-6
