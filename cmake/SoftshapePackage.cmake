@@ -51,6 +51,10 @@ set(softshape_package_dependencies "find_dependency(Eigen3 3.4 NO_MODULE)\nfind_
 if(TARGET softshape_runlog OR TARGET softshape_experiment)
   string(APPEND softshape_package_dependencies "find_dependency(nlohmann_json)\n")
 endif()
+if(SOFTSHAPE_HAVE_MATIO)
+  string(APPEND softshape_package_dependencies
+         "find_dependency(PkgConfig)\npkg_check_modules(MATIO REQUIRED IMPORTED_TARGET GLOBAL matio)\n")
+endif()
 if(TARGET softshape_sim)
   string(APPEND softshape_package_dependencies
          "find_dependency(SUNDIALS COMPONENTS cvode nvecserial sunmatrixdense sunlinsoldense)\n")
@@ -89,6 +93,9 @@ endif()
 if(TARGET softshape_sim)
   string(APPEND softshape_pc_private
          " -lsundials_cvode -lsundials_sunlinsoldense -lsundials_sunmatrixdense -lsundials_nvecserial")
+endif()
+if(SOFTSHAPE_HAVE_MATIO)
+  string(APPEND softshape_pc_private " -lmatio")
 endif()
 string(APPEND softshape_pc_private " -lpthread")
 set(softshape_pc_cflags "")

@@ -10,8 +10,9 @@ packages=(
   python3 python3-numpy python3-matplotlib python3-pytest python3-pandas
 )
 # Optional parts, installed when available: OpenCV for tip tracking, pybind11 and the Python
-# headers for the Python module (docs/python.md).
-optional=(libopencv-dev pybind11-dev python3-dev)
+# headers for the Python module (docs/python.md), libmatio for `softshape export --mat` and SciPy
+# to read the .mat files back in the tests.
+optional=(libopencv-dev pybind11-dev python3-dev libmatio-dev python3-scipy)
 
 missing=()
 for p in "${packages[@]}" "${optional[@]}"; do

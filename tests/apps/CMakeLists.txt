@@ -499,3 +499,12 @@ softshape_cli_test(tune_rejects_an_unknown_controller_in_a_list 2
 softshape_cli_test(tune_start_gains_need_one_controller 2
   "^softshape tune: option --start-gains: give one --controller with it"
   tune --robot sv1 --controller pd,pdplus --start-gains kp=1,kd=0.1)
+
+# softshape export LOG --mat: an existing file is refused without --force; a missing log is named.
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/export_existing.mat "not a mat file\n")
+softshape_cli_test(export_refuses_an_existing_mat_file 2
+  "^softshape export: option --mat: .*export_existing\\.mat: exists. give --force to replace it"
+  export ${CMAKE_CURRENT_SOURCE_DIR}/no_such_log.csv --mat ${CMAKE_CURRENT_BINARY_DIR}/export_existing.mat)
+softshape_cli_test(export_names_a_missing_log 2
+  "^softshape export: .*no_such_log\\.csv"
+  export ${CMAKE_CURRENT_SOURCE_DIR}/no_such_log.csv --mat ${CMAKE_CURRENT_BINARY_DIR}/export_new.mat)

@@ -153,3 +153,29 @@ def test_equilibrium_and_the_underactuated_reference():
     tau_full = np.zeros(robot.nq)
     tau_full[robot.actuated_indices] = ref["tau_bar_a"]
     assert np.max(np.abs(robot.forward_dynamics(q_bar, np.zeros(robot.nq), tau_full))) < 1e-6
+
+
+def test_a_mat_export_reads_back_with_the_logs_numbers():
+    sio = pytest.importorskip("scipy.io")
+    work = os.environ.get("SOFTSHAPE_TEST_DIR", ".")
+    log_path = os.path.join(work, "py_export.csv")
+    mat_path = os.path.join(work, "py_export.mat")
+    cli = os.environ["SOFTSHAPE_CLI"]
+    subprocess.run([cli, "simulate", "--robot", "sv2", "--controller", "pidplus", "--gains",
+                    "kp=10,kd=1,ki=5", "--passive-target", "0.3,0", "--duration", "0.5",
+                    "--out", log_path, "--force"], check=True, capture_output=True)
+    done = subprocess.run([cli, "export", log_path, "--mat", mat_path, "--force"],
+                          capture_output=True, text=True)
+    if done.returncode == 2 and "without libmatio" in done.stderr:
+        pytest.skip("built without libmatio")
+    assert done.returncode == 0, done.stderr
+    columns, meta = softshape.read_log(log_path)
+    log = sio.loadmat(mat_path, squeeze_me=True, struct_as_record=False)["log"]
+    assert list(log.columns) == list(columns)
+    for name, values in columns.items():
+        exported = np.atleast_1d(getattr(log, name))
+        assert np.array_equal(exported, values, equal_nan=True), name
+    units = dict(zip(log.columns, log.units))
+    assert units["t"] == "s" and units["q_S1_dx"] == "rad" and units["q_S1_dL"] == "m"
+    assert units["qd_S2_dx"] == "rad/s" and units["tau_S1_dL"] == "N"
+    assert log.meta.robot == meta["robot"] == "sv2"
