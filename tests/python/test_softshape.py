@@ -179,3 +179,55 @@ def test_a_mat_export_reads_back_with_the_logs_numbers():
     assert units["t"] == "s" and units["q_S1_dx"] == "rad" and units["q_S1_dL"] == "m"
     assert units["qd_S2_dx"] == "rad/s" and units["tau_S1_dL"] == "N"
     assert log.meta.robot == meta["robot"] == "sv2"
+
+
+def test_the_bindings_give_what_the_cli_gives():
+    """M, C, G, K, D, the energies and the tip positions: Python against `softshape model --json`
+    (the C++ library through the CLI), to rounding."""
+    import json
+    q = ",".join(str(x) for x in Q)
+    v = ",".join(str(x) for x in V)
+    out = subprocess.run([os.environ["SOFTSHAPE_CLI"], "model", "--robot", "sv2", "--q", q,
+                          "--qdot", v, "--json"], check=True, capture_output=True, text=True)
+    ref = json.loads(out.stdout)
+    robot = softshape.Robot("sv2")
+    assert robot.coordinates == ref["coordinates"]
+    tol = dict(rtol=1e-12, atol=1e-15)
+    assert np.allclose(robot.mass_matrix(Q), np.array(ref["M"]), **tol)
+    assert np.allclose(robot.coriolis(Q, V), np.array(ref["C"]), **tol)
+    assert np.allclose(robot.gravity(Q), np.array(ref["G"]), **tol)
+    assert np.allclose(np.diag(robot.stiffness), np.array(ref["K"]), **tol)
+    assert np.allclose(np.diag(robot.damping), np.array(ref["D"]), **tol)
+    e = robot.energies(Q, V)
+    for key in ("kinetic", "gravity", "elastic"):
+        assert e[key] == pytest.approx(ref["energy_J"][key], rel=1e-12)
+    n = 4
+    points = robot.backbone(Q, points_per_segment=n)
+    for s, pose in enumerate(ref["tip_poses"]):
+        assert np.allclose(points[(s + 1) * n], pose["position_m"], rtol=1e-12, atol=1e-15)
+
+
+def test_the_si_table_is_the_clis_for_the_same_seed():
+    """The built-in SI on sv2 through Python and through `softshape experiment` (its
+    summary.json): the same metrics for every case and coordinate, to rounding."""
+    import json
+    work = os.path.join(os.environ.get("SOFTSHAPE_TEST_DIR", "."), "py_si")
+    subprocess.run([os.environ["SOFTSHAPE_CLI"], "experiment", "SI", "--robot", "sv2", "--no-plots",
+                    "--no-logs", "--out", work, "--force"], check=True, capture_output=True)
+    with open(os.path.join(work, "sv2", "si", "summary.json"), encoding="utf-8") as f:
+        summary = json.load(f)
+    cases = softshape.run_experiment("SI", robot="sv2", jobs=2)
+    assert len(cases) == len(summary["cases"]) == 6
+    names = softshape.Robot("sv2").coordinates
+    for ours, theirs in zip(cases, summary["cases"]):
+        assert ours["label"] == theirs["controller"]
+        for k, coordinate in enumerate(theirs["steps"][0]["coordinates"]):
+            mine = ours["steps"][0]["coordinates"][names[k]]
+            assert mine["steady_state_error_pct"] == pytest.approx(
+                coordinate["steady_state_error"], rel=1e-12, abs=1e-15)
+            assert mine["settled"] == coordinate["settled"]
+            if coordinate["settled"]:
+                assert mine["settling_time_s"] == pytest.approx(coordinate["settling_time"],
+                                                                rel=1e-12)
+            assert mine["overshoot_pct"] == pytest.approx(coordinate["overshoot"], rel=1e-12,
+                                                          abs=1e-15)
