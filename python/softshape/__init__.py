@@ -38,7 +38,7 @@ def _spec_text(spec, model):
                 "not a readable file and not YAML text")
 
 
-def run_experiment(spec, robot=None, variant=None, jobs=1):
+def run_experiment(spec, robot=None, variant=None, jobs=1, backend=None, rig=None):
     """Runs an experiment spec on the simulated robot and returns one dict per case: label, law,
     variation, status, message, steps (per set-point: t_start, t_end, target, and per coordinate
     the metrics steady_state_error_pct, settled, settling_time_s (None if not settled),
@@ -47,10 +47,14 @@ def run_experiment(spec, robot=None, variant=None, jobs=1):
 
     spec: a built-in experiment ID ('SI', 'MG', ...; robot 'sv1' runs M1, others M2), a spec file,
     YAML text or a dict with the spec's keys. robot: overrides the spec's robot. variant: one of
-    the spec's named variants ('plain', ...)."""
+    the spec's named variants ('plain', ...). backend: 'sim' (default: the simulated robot in
+    process), 'virtual' (the emulated rig: the real drivers over pseudo-terminals, in real time)
+    or 'devices' (the real rig, with rig = the rig.yaml); the rig backends need the stack path
+    and run one case at a time."""
     model = 1 if robot == "sv1" else 2
     text, source = _spec_text(spec, model)
-    return _softshape._run_experiment(text, source, robot or "", variant or "", jobs)
+    return _softshape._run_experiment(text, source, robot or "", variant or "", jobs,
+                                      backend or "", os.fspath(rig) if rig else "")
 
 
 def read_log(path):

@@ -237,9 +237,13 @@ py::list runExperiment(const std::string& yaml,
                        const std::string& source,
                        const std::string& robot,
                        const std::string& variant,
-                       int jobs) {
+                       int jobs,
+                       const std::string& backend,
+                       const std::string& rig_file) {
   experiment::ExperimentSpec spec = take(experiment::parseExperimentYaml(yaml, source));
   if (!variant.empty()) spec = take(experiment::selectVariant(spec, variant));
+  if (!backend.empty()) spec.backend = take(experiment::experimentBackendFromName(backend));
+  if (!rig_file.empty()) spec.rig_file = rig_file;
   const Robot r(robot.empty() ? spec.robot : robot);
   if (Status s = experiment::checkSpecForModel(spec, r.model()); !s) raise(s.message());
   experiment::CampaignOptions options;
@@ -400,7 +404,9 @@ PYBIND11_MODULE(_softshape, m) {
         py::arg("source"),
         py::arg("robot") = "",
         py::arg("variant") = "",
-        py::arg("jobs") = 1);
+        py::arg("jobs") = 1,
+        py::arg("backend") = "",
+        py::arg("rig_file") = "");
   m.def("_read_log", &readLog, py::arg("path"));
   m.def(
       "_builtin_experiment_text",

@@ -231,3 +231,21 @@ def test_the_si_table_is_the_clis_for_the_same_seed():
                                                                 rel=1e-12)
             assert mine["overshoot_pct"] == pytest.approx(coordinate["overshoot"], rel=1e-12,
                                                           abs=1e-15)
+
+
+def test_the_emulated_rig_backend_runs_the_same_case():
+    """The virtual backend (real drivers over pseudo-terminals to the emulators, in real time)
+    against the simulated robot on the stack path: the same response within the rig's sensor
+    quantisation."""
+    spec = {"id": "V", "robot": "sv1", "duration": 1.0, "control_path": "stack",
+            "reference": [{"time": 0, "target": [0.2, 0, 0]}],
+            "controllers": [{"label": "PD+", "law": "pdplus", "kp": 21, "kd": 1}]}
+    sim = softshape.run_experiment(spec)[0]
+    rig = softshape.run_experiment(spec, backend="virtual")[0]
+    assert sim["status"] == "ok" and rig["status"] == "ok", rig["message"]
+    assert "goal_lsb_M1" in rig["log"]  # the rig's own columns
+    a = sim["steps"][0]["coordinates"]["S1.dx"]
+    b = rig["steps"][0]["coordinates"]["S1.dx"]
+    assert b["steady_state_error_pct"] == pytest.approx(a["steady_state_error_pct"], abs=0.5)
+    with pytest.raises(softshape.Error, match="backend"):
+        softshape.run_experiment(spec, backend="nope")
