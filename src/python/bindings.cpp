@@ -211,27 +211,6 @@ py::dict stepMetrics(const experiment::StepMetrics& m) {
   return d;
 }
 
-const char* statusName(experiment::CaseStatus s) {
-  using experiment::CaseStatus;
-  switch (s) {
-    case CaseStatus::kOk:
-      return "ok";
-    case CaseStatus::kSetupError:
-      return "setup error";
-    case CaseStatus::kIntegratorFailure:
-      return "integrator failure";
-    case CaseStatus::kDiverged:
-      return "diverged";
-    case CaseStatus::kDeviceFault:
-      return "device fault";
-    case CaseStatus::kInterrupted:
-      return "interrupted";
-    case CaseStatus::kNotRun:
-      return "not run";
-  }
-  return "?";
-}
-
 /// Runs a spec (YAML text) on `robot` (or the spec's robot); returns one dict per case.
 py::list runExperiment(const std::string& yaml,
                        const std::string& source,
@@ -259,7 +238,7 @@ py::list runExperiment(const std::string& yaml,
     d["label"] = c.spec.controller.label;
     d["law"] = c.spec.controller.law;
     d["variation"] = c.spec.variation;
-    d["status"] = statusName(c.status);
+    d["status"] = experiment::toString(c.status);
     d["message"] = c.message;
     py::list steps;
     for (const auto& step : c.steps) {
