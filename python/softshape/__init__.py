@@ -17,7 +17,7 @@ from ._softshape import (Controller, Error, Robot, builtin_experiments, builtin_
 from . import _softshape
 
 __all__ = ["Controller", "Error", "Robot", "builtin_experiments", "builtin_robots", "git_hash", "version",
-           "run_experiment", "read_log", "log_frame"]
+           "run_experiment", "read_log", "log_array", "log_frame"]
 __version__ = version()
 
 
@@ -62,6 +62,15 @@ def read_log(path):
     dict)."""
     columns, metadata = _softshape._read_log(os.fspath(path))
     return columns, json.loads(metadata)
+
+
+def log_array(columns):
+    """A numpy structured array (one float64 field per column, in the log's order) of a log's
+    columns (read_log()[0] or a case's 'log')."""
+    import numpy
+    names = list(columns)
+    return numpy.rec.fromarrays([numpy.asarray(columns[n], dtype=numpy.float64) for n in names],
+                                names=names)
 
 
 def log_frame(columns):

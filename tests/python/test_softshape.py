@@ -104,6 +104,10 @@ def test_read_log_returns_the_columns_and_the_sidecar():
     columns, meta = softshape.read_log(out)
     assert columns["t"][-1] == pytest.approx(0.5)
     assert meta["robot"] == "sv1"
+    array = softshape.log_array(columns)
+    assert array.dtype.names == tuple(columns) and array.shape == columns["t"].shape
+    assert np.array_equal(array["q_S1_dx"], columns["q_S1_dx"])
+    assert all(array.dtype[name] == np.float64 for name in array.dtype.names)
     try:
         import pandas  # noqa: F401
     except ImportError:
