@@ -1,9 +1,11 @@
 #include "softshape/runlog/mat_export.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "softshape/runlog/columns.hpp"
@@ -74,67 +76,83 @@ Var cellOfText(const std::vector<std::string>& items) {
   return cell;
 }
 
-Var metaValue(const nlohmann::json& v) {
+/// Fields of a struct: unique valid identifiers (a repeated one gets _2, _3, …) and their values.
+Var structOf(const char* name, std::vector<std::pair<std::string, Var>> fields) {
+  std::vector<std::string> ids;
+  for (auto& field : fields) {
+    std::string id = identifier(field.first);
+    const std::string base = id;
+    for (int k = 2; std::find(ids.begin(), ids.end(), id) != ids.end(); ++k)
+      id = base.substr(0, 60) + "_" + std::to_string(k);
+    ids.push_back(id);
+  }
+  std::vector<const char*> ptrs;
+  for (const auto& id : ids) ptrs.push_back(id.c_str());
+  ptrs.push_back(nullptr);
+  const std::size_t dims[2] = {1, 1};
+  Var s(Mat_VarCreateStruct2(name, 2, dims, ptrs.data()));
+  if (!s) return s;
+  for (std::size_t i = 0; i < fields.size(); ++i)
+    Mat_VarSetStructFieldByName(s.get(), ids[i].c_str(), 0, fields[i].second.release());
+  return s;
+}
+
+Var cellOf(std::vector<Var> items) {
+  std::size_t dims[2] = {1, items.size()};
+  Var cell(Mat_VarCreate(nullptr, MAT_C_CELL, MAT_T_CELL, 2, dims, nullptr, 0));
+  for (std::size_t i = 0; i < items.size(); ++i)
+    Mat_VarSetCell(cell.get(), static_cast<int>(i), items[i].release());
+  return cell;
+}
+
+/// JSON as MATLAB data: an object a struct, a list of numbers a row vector, another list a cell
+/// array, a number or boolean a double, a string char, null an empty double.
+Var jsonValue(const nlohmann::json& v) {
   if (v.is_boolean()) return numbers({v.get<bool>() ? 1.0 : 0.0}, false);
   if (v.is_number()) return numbers({v.get<double>()}, false);
   if (v.is_string()) return text(v.get<std::string>());
-  if (v.is_array() && !v.empty()) {
+  if (v.is_null()) return numbers({}, false);
+  if (v.is_object()) {
+    std::vector<std::pair<std::string, Var>> fields;
+    for (const auto& item : v.items()) fields.emplace_back(item.key(), jsonValue(item.value()));
+    return structOf(nullptr, std::move(fields));
+  }
+  const bool all_numbers =
+      !v.empty() && std::all_of(v.begin(), v.end(), [](const auto& e) { return e.is_number(); });
+  if (all_numbers) {
     std::vector<double> xs;
-    for (const auto& e : v) {
-      if (!e.is_number()) return text(v.dump());
-      xs.push_back(e.get<double>());
-    }
+    for (const auto& e : v) xs.push_back(e.get<double>());
     return numbers(xs, false);
   }
-  return text(v.dump());
+  std::vector<Var> items;
+  for (const auto& e : v) items.push_back(jsonValue(e));
+  return cellOf(std::move(items));
 }
 
-}  // namespace
-
-Status writeMatFile(const LogFile& log, const std::string& path, const std::string& variable) {
-  namespace fs = std::filesystem;
+/// A log as a struct: a field per column, columns, units, meta.
+Var logStruct(const LogFile& log, const char* name) {
   const Table& t = log.table;
+  std::vector<std::pair<std::string, Var>> fields;
   std::vector<std::string> names;
   std::vector<std::string> units;
-  std::vector<std::string> fields;
-  for (const auto& c : t.columns) {
-    names.push_back(c);
-    units.push_back(columnUnit(c));
-    fields.push_back(identifier(c));
-  }
-  std::vector<std::string> meta_keys;
-  std::vector<std::string> meta_fields;
-  if (log.metadata.is_object()) {
-    for (const auto& [key, value] : log.metadata.items()) {
-      meta_keys.push_back(key);
-      meta_fields.push_back(identifier(key));
-    }
-  }
-  std::vector<const char*> field_ptrs;
-  for (const auto& f : fields) field_ptrs.push_back(f.c_str());
-  for (const char* extra : {"columns", "units", "meta"}) field_ptrs.push_back(extra);
-  field_ptrs.push_back(nullptr);
-  std::vector<const char*> meta_ptrs;
-  for (const auto& f : meta_fields) meta_ptrs.push_back(f.c_str());
-  meta_ptrs.push_back(nullptr);
-
-  const std::size_t dims[2] = {1, 1};
-  Var top(Mat_VarCreateStruct2(variable.c_str(), 2, dims, field_ptrs.data()));
-  Var meta(Mat_VarCreateStruct2(nullptr, 2, dims, meta_ptrs.data()));
-  if (!top || !meta) return Error{path + ": cannot build the MATLAB struct (libmatio)"};
   std::vector<double> column(static_cast<std::size_t>(t.rows));
   for (int c = 0; c < t.numColumns(); ++c) {
+    const std::string& col = t.columns[static_cast<std::size_t>(c)];
     for (int r = 0; r < t.rows; ++r) column[static_cast<std::size_t>(r)] = t.at(r, c);
-    Mat_VarSetStructFieldByName(
-        top.get(), fields[static_cast<std::size_t>(c)].c_str(), 0, numbers(column, true).release());
+    fields.emplace_back(col, numbers(column, true));
+    names.push_back(col);
+    units.push_back(columnUnit(col));
   }
-  Mat_VarSetStructFieldByName(top.get(), "columns", 0, cellOfText(names).release());
-  Mat_VarSetStructFieldByName(top.get(), "units", 0, cellOfText(units).release());
-  for (std::size_t i = 0; i < meta_keys.size(); ++i)
-    Mat_VarSetStructFieldByName(
-        meta.get(), meta_fields[i].c_str(), 0, metaValue(log.metadata[meta_keys[i]]).release());
-  Mat_VarSetStructFieldByName(top.get(), "meta", 0, meta.release());
+  fields.emplace_back("columns", cellOfText(names));
+  fields.emplace_back("units", cellOfText(units));
+  fields.emplace_back(
+      "meta", jsonValue(log.metadata.is_object() ? log.metadata : nlohmann::json::object()));
+  return structOf(name, std::move(fields));
+}
 
+Status writeAtomically(Var top, const std::string& path) {
+  namespace fs = std::filesystem;
+  if (!top) return Error{path + ": cannot build the MATLAB struct (libmatio)"};
   const std::string tmp = path + ".tmp";
   mat_t* mat = Mat_CreateVer(tmp.c_str(), nullptr, MAT_FT_MAT5);
   if (mat == nullptr) return Error{path + ": cannot create the .mat file (" + tmp + ")"};
@@ -153,16 +171,50 @@ Status writeMatFile(const LogFile& log, const std::string& path, const std::stri
   return {};
 }
 
+}  // namespace
+
+Status writeMatFile(const LogFile& log, const std::string& path, const std::string& variable) {
+  return writeAtomically(logStruct(log, variable.c_str()), path);
+}
+
+Status writeMatResults(const nlohmann::json& summary,
+                       const std::vector<LogFile>& logs,
+                       const std::string& path,
+                       const std::string& variable) {
+  std::vector<Var> log_vars;
+  std::vector<std::string> files;
+  for (const LogFile& l : logs) {
+    log_vars.push_back(logStruct(l, nullptr));
+    files.push_back(std::filesystem::path(l.path).filename().string());
+  }
+  std::vector<std::pair<std::string, Var>> fields;
+  fields.emplace_back("summary", jsonValue(summary));
+  fields.emplace_back("log_files", cellOfText(files));
+  fields.emplace_back("logs", cellOf(std::move(log_vars)));
+  return writeAtomically(structOf(variable.c_str(), std::move(fields)), path);
+}
+
 #else
+
+namespace {
+constexpr const char* kNoMatio =
+    ": this softshape was built without libmatio (install libmatio-dev, scripts/setup.sh does, "
+    "and rebuild)";
+}  // namespace
 
 bool matExportAvailable() noexcept {
   return false;
 }
 
 Status writeMatFile(const LogFile& /*log*/, const std::string& path, const std::string& /*v*/) {
-  return Error{path +
-               ": this softshape was built without libmatio (install libmatio-dev, "
-               "scripts/setup.sh does, and rebuild)"};
+  return Error{path + kNoMatio};
+}
+
+Status writeMatResults(const nlohmann::json& /*summary*/,
+                       const std::vector<LogFile>& /*logs*/,
+                       const std::string& path,
+                       const std::string& /*variable*/) {
+  return Error{path + kNoMatio};
 }
 
 #endif

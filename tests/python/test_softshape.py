@@ -253,3 +253,31 @@ def test_the_emulated_rig_backend_runs_the_same_case():
     assert b["steady_state_error_pct"] == pytest.approx(a["steady_state_error_pct"], abs=0.5)
     with pytest.raises(softshape.Error, match="backend"):
         softshape.run_experiment(spec, backend="nope")
+
+
+def test_an_experiment_folder_exports_as_one_struct():
+    sio = pytest.importorskip("scipy.io")
+    import json
+    work = os.path.join(os.environ.get("SOFTSHAPE_TEST_DIR", "."), "py_results")
+    cli = os.environ["SOFTSHAPE_CLI"]
+    ran = subprocess.run([cli, "experiment", "SI", "--robot", "sv1", "--variant", "plain",
+                          "--no-plots", "--out", work, "--force"], capture_output=True, text=True)
+    assert ran.returncode in (0, 1), ran.stderr  # 1: a case failed (M1's PD diverges)
+    folder = os.path.join(work, "sv1", "si-plain")
+    mat_path = os.path.join(work, "results.mat")
+    done = subprocess.run([cli, "export", folder, "--mat", mat_path, "--force"],
+                          capture_output=True, text=True)
+    if done.returncode == 2 and "without libmatio" in done.stderr:
+        pytest.skip("built without libmatio")
+    assert done.returncode == 0, done.stderr
+    results = sio.loadmat(mat_path, squeeze_me=True, struct_as_record=False)["results"]
+    with open(os.path.join(folder, "summary.json"), encoding="utf-8") as f:
+        summary = json.load(f)
+    assert results.summary.experiment == summary["experiment"] == "SI"
+    assert len(results.summary.cases) == len(summary["cases"]) == len(results.logs) == 6
+    assert results.summary.cases[1].controller == summary["cases"][1]["controller"]
+    first = sorted(os.listdir(os.path.join(folder, "logs")))
+    first = [n for n in first if n.endswith(".csv")][1]
+    assert results.log_files[1] == first
+    columns, _ = softshape.read_log(os.path.join(folder, "logs", first))
+    assert np.array_equal(results.logs[1].q_S1_dx, columns["q_S1_dx"], equal_nan=True)

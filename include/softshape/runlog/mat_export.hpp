@@ -2,11 +2,13 @@
 // A run log as a MATLAB/Octave struct in a .mat file (MAT 5, zlib-compressed; libmatio):
 // one field per column (a column vector, named as in the log, made a valid MATLAB identifier),
 // `columns` and `units` (cell arrays of the log's column names and their units, from the
-// sidecar vocabulary columnUnits()), and `meta` (the sidecar's top-level keys: numbers and
-// booleans as doubles, strings as char, numeric lists as row vectors, anything else as its JSON
-// text). `softshape export LOG --mat out.mat` (docs/log-format.md "MATLAB and Octave").
+// sidecar vocabulary columnUnits()), and `meta` (the sidecar as MATLAB data: objects as structs,
+// numbers and booleans as doubles, strings as char, numeric lists as row vectors, other lists as
+// cell arrays). An experiment's results likewise (writeMatResults). `softshape export LOG|DIR
+// --mat out.mat` (docs/log-format.md "MATLAB and Octave").
 
 #include <string>
+#include <vector>
 
 #include "softshape/core/expected.hpp"
 #include "softshape/runlog/log.hpp"
@@ -21,6 +23,15 @@ namespace softshape::runlog {
 [[nodiscard]] Status writeMatFile(const LogFile& log,
                                   const std::string& path,
                                   const std::string& variable = "log");
+
+/// Writes an experiment's results as the struct `variable` into `path`, atomically: `summary`
+/// (the summary.json: objects as structs, numeric lists as row vectors, other lists as cell
+/// arrays, null as []), `log_files` (the logs' file names) and `logs` (a cell array of log
+/// structs as writeMatFile() writes them).
+[[nodiscard]] Status writeMatResults(const nlohmann::json& summary,
+                                     const std::vector<LogFile>& logs,
+                                     const std::string& path,
+                                     const std::string& variable = "results");
 
 /// The unit of a log column from columnUnits() ("rad" or "m" for a q_ column by its coordinate,
 /// "" for a column outside the vocabulary).
