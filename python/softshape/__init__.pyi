@@ -39,6 +39,10 @@ class Robot:
     def inverse_dynamics(self, q: npt.ArrayLike, qdot: npt.ArrayLike,
                          qddot: npt.ArrayLike) -> Array: ...  # τ (nq,)
     def backbone(self, q: npt.ArrayLike, points_per_segment: int = 10) -> Array: ...  # (N, 3) [m]
+    def frame_pose(self, q: npt.ArrayLike, segment: int,
+                   sigma: float = 1.0) -> Tuple[Array, Array]: ...  # ((3,) [m], (3, 3))
+    def frame_jacobian(self, q: npt.ArrayLike, segment: int,
+                       sigma: float = 1.0) -> Array: ...  # (6, nq)
     def equilibrium(self, tau: npt.ArrayLike,
                     q0: Optional[npt.ArrayLike] = None) -> Dict[str, Any]: ...
     def underactuated_reference(self, q_u: npt.ArrayLike,

@@ -133,6 +133,27 @@ class Robot {
     d["message"] = r.message;
     return d;
   }
+  py::tuple framePose(const VectorX& q, int segment, double sigma) {
+    check(q, "q");
+    const int n = static_cast<int>(model_->segments.size());
+    if (segment < 0 || segment >= n)
+      raise("segment " + std::to_string(segment) + ": expected 0.." + std::to_string(n - 1));
+    if (!(sigma >= 0.0 && sigma <= 1.0))
+      raise("sigma = " + std::to_string(sigma) + ": expected 0..1 (along the segment)");
+    forwardKinematics(*model_, data_, q);
+    const Isometry3 pose = softshape::framePose(*model_, data_, q, segment, sigma);
+    return py::make_tuple(Vector3(pose.translation()), Matrix3(pose.linear()));
+  }
+  MatrixX frameJacobian(const VectorX& q, int segment, double sigma) {
+    check(q, "q");
+    const int n = static_cast<int>(model_->segments.size());
+    if (segment < 0 || segment >= n)
+      raise("segment " + std::to_string(segment) + ": expected 0.." + std::to_string(n - 1));
+    forwardKinematics(*model_, data_, q);
+    Eigen::Matrix<double, 6, Eigen::Dynamic> j(6, model_->nq);
+    softshape::frameJacobian(*model_, data_, q, segment, sigma, j);
+    return j;
+  }
   Eigen::MatrixX3d backbone(const VectorX& q, int points_per_segment) {
     check(q, "q");
     if (points_per_segment < 1)
@@ -349,6 +370,20 @@ PYBIND11_MODULE(_softshape, m) {
            py::arg("q_a_guess") = py::none(),
            "The actuated reference that holds the passive shape q_u at rest: dict status, q_bar "
            "(nq), q_bar_a, tau_bar_a = G_a + K_aa q_bar_a, residual, condition, message.")
+      .def("frame_pose",
+           &Robot::framePose,
+           py::arg("q"),
+           py::arg("segment"),
+           py::arg("sigma") = 1.0,
+           "World pose of segment `segment`'s backbone frame at sigma in [0, 1] (1 = its tip): "
+           "(position [m] (3,), rotation (3, 3)).")
+      .def("frame_jacobian",
+           &Robot::frameJacobian,
+           py::arg("q"),
+           py::arg("segment"),
+           py::arg("sigma") = 1.0,
+           "World-frame geometric Jacobian of that frame, (6, nq): rows 0-2 linear [m/s per unit "
+           "q̇], rows 3-5 angular [rad/s].")
       .def("backbone",
            &Robot::backbone,
            py::arg("q"),

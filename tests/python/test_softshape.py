@@ -209,6 +209,23 @@ def test_the_bindings_give_what_the_cli_gives():
     points = robot.backbone(Q, points_per_segment=n)
     for s, pose in enumerate(ref["tip_poses"]):
         assert np.allclose(points[(s + 1) * n], pose["position_m"], rtol=1e-12, atol=1e-15)
+        position, rotation = robot.frame_pose(Q, s)
+        assert np.allclose(position, pose["position_m"], rtol=1e-12, atol=1e-15)
+        assert np.allclose(rotation, np.array(pose["rotation"]), rtol=1e-12, atol=1e-15)
+
+
+def test_the_frame_jacobian_is_the_derivative_of_the_tip_position():
+    robot = softshape.Robot("sv2")
+    j = robot.frame_jacobian(Q, 1)
+    assert j.shape == (6, 5)
+    h = 1e-7
+    for k in range(5):
+        dq = np.zeros(5)
+        dq[k] = h
+        fd = (robot.frame_pose(Q + dq, 1)[0] - robot.frame_pose(Q - dq, 1)[0]) / (2 * h)
+        assert np.allclose(j[:3, k], fd, rtol=1e-5, atol=1e-8), k
+    with pytest.raises(softshape.Error, match="segment 2: expected 0..1"):
+        robot.frame_pose(Q, 2)
 
 
 def test_the_si_table_is_the_clis_for_the_same_seed():
