@@ -6,7 +6,8 @@ in the spirit of the thesis's Figs. 7-17:
   metrics.png     bars of steady-state error, settling time, overshoot, peak time per controller
   sweep.png       VP/VI/MG/Vp: metrics against the swept quantity, one line per controller
   saturation.png  Vp: the polynomial saturation s_p(y) = y / (1 + |y|^p)^(1/p) for each p (+ tanh)
-  backbone.png    3-D view of the backbone at the snapshot times, one panel per controller
+  backbone.png    3-D view of the backbone at the snapshot times, one panel per case (every case;
+                  backbone_2.png, ... beyond nine), equal axis scales, failed cases marked
 
 Usage: plot_experiment.py <experiment output folder>. Exit status 3 when matplotlib is missing.
 """
@@ -210,36 +211,74 @@ def plot_saturation(summary, plots):
     plt.close(fig)
 
 
-def plot_backbone(folder, summary, plots):
+BACKBONE_PANELS_PER_PAGE = 9
+
+
+def backbone_figures(folder, summary):
+    """The backbone views of an experiment: one 3-D panel per case, every case (pages of
+    BACKBONE_PANELS_PER_PAGE panels), the same scale on the three axes and the same limits in
+    every panel, failed or diverged cases marked in the title. Returns [(figure, case ids)]."""
     path = os.path.join(folder, "backbone.csv")
     if not os.path.exists(path):
-        return
+        return []
     data = {}
     with open(path, newline="") as f:
         for row in csv.DictReader(f):
             key = (int(row["case"]), float(row["time"]))
             data.setdefault(key, []).append((float(row["x"]), float(row["y"]), float(row["z"])))
     if not data:
-        return
-    names = {c["index"]: c["controller"] + (" " + c["variation"] if c["variation"] else "")
-             for c in summary["cases"]}
-    case_ids = sorted({k[0] for k in data})[:6]
-    fig = plt.figure(figsize=(4 * len(case_ids), 4.2))
-    for i, cid in enumerate(case_ids):
-        ax = fig.add_subplot(1, len(case_ids), i + 1, projection="3d")
-        for (c, t), pts in sorted(data.items()):
-            if c != cid:
-                continue
-            ax.plot([p[0] for p in pts], [p[1] for p in pts], [p[2] for p in pts], label=f"t={t:g} s")
-        ax.set_title(names.get(cid, str(cid)), fontsize=8)
-        ax.set_xlabel("x (m)")
-        ax.set_ylabel("y (m)")
-        ax.set_zlabel("z (m)")
-        ax.legend(fontsize=6)
-    fig.suptitle(f"{summary['experiment']} on {summary['robot']}: backbone")
-    fig.tight_layout()
-    save_figure(fig, os.path.join(plots, "backbone.png"), 110)
-    plt.close(fig)
+        return []
+    cases = {c["index"]: c for c in summary["cases"]}
+    names = {i: c["controller"] + (" " + c["variation"] if c["variation"] else "")
+             for i, c in cases.items()}
+    # One cube for every panel: equal scales on x, y and z, so a bend looks as large as it is.
+    xs = [p[0] for pts in data.values() for p in pts]
+    ys = [p[1] for pts in data.values() for p in pts]
+    zs = [p[2] for pts in data.values() for p in pts]
+    centre = [(min(v) + max(v)) / 2 for v in (xs, ys, zs)]
+    half = max(max(v) - min(v) for v in (xs, ys, zs)) / 2 * 1.05 or 0.05
+    case_ids = sorted({k[0] for k in data})
+    figures = []
+    for page in range(0, len(case_ids), BACKBONE_PANELS_PER_PAGE):
+        ids = case_ids[page:page + BACKBONE_PANELS_PER_PAGE]
+        ncols = min(3, len(ids))
+        nrows = math.ceil(len(ids) / ncols)
+        fig = plt.figure(figsize=(4.4 * ncols, 4.4 * nrows))
+        for i, cid in enumerate(ids):
+            ax = fig.add_subplot(nrows, ncols, i + 1, projection="3d")
+            for (c, t), pts in sorted(data.items()):
+                if c != cid:
+                    continue
+                ax.plot([p[0] for p in pts], [p[1] for p in pts], [p[2] for p in pts],
+                        label=f"t = {t:g} s")
+            ax.set_xlim(centre[0] - half, centre[0] + half)
+            ax.set_ylim(centre[1] - half, centre[1] + half)
+            ax.set_zlim(centre[2] - half, centre[2] + half)
+            ax.set_box_aspect((1, 1, 1))
+            status = cases.get(cid, {}).get("status", "ok")
+            title = names.get(cid, str(cid))
+            if status != "ok":
+                title += f" ({status})"
+            ax.set_title(title, fontsize=8, color="black" if status == "ok" else "red")
+            ax.set_xlabel("x (m)", fontsize=7)
+            ax.set_ylabel("y (m)", fontsize=7)
+            ax.set_zlabel("z (m)", fontsize=7, labelpad=6)
+            ax.tick_params(labelsize=6)
+            ax.legend(fontsize=6)
+        pages = math.ceil(len(case_ids) / BACKBONE_PANELS_PER_PAGE)
+        suffix = f" ({page // BACKBONE_PANELS_PER_PAGE + 1}/{pages})" if pages > 1 else ""
+        fig.suptitle(f"{summary['experiment']} on {summary['robot']}: backbone, equal axis "
+                     f"scales{suffix}")
+        fig.subplots_adjust(left=0.02, right=0.95, bottom=0.04, top=0.9, wspace=0.15, hspace=0.2)
+        figures.append((fig, ids))
+    return figures
+
+
+def plot_backbone(folder, summary, plots):
+    for k, (fig, _) in enumerate(backbone_figures(folder, summary)):
+        name = "backbone.png" if k == 0 else f"backbone_{k + 1}.png"
+        save_figure(fig, os.path.join(plots, name), 110)
+        plt.close(fig)
 
 
 def main():
