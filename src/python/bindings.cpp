@@ -133,7 +133,8 @@ class Robot {
     d["message"] = r.message;
     return d;
   }
-  py::tuple framePose(const VectorX& q, int segment, double sigma) {
+  /// Checks a frame request (q, segment index, σ along it) and runs the kinematics at q.
+  void frameAt(const VectorX& q, int segment, double sigma) {
     check(q, "q");
     const int n = static_cast<int>(model_->segments.size());
     if (segment < 0 || segment >= n)
@@ -141,15 +142,14 @@ class Robot {
     if (!(sigma >= 0.0 && sigma <= 1.0))
       raise("sigma = " + std::to_string(sigma) + ": expected 0..1 (along the segment)");
     forwardKinematics(*model_, data_, q);
+  }
+  py::tuple framePose(const VectorX& q, int segment, double sigma) {
+    frameAt(q, segment, sigma);
     const Isometry3 pose = softshape::framePose(*model_, data_, q, segment, sigma);
     return py::make_tuple(Vector3(pose.translation()), Matrix3(pose.linear()));
   }
   MatrixX frameJacobian(const VectorX& q, int segment, double sigma) {
-    check(q, "q");
-    const int n = static_cast<int>(model_->segments.size());
-    if (segment < 0 || segment >= n)
-      raise("segment " + std::to_string(segment) + ": expected 0.." + std::to_string(n - 1));
-    forwardKinematics(*model_, data_, q);
+    frameAt(q, segment, sigma);
     Eigen::Matrix<double, 6, Eigen::Dynamic> j(6, model_->nq);
     softshape::frameJacobian(*model_, data_, q, segment, sigma, j);
     return j;

@@ -123,7 +123,8 @@ void Plant::jacobian(const ConstVectorRef& x, Eigen::Ref<MatrixX> jac) {
 void Plant::velocityJacobian(const ConstVectorRef& x, Eigen::Ref<MatrixX> block) noexcept {
   ++jacobian_count_;
   softshape::velocityJacobian(*model_, data_, x.head(nq_), x.tail(nq_), block);
-  (void)generalizedForce(x);
+  if (!options_.speed_limit || num_tendons_ == 0) return;  // no line: τ does not depend on q̇
+  (void)generalizedForce(x);  // the applied tensions at x, which addSpeedLineTerm reads
   addSpeedLineTerm(x, block);
 }
 
