@@ -9,10 +9,14 @@ packages=(
   nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev libceres-dev
   python3 python3-numpy python3-matplotlib python3-pytest python3-pandas
 )
-# Optional parts, installed when available: OpenCV for tip tracking, pybind11 and the Python
-# headers for the Python module (docs/python.md), libmatio for `softshape export --mat` and SciPy
-# to read the .mat files back in the tests.
-optional=(libopencv-dev pybind11-dev python3-dev libmatio-dev python3-scipy)
+# Optional parts, installed when available: OpenCV for rendering and tip tracking (docs/tracking.md)
+# and ffmpeg for GIF output, pybind11 and the Python headers for the Python module
+# (docs/python.md), libmatio for `softshape export --mat` and SciPy to read the .mat files back in
+# the tests, three.js for the HTML viewer and Chromium with its driver and Selenium to test it
+# headless (docs/visualisation.md), Open MPI for `--mpi` campaigns (docs/scaling.md), MuJoCo for
+# the side-by-side simulation benchmark (docs/performance.md).
+optional=(libopencv-dev ffmpeg pybind11-dev python3-dev libmatio-dev python3-scipy
+  libjs-three chromium chromium-driver python3-selenium openmpi-bin libopenmpi-dev libmujoco-dev)
 
 missing=()
 for p in "${packages[@]}" "${optional[@]}"; do
