@@ -14,8 +14,12 @@ namespace {
 
 using softshape::testing::compareMatrices;
 
-Vector3 v3(double a, double b, double c) {
-  return {a, b, c};
+// A dynamic-size 3-vector, as the controller's gain fields are: assigning a fixed Vector3 to them
+// trips GCC 12's -Warray-bounds on Eigen's AVX-512 copy path (a false positive on a dead branch).
+VectorX v3(double a, double b, double c) {
+  VectorX v(3);
+  v << a, b, c;
+  return v;
 }
 
 class ControllerLaws : public ::testing::Test {
@@ -342,7 +346,7 @@ TEST_F(ControllerParamsTest, ErrorsNameGainCoordinateAndValue) {
   c.ki = VectorX::Constant(1, 0.1);
   EXPECT_EQ(errorOf(c), "pid: kd[S1.dy] = -0.5: expected a finite value >= 0");
   c.kd = VectorX::Constant(1, 0.1);
-  c.kp = Eigen::Vector2d(1.0, 2.0);
+  c.kp = (VectorX(2) << 1.0, 2.0).finished();
   EXPECT_EQ(errorOf(c),
             "pid: kp has 2 entries: expected 1 (broadcast) or 3 (the actuated coordinates S1.dx, "
             "S1.dy, S1.dL)");

@@ -414,7 +414,8 @@ TEST(Dynamics, GravityPotentialIsSubdivisionInvariant) {
     Vector3 q = testing::uniformVector(rng, 3, -1.5, 1.5);
     q[2] *= 0.02;
     VectorX q2(6);
-    q2 << q / 2, q / 2;
+    q2.head<3>() = q / 2;
+    q2.tail<3>() = q / 2;
     computeDynamicsTerms(a.model, da, q, Vector3::Zero());
     computeDynamicsTerms(b.model, db, q2, VectorX::Zero(6));
     EXPECT_NEAR(da.gravity_energy, db.gravity_energy, 1e-14);

@@ -118,7 +118,8 @@ TEST(ForwardKinematics, SubdivisionInvariance) {
     Vector3 q = testing::uniformVector(rng, 3, -1.2, 1.2);
     q[2] *= 0.02;
     VectorX q2(6);
-    q2 << q / 2, q / 2;
+    q2.head<3>() = q / 2;
+    q2.tail<3>() = q / 2;
     forwardKinematics(one, data1, q);
     forwardKinematics(two, data2, q2);
     EXPECT_TRUE(
