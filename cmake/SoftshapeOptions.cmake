@@ -20,3 +20,21 @@ if(SOFTSHAPE_NATIVE)
   # for one instruction set throughout, or the linker may keep a copy built for another.
   add_compile_options(-march=native)
 endif()
+
+# Portable builds dispatch the hot dynamics kernels on the CPU's instruction set at start-up
+# (include/softshape/core/isa_dispatch.hpp: GCC function multi-versioning for x86-64-v4, -v3 and the
+# baseline; docs/performance.md "Portable builds"). Native builds need none. Off under the
+# sanitizers: with ASan at -O1 the flattened clones of the chain pass take over 20 minutes to
+# compile.
+set(softshape_dispatch_default OFF)
+if(NOT SOFTSHAPE_NATIVE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU"
+   AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$" AND NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  set(softshape_dispatch_default ON)
+endif()
+option(SOFTSHAPE_RUNTIME_DISPATCH "Dispatch the dynamics kernels on the CPU's instruction set (portable x86-64 GCC builds)" ${softshape_dispatch_default})
+if(SOFTSHAPE_RUNTIME_DISPATCH)
+  if(SOFTSHAPE_NATIVE)
+    message(FATAL_ERROR "SOFTSHAPE_RUNTIME_DISPATCH=ON needs SOFTSHAPE_NATIVE=OFF (a native build is already for its CPU)")
+  endif()
+  add_compile_definitions(SOFTSHAPE_RUNTIME_DISPATCH=1)
+endif()

@@ -108,7 +108,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version",
                        std::string("softshape ") + std::string(softshape::version()) + " (git " +
-                           std::string(softshape::gitHash()) + ")",
+                           std::string(softshape::gitHash()) + "; dynamics kernels: " +
+                           std::string(softshape::kernelInstructionSet()) + ")",
                        "print the version and the git commit and exit");
   int exit_code = 0;
   auto& registry = softshape::cli::subcommandRegistry();

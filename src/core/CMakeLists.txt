@@ -1,6 +1,11 @@
 softshape_add_module(core SOURCES core.cpp read_file.cpp suggest.cpp text.cpp version.cpp DEPS Eigen3::Eigen Threads::Threads)
+if(SOFTSHAPE_NATIVE)
+  set(softshape_native_kernels 1)
+else()
+  set(softshape_native_kernels 0)
+endif()
 set_source_files_properties(version.cpp PROPERTIES
-  COMPILE_DEFINITIONS "SOFTSHAPE_PROJECT_VERSION=\"${PROJECT_VERSION}\"")
+  COMPILE_DEFINITIONS "SOFTSHAPE_PROJECT_VERSION=\"${PROJECT_VERSION}\";SOFTSHAPE_NATIVE_KERNELS=${softshape_native_kernels}")
 
 # softshape::buildinfo: gitHash() from a source generated on every build; the script rewrites it only
 # when the hash changed, so a new commit recompiles one file and relinks only what links buildinfo.

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 
+#include "softshape/core/isa_dispatch.hpp"
 #include "softshape/kinematics/kinematics.hpp"
 #include "softshape/math/pcc_functions.hpp"
 #include "softshape/math/small_dense.hpp"
@@ -497,7 +498,10 @@ constexpr bool computesBias(PassMode mode) noexcept {
 // v == nullptr: zero velocity. The mode is a template parameter: each instantiation keeps only the
 // branches it computes.
 template <PassMode kMode>
-void chainPass(const Model& model, Data& data, const ConstVectorRef& q, const ConstVectorRef* v) {
+SOFTSHAPE_ISA_CLONES void chainPass(const Model& model,
+                                    Data& data,
+                                    const ConstVectorRef& q,
+                                    const ConstVectorRef* v) {
   SOFTSHAPE_ASSERT(isConsistent(model, data) && q.size() == model.nq);
   SOFTSHAPE_ASSERT(v == nullptr || v->size() == model.nq);
   constexpr bool with_mass = computesMass(kMode);
@@ -809,11 +813,11 @@ const VectorX& computeGravity(const Model& model, Data& data, const ConstVectorR
   return data.G;
 }
 
-const VectorX& forwardDynamics(const Model& model,
-                               Data& data,
-                               const ConstVectorRef& q,
-                               const ConstVectorRef& v,
-                               const ConstVectorRef& tau) {
+SOFTSHAPE_ISA_CLONES const VectorX& forwardDynamics(const Model& model,
+                                                    Data& data,
+                                                    const ConstVectorRef& q,
+                                                    const ConstVectorRef& v,
+                                                    const ConstVectorRef& tau) {
   equationTerms(model, data, q, v, CoriolisTerms::kProduct);
   data.qdd = tau - data.Cv - data.Dv - data.G - data.Kq;
   if (!factorizeMass(model, data)) {

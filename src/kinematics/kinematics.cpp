@@ -1,5 +1,7 @@
 #include "softshape/kinematics/kinematics.hpp"
 
+#include "softshape/core/isa_dispatch.hpp"
+
 namespace softshape {
 
 using kinematics::SegmentLocal;
@@ -39,13 +41,13 @@ void applyMount(
   R = R * mount.linear();
 }
 
-void propagateToTip(const SegmentModel& segment,
-                    const SegmentLocal& tip,
-                    Data& data,
-                    Matrix3& R,
-                    Vector3& o,
-                    Vector3& w,
-                    Vector3& od) noexcept {
+SOFTSHAPE_ISA_CLONES void propagateToTip(const SegmentModel& segment,
+                                         const SegmentLocal& tip,
+                                         Data& data,
+                                         Matrix3& R,
+                                         Vector3& o,
+                                         Vector3& w,
+                                         Vector3& od) noexcept {
   const Matrix3 Rl = tip.rotation();
   const Vector3 tl = tip.translation();
   const Vector3 Rt = R * tl;
@@ -74,15 +76,15 @@ void propagateToTip(const SegmentModel& segment,
   od = od_tip;
 }
 
-void propagateToTipBias(const SegmentModel& segment,
-                        const kinematics::SegmentLocalRates& tip,
-                        Data& data,
-                        Matrix3& R,
-                        Vector3& o,
-                        Vector3& w,
-                        Vector3& od,
-                        Vector3& Av,
-                        Vector3& Aw) noexcept {
+SOFTSHAPE_ISA_CLONES void propagateToTipBias(const SegmentModel& segment,
+                                             const kinematics::SegmentLocalRates& tip,
+                                             Data& data,
+                                             Matrix3& R,
+                                             Vector3& o,
+                                             Vector3& w,
+                                             Vector3& od,
+                                             Vector3& Av,
+                                             Vector3& Aw) noexcept {
   Matrix3 Rl;
   Vector3 tl;
   Vector3 tl_rate;

@@ -113,8 +113,17 @@ if(GIT_FOUND AND EXISTS ${PROJECT_SOURCE_DIR}/.git)
 else()
   set(hash_regex "unknown")
 endif()
+# The kernels' instruction set: the build's, or (runtime dispatch) one of the ISA levels. The "."
+# after the hash stands for the ";" (a list separator in CMake).
+if(SOFTSHAPE_NATIVE)
+  set(isa_regex "native")
+elseif(SOFTSHAPE_RUNTIME_DISPATCH)
+  set(isa_regex "x86-64(-v3|-v4)?")
+else()
+  set(isa_regex "baseline")
+endif()
 softshape_cli_test(version 0
-  "^softshape ${PROJECT_VERSION} \\(git ${hash_regex}\\)$" --version)
+  "^softshape ${PROJECT_VERSION} \\(git ${hash_regex}. dynamics kernels: ${isa_regex}\\)$" --version)
 softshape_cli_test(experiment_spec_robot_override 0
   "^--robot sv2 overrides the spec's robot sv1$"
   experiment ${CMAKE_CURRENT_SOURCE_DIR}/tiny_sv1_spec.yaml --robot sv2 --no-plots --no-logs
