@@ -28,7 +28,7 @@ set(SOFTSHAPE_DATA_DIR "${PROJECT_SOURCE_DIR}" CACHE PATH "Folder holding robots
 
 # Modules, in dependency order (docs/architecture.md). A module exists once its folder has a
 # CMakeLists.txt.
-set(SOFTSHAPE_MODULES core math model runlog kinematics dynamics actuation sensing control sim loop hw rt twin rig experiment ident vision)
+set(SOFTSHAPE_MODULES core math model runlog kinematics dynamics actuation sensing control sim loop hw rt twin rig experiment viewer ident vision)
 # Developers can leave out modules under construction: -DSOFTSHAPE_SKIP_MODULES="hw;rt".
 set(SOFTSHAPE_SKIP_MODULES "" CACHE STRING "Modules to leave out of this build tree")
 list(REMOVE_ITEM SOFTSHAPE_MODULES ${SOFTSHAPE_SKIP_MODULES})

@@ -44,6 +44,8 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/robots ${PROJECT_SOURCE_DIR}/experiments
         DESTINATION ${CMAKE_INSTALL_DATADIR}/softshape)
 install(FILES ${PROJECT_SOURCE_DIR}/python/plot_experiment.py
         DESTINATION ${CMAKE_INSTALL_DATADIR}/softshape/python)
+# The viewer's page template (web/viewer.html, .js, .css), found by the installed library and CLI.
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/web DESTINATION ${CMAKE_INSTALL_DATADIR}/softshape)
 
 # The third-party packages the exported targets name (private dependencies of static libraries
 # included: the consumer links them).

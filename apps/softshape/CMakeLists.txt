@@ -8,7 +8,7 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 file(GLOB app_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 # Subcommands whose module is skipped in this build tree are left out.
-foreach(entry cmd_run.cpp:rig cmd_emulate.cpp:twin cmd_tune.cpp:ident cmd_identify.cpp:ident cmd_track.cpp:vision)
+foreach(entry cmd_run.cpp:rig cmd_emulate.cpp:twin cmd_tune.cpp:ident cmd_identify.cpp:ident cmd_track.cpp:vision cmd_view.cpp:viewer)
   string(REPLACE ":" ";" parts ${entry})
   list(GET parts 0 file)
   list(GET parts 1 module)
@@ -20,7 +20,7 @@ add_executable(softshape ${app_sources})
 # Every module library the subcommands use; a module that is skipped or absent is left out.
 set(app_libs softshape::dynamics softshape::model softshape::control softshape::sim softshape::loop
     softshape::runlog softshape::experiment)
-foreach(extra actuation sensing hw rt twin rig ident vision)
+foreach(extra actuation sensing hw rt twin rig ident vision viewer)
   if(TARGET softshape_${extra})
     list(APPEND app_libs softshape::${extra})
   endif()
