@@ -29,6 +29,9 @@ target_link_libraries(softshape PRIVATE ${app_libs} softshape::buildinfo
                       CLI11::CLI11
                       nlohmann_json::nlohmann_json fmt::fmt)
 softshape_target_warnings(softshape)
+if(TARGET softshape_viewer)
+  target_compile_definitions(softshape PRIVATE SOFTSHAPE_HAVE_VIEWER=1)  # viewer.html, cmd_view.cpp
+endif()
 # CLI11 2.1 templates trip GCC 12 -Wnull-dereference false positives inside std::string.
 target_compile_options(softshape PRIVATE -Wno-null-dereference)
 install(TARGETS softshape RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -18,6 +18,9 @@
 #include "softshape/experiment/runner.hpp"
 #include "softshape/experiment/spec.hpp"
 #include "softshape/rt/periodic_loop.hpp"
+#ifdef SOFTSHAPE_HAVE_VIEWER
+#include "softshape/viewer/viewer.hpp"
+#endif
 
 #include "cli_common.hpp"
 #include "commands.hpp"
@@ -307,6 +310,9 @@ int runExperiment(const ExperimentArgs& a) {
           std::printf("  plots in %s/plots\n", dir.c_str());
       }
     }
+#ifdef SOFTSHAPE_HAVE_VIEWER
+    if (!stop_requested()) std::printf("  %s\n", viewer::writeExperimentViewer(dir).c_str());
+#endif
     std::printf("\n");
   }
   const double total =

@@ -13,6 +13,9 @@
 #include "softshape/experiment/spec.hpp"
 #include "softshape/runlog/log.hpp"
 #include "softshape/sim/integrator.hpp"
+#ifdef SOFTSHAPE_HAVE_VIEWER
+#include "softshape/viewer/viewer.hpp"
+#endif
 
 #include "cli_common.hpp"
 #include "commands.hpp"
@@ -31,6 +34,7 @@ struct SimulateArgs {
   std::string integrator{sim::integratorName(sim::kDefaultIntegrator)};
   std::string out;
   bool force{false};
+  bool viewer{false};  ///< --viewer: also write the run's page beside the log
   std::string spec;
   std::string path{"stack"};
   double duration{10.0};
@@ -104,6 +108,15 @@ int runSimulate(const SimulateArgs& a, const CLI::App& cmd) {
                             kMaxRtol));
   if (!a.out.empty())
     if (auto s = checkOutputFile("--out", a.out, a.force); !s) return fail(s.message());
+#ifdef SOFTSHAPE_HAVE_VIEWER
+  if (a.viewer && a.out.empty())
+    return fail("option --viewer: needs --out run.csv (the page goes beside it)");
+  if (a.viewer) {
+    if (auto s = viewer::checkAvailable(); !s) return fail("option --viewer: " + s.message());
+    if (auto s = checkOutputFile("--viewer", viewer::defaultRunPagePath(a.out), a.force); !s)
+      return fail(s.message());
+  }
+#endif
   if (!sim::integratorFromName(a.integrator))
     return fail("option --integrator: value '" + a.integrator + "': expected " +
                 std::string(sim::integratorNameList()));
@@ -236,6 +249,13 @@ int runSimulate(const SimulateArgs& a, const CLI::App& cmd) {
     std::printf("  log written to %s (metadata in %s)\n",
                 a.out.c_str(),
                 runlog::sidecarPath(a.out).c_str());
+#ifdef SOFTSHAPE_HAVE_VIEWER
+    if (a.viewer) {
+      auto page = viewer::writeRunPage(a.out, viewer::defaultRunPagePath(a.out));
+      if (!page) return fail("option --viewer: " + page.error().message, kExitWriteFailed);
+      std::printf("  viewer written to %s (open it in a browser)\n", page->path.c_str());
+    }
+#endif
   }
   return r.ok() && !r.loop.workspace_exit_time ? 0 : 1;
 }
@@ -282,7 +302,12 @@ void addSimulateCommand(CLI::App& app, int& exit_code) {
                 args->ideal_actuator,
                 "stack path: no stall-torque cap and no torque-speed line (the default is the real "
                 "XH430-W350 at 12 V, docs/actuators.md)");
-  cmd->add_flag("--force", args->force, "replace an existing --out log");
+  cmd->add_flag("--force", args->force, "replace an existing --out log (and --viewer page)");
+#ifdef SOFTSHAPE_HAVE_VIEWER
+  cmd->add_flag("--viewer",
+                args->viewer,
+                "also write the interactive viewer of the run beside the log (run.csv → run.html)");
+#endif
   cmd->add_option("--seed", args->seed, "seed of the sensor models (< 2^53)")
       ->capture_default_str()
       ->check(integerIn(0, static_cast<long long>(runlog::kMaxSeed), "(53 bits)"));

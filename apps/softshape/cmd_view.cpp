@@ -29,21 +29,14 @@ int fail(const std::string& message, int status = kExitUsage) {
   return status;
 }
 
-/// The default page: <dir>/viewer.html for an experiment folder, <log without .csv>.html for a log.
-std::string defaultOut(const std::string& input, bool folder) {
-  namespace fs = std::filesystem;
-  if (folder) return (fs::path(input) / "viewer.html").string();
-  fs::path p(input);
-  if (p.extension() == ".csv") p.replace_extension();
-  return p.string() + ".html";
-}
-
 int runView(const ViewArgs& a) {
   if (Status s = viewer::checkAvailable(); !s) return fail(s.message());
   namespace fs = std::filesystem;
   std::error_code ec;
   const bool folder = fs::is_directory(a.input, ec);
-  const std::string out = a.out.empty() ? defaultOut(a.input, folder) : a.out;
+  const std::string out = !a.out.empty() ? a.out
+                                         : (folder ? (fs::path(a.input) / "viewer.html").string()
+                                                   : viewer::defaultRunPagePath(a.input));
   if (Status s = checkOutputFile("--out", out, a.force); !s) return fail(s.message());
   viewer::PageOptions options;
   options.display_rate_hz = a.rate;

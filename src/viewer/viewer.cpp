@@ -558,4 +558,25 @@ Expected<PageInfo> writeExperimentPage(const std::string& dir,
   return writePage(scene, out_path);
 }
 
+std::string defaultRunPagePath(const std::string& log_path) {
+  fs::path p(log_path);
+  if (p.extension() == ".csv") p.replace_extension();
+  return p.string() + ".html";
+}
+
+std::string writeExperimentViewer(const std::string& dir) {
+  if (Status s = checkAvailable(); !s) return "viewer skipped: " + s.message();
+  std::error_code ec;
+  bool any_log = false;
+  for (const auto& entry : fs::directory_iterator(fs::path(dir) / "logs", ec))
+    any_log = any_log || entry.path().extension() == ".csv";
+  if (!any_log) return "viewer skipped: no logs to draw (--no-logs)";
+  const std::string out = (fs::path(dir) / "viewer.html").string();
+  auto page = writeExperimentPage(dir, out);
+  if (!page) return "viewer skipped: " + page.error().message;
+  return fmt::format("viewer in {} ({:.1f} MB, open it in a browser)",
+                     out,
+                     static_cast<double>(page->bytes) / 1e6);
+}
+
 }  // namespace softshape::viewer

@@ -96,4 +96,13 @@ struct PageInfo {
                                                      const std::string& out_path,
                                                      const PageOptions& options = {});
 
+/// The page of a log by default: the log's path with ".csv" replaced by ".html" (run.csv →
+/// run.html; another name gets ".html" appended).
+[[nodiscard]] std::string defaultRunPagePath(const std::string& log_path);
+
+/// `softshape experiment`'s viewer: writes <dir>/viewer.html (default options) and returns the
+/// line to print, "viewer in <dir>/viewer.html (<size> MB, open it in a browser)", or why no page
+/// was written ("viewer skipped: ...": no three.js, no logs, an error).
+[[nodiscard]] std::string writeExperimentViewer(const std::string& dir);
+
 }  // namespace softshape::viewer
