@@ -194,6 +194,7 @@
     return line;
   }
   const centreLine = lineOf(0x20324a, 2);
+  centreLine.renderOrder = 10; // over the z axis where the robot stands straight on it
   const ghostLine = lineOf(GHOST_COLOUR, 1);
   const tendonLines = robot.tendons.map((t, j) => lineOf(TENDON_COLOURS[j % TENDON_COLOURS.length], 2));
   const minRadius = Math.min.apply(null, robot.segments.map((s) => s.radius_m));
@@ -235,6 +236,7 @@
   let speed = 1;
   let lastTick = null;
   let readyPending = true;
+  const show = { tubes: true, platforms: true }; // URL tubes=0, platforms=0
 
   function drawable(c) {
     return c && c.t && c.t.length > 0;
@@ -280,6 +282,8 @@
         new THREE.Vector3(n[3 * i], n[3 * i + 1], n[3 * i + 2]).normalize()
       );
     }
+    for (const m of tubes) m.visible = show.tubes;
+    for (const m of platforms) m.visible = show.platforms;
     const showTendons = document.getElementById("show-tendons").checked;
     c.tendons[f].forEach((ints, j) => {
       setLine(tendonLines[j], ints, 0, ints.length / 3);
@@ -287,7 +291,7 @@
     });
     const ghostOn = document.getElementById("ghost").checked && c.ref_index && c.ref_index[f] >= 0;
     ghostLine.visible = ghostOn;
-    for (const g of ghostTubes) g.visible = ghostOn;
+    for (const g of ghostTubes) g.visible = ghostOn && show.tubes;
     if (ghostOn) {
       const shape = c.ref_shapes[c.ref_index[f]];
       setLine(ghostLine, shape, 0, shape.length / 3);
@@ -459,6 +463,11 @@
     span = Number.isFinite(s) && s > 0 ? s : scene.view.span;
     currentView = VIEWS[o.view] ? o.view : "iso";
     setView(currentView, o.ortho === "1" || o.ortho === "true");
+    const off = (key) => o[key] === "0" || o[key] === "false";
+    show.tubes = !off("tubes");
+    show.platforms = !off("platforms");
+    if (o.ghost !== undefined) document.getElementById("ghost").checked = !off("ghost");
+    if (o.tendons !== undefined) document.getElementById("show-tendons").checked = !off("tendons");
     const sp = Number(o.speed);
     if (Number.isFinite(sp) && sp > 0) speed = sp;
     const t = Number(o.t);
