@@ -2,12 +2,23 @@
 """Plots of one `softshape experiment` output folder (summary.json, logs/*.csv, backbone.csv),
 in the spirit of the thesis's Figs. 7-17:
 
-  responses.png   step responses per controller (q and reference over time)
-  metrics.png     bars of steady-state error, settling time, overshoot, peak time per controller
-  sweep.png       VP/VI/MG/Vp: metrics against the swept quantity, one line per controller
-  saturation.png  Vp: the polynomial saturation s_p(y) = y / (1 + |y|^p)^(1/p) for each p (+ tanh)
+  responses.png   q and reference over time, a panel per moving coordinate (and, for a sweep, per
+                  controller), one line per case
+  metrics.png     bars of steady-state error, settling time, overshoot, peak time per case
+  sweep.png       VP/VI/Vp: metrics against the swept quantity, one line per controller; MG: the
+                  goals as categories (markers, goal labels on the axis)
+  saturation.png  the polynomial saturation s_p(y) = y / (1 + |y|^p)^(1/p) for each p (+ tanh)
   backbone.png    3-D view of the backbone at the snapshot times, one panel per case (every case;
                   backbone_2.png, ... beyond nine), equal axis scales, failed cases marked
+
+Every case is in every figure: a failed or diverged case is drawn up to where its log ends and
+named in the legend with its status ("PD (diverged at 0.75 s)"). Every numeric axis names its unit
+((rad), (m), (s), (%), (-) for dimensionless). Lines of one panel differ in dash pattern, marker or
+width, not only in colour, and two lines that coincide are said to in the legend
+("coincides with ...").
+
+Each figure has a builder that returns it (responses_figure, metrics_figure, sweep_figure,
+saturation_figure, backbone_figures), so tests can inspect the matplotlib objects.
 
 Usage: plot_experiment.py <experiment output folder>. Exit status 3 when matplotlib is missing.
 """
@@ -23,14 +34,32 @@ try:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
 except ImportError:  # pragma: no cover
     print("plot_experiment.py: matplotlib is not installed; plots skipped", file=sys.stderr)
     sys.exit(3)
 
-METRICS = [("steady_state_error", "Steady-state error (%)"),
-           ("settling_time", "Settling time (s)"),
-           ("overshoot", "Overshoot (%)"),
-           ("peak_time", "Peak time (s)")]
+METRICS = [("steady_state_error", "Steady-state error", "%"),
+           ("settling_time", "Settling time", "s"),
+           ("overshoot", "Overshoot", "%"),
+           ("peak_time", "Peak time", "s")]
+
+# Line styles of one panel: (dash pattern, marker, width), all different, so lines that lie on
+# top of each other stay distinguishable; colours come from matplotlib's cycle on top.
+_DASHES = ["-", (0, (5, 2)), (0, (1, 1.5)), (0, (6, 2, 1, 2)), (0, (2, 2)), (0, (8, 2, 1, 2, 1, 2))]
+_MARKERS = [None, "o", "s", "^", "v", "D", "x", "+"]
+_GOAL_MARKERS = ["o", "s", "^", "v", "D", "P", "*", "h"]
+REFERENCE_STYLE = {"color": "black", "linestyle": (0, (3, 3)), "linewidth": 0.9}
+FAILED_COLOUR = "#c0392b"
+
+
+def line_style(i):
+    """The i-th style of a panel: unique (dash, marker, width) for i < 96."""
+    dash = _DASHES[i % len(_DASHES)]
+    marker = _MARKERS[(i // len(_DASHES)) % len(_MARKERS)]
+    width = 1.1 + 0.5 * ((i // (len(_DASHES) * len(_MARKERS))) % 2)
+    return {"linestyle": dash, "marker": marker, "linewidth": width, "color": f"C{i % 10}"}
 
 
 def save_figure(fig, path, dpi):
@@ -66,61 +95,227 @@ def column(prefix, coordinate):
     return prefix + "_" + re.sub(r"[^A-Za-z0-9_]", "_", coordinate)
 
 
+def unit_of(coordinate):
+    """rad for the bending angles, m for an elongation."""
+    return "m" if coordinate.endswith(".dL") else "rad"
+
+
 def moving_coordinates(summary):
-    """Coordinates whose target changes somewhere (the ones worth plotting), bending only."""
+    """Every coordinate whose target is not zero somewhere or changes between set-points."""
     coords = summary["coordinates"]
     moving = set()
     for case in summary["cases"]:
-        for sp in case.get("setpoints", []):
+        sps = case.get("setpoints", [])
+        for sp in sps:
             for k, v in enumerate(sp["target"]):
-                if abs(v) > 1e-6 and not coords[k].endswith(".dL"):
+                if abs(v) > 1e-9 or abs(v - sps[0]["target"][k]) > 1e-9:
                     moving.add(k)
     return sorted(moving) or [0]
 
 
-def plot_responses(folder, summary, plots):
-    # Failed (diverged) runs are left out: their growth would hide the others (see table Status).
-    cases = [c for c in summary["cases"] if c.get("log") and c["status"] == "ok"]
-    if not cases:
+def case_name(case):
+    return case["controller"] + (" " + case["variation"] if case.get("variation") else "")
+
+
+class Logs:
+    """The logs of a folder, read once; `end(case)` is the time its log ends [s]."""
+
+    def __init__(self, folder):
+        self.folder = folder
+        self._cache = {}
+
+    def get(self, case):
+        name = case.get("log")
+        if not name:
+            return None
+        if name not in self._cache:
+            path = os.path.join(self.folder, name)
+            self._cache[name] = read_log(path)[1] if os.path.exists(path) else None
+        return self._cache[name]
+
+    def end(self, case):
+        log = self.get(case)
+        if not log or not log["t"]:
+            return None
+        finite = [t for t in log["t"] if math.isfinite(t)]
+        return finite[-1] if finite else None
+
+
+def status_note(case, logs):
+    """"" for a case that completed, else "diverged at 0.75 s" (the end of its log) or
+    "setup error, no log"."""
+    if case["status"] == "ok":
+        return ""
+    end = logs.end(case) if logs is not None else None
+    return f"{case['status']} at {end:.2f} s" if end is not None else f"{case['status']}, no log"
+
+
+def label_of(case, logs):
+    note = status_note(case, logs)
+    return case_name(case) + (f" ({note})" if note else "")
+
+
+def finite_range(values):
+    v = [x for x in values if x is not None and math.isfinite(x)]
+    return (min(v), max(v)) if v else None
+
+
+def _interp(t, y, ts):
+    """y(t) linearly interpolated at ts (t increasing); None outside."""
+    out = []
+    j = 0
+    for s in ts:
+        while j + 1 < len(t) and t[j + 1] < s:
+            j += 1
+        if j + 1 >= len(t) or s < t[0]:
+            out.append(None)
+            continue
+        a, b = t[j], t[j + 1]
+        w = 0.0 if b == a else (s - a) / (b - a)
+        out.append(y[j] + w * (y[j + 1] - y[j]))
+    return out
+
+
+def coincidence(x1, y1, x2, y2, tolerance):
+    """Largest |y1 - y2| over the common x (after interpolation) when it is within tolerance and
+    they share at least two points, else None."""
+    ys = _interp(list(x2), list(y2), list(x1))
+    diffs = [abs(a - b) for a, b in zip(y1, ys)
+             if b is not None and math.isfinite(a) and math.isfinite(b)]
+    if len(diffs) < 2:
+        return None
+    worst = max(diffs)
+    return worst if worst <= tolerance else None
+
+
+def note_coincident_lines(ax, unit, fraction=0.01, categorical=False):
+    """Appends "(coincides with <other>: max |Δ| <d> <unit>)" to the label of every labelled data
+    line of `ax` that lies within `fraction` of the panel's height of an earlier one (categorical:
+    compared category by category, x rounded to the category's index)."""
+    lines = [ln for ln in ax.get_lines()
+             if not ln.get_label().startswith("_") and ln.get_transform() is ax.transData]
+    lo, hi = ax.get_ylim()
+    tolerance = fraction * (hi - lo)
+    for i, a in enumerate(lines):
+        for b in lines[:i]:
+            if b.get_label().startswith("reference") or a.get_label().startswith("reference"):
+                continue
+            xa, ya = a.get_data()
+            xb, yb = b.get_data()
+            if categorical:
+                xa = [round(float(x)) for x in xa]
+                xb = [round(float(x)) for x in xb]
+                common = {x: y for x, y in zip(xb, yb)}
+                diffs = [abs(float(y) - float(common[x])) for x, y in zip(xa, ya) if x in common]
+                diffs = [d for d in diffs if math.isfinite(d)]
+                if len(diffs) >= 2 and max(diffs) <= tolerance:
+                    base = b.get_label().split(" (coincides")[0]
+                    a.set_label(f"{a.get_label()} (coincides with {base}: max |Δ| {max(diffs):.2g} {unit})")
+                    break
+                continue
+            d = coincidence(list(map(float, xa)), list(map(float, ya)),
+                            list(map(float, xb)), list(map(float, yb)), tolerance)
+            if d is not None:
+                base = b.get_label().split(" (coincides")[0]
+                a.set_label(f"{a.get_label()} (coincides with {base}: max |Δ| {d:.2g} {unit})")
+                break
+
+
+def _clip_limits(ax, ok_values, failed_present):
+    """y limits from the completed cases (a diverged line leaves the panel, it does not squash the
+    others to a flat line)."""
+    r = finite_range(ok_values)
+    if r is None or not failed_present:
         return
+    lo, hi = r
+    pad = 0.15 * (hi - lo) if hi > lo else max(abs(hi), 1e-3) * 0.5
+    ax.set_ylim(lo - pad, hi + pad)
+
+
+def _draw_case(ax, log, coordinate, label, style, failed):
+    t = log["t"]
+    y = log[column("q", coordinate)]
+    ax.plot(t, y, label=label, markevery=max(1, len(t) // 12), markersize=3.5, **style)
+    if failed:
+        # where the log ends, on the panel's edge when the value has left it
+        ends = [(a, b) for a, b in zip(t, y) if math.isfinite(a) and math.isfinite(b)]
+        if ends:
+            ax.plot([ends[-1][0]], [ends[-1][1]], marker="X", color=FAILED_COLOUR, markersize=7,
+                    linestyle="None", label="_log end", clip_on=False)
+
+
+def _draw_reference(ax, logs, members, coordinate):
+    refs = []
+    for c in members:
+        log = logs.get(c)
+        if log and column("ref", coordinate) in log:
+            refs.append((log["t"], log[column("ref", coordinate)]))
+    if not refs:
+        return []
+    same = all(r[1] == refs[0][1] for r in refs) or len(refs) == 1
+    if same:
+        t, y = max(refs, key=lambda r: len(r[0]))
+        ax.plot(t, y, label="reference", **REFERENCE_STYLE)
+        return list(y)
+    for k, (t, y) in enumerate(refs):
+        ax.plot(t, y, label="reference (each case's)" if k == 0 else "_reference",
+                **REFERENCE_STYLE)
+    return [v for _, y in refs for v in y]
+
+
+def _finish_legend(ax, fontsize=6, **kwargs):
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        ax.legend(handles, labels, fontsize=fontsize, **kwargs)
+
+
+def responses_figure(folder, summary):
+    """q and the reference over time: a panel per moving coordinate (rows) and, for a sweep, per
+    controller (columns); one line per case, failed cases included."""
+    cases = summary["cases"]
+    if not cases:
+        return None
+    logs = Logs(folder)
     coords = summary["coordinates"]
     moving = moving_coordinates(summary)
     sweep = summary["sweep"] != "none"
     groups = {}
     for c in cases:
-        groups.setdefault(c["controller"], []).append(c)
-    if sweep:
-        # One panel per controller, the main coordinate (largest step), one line per level.
-        main = moving[-1]
-        fig, axes = plt.subplots(1, len(groups), figsize=(4.2 * len(groups), 3.4), squeeze=False)
-        for ax, (name, members) in zip(axes[0], groups.items()):
-            for c in members:
-                _, log = read_log(os.path.join(folder, c["log"]))
-                ax.plot(log["t"], log[column("q", coords[main])], label=c["variation"], lw=1.0)
-            _, log = read_log(os.path.join(folder, members[0]["log"]))
-            ax.plot(log["t"], log[column("ref", coords[main])], "k--", lw=0.8, label="reference")
-            ax.set_title(name)
-            ax.set_xlabel("t (s)")
-            ax.set_ylabel(coords[main] + " (rad)")
-            ax.grid(alpha=0.3)
-        axes[0][-1].legend(fontsize=6, loc="best")
-    else:
-        fig, axes = plt.subplots(len(moving), 1, figsize=(7.5, 2.6 * len(moving)), squeeze=False)
+        groups.setdefault(c["controller"] if sweep else "", []).append(c)
+    ncols = len(groups)
+    fig, axes = plt.subplots(len(moving), ncols, figsize=(max(7.5, 4.6 * ncols), 2.8 * len(moving)),
+                             squeeze=False)
+    for col, (name, members) in enumerate(groups.items()):
         for row, k in enumerate(moving):
-            ax = axes[row][0]
-            for c in cases:
-                _, log = read_log(os.path.join(folder, c["log"]))
-                ax.plot(log["t"], log[column("q", coords[k])], label=c["controller"], lw=1.0)
-            _, log = read_log(os.path.join(folder, cases[0]["log"]))
-            ax.plot(log["t"], log[column("ref", coords[k])], "k--", lw=0.8, label="reference")
-            ax.set_ylabel(coords[k] + " (rad)")
+            ax = axes[row][col]
+            ok_values = []
+            failed_present = False
+            for i, c in enumerate(members):
+                label = label_of(c, logs) if not sweep else (
+                    (c["variation"] or c["controller"]) +
+                    (f" ({status_note(c, logs)})" if c["status"] != "ok" else ""))
+                log = logs.get(c)
+                failed = c["status"] != "ok"
+                failed_present = failed_present or failed
+                if log is None:
+                    # no log to draw: the case is still named, with its status
+                    ax.plot([], [], label=label, **line_style(i))
+                    continue
+                _draw_case(ax, log, coords[k], label, line_style(i), failed)
+                if not failed:
+                    ok_values += log[column("q", coords[k])]
+            ok_values += _draw_reference(ax, logs, members, coords[k])
+            _clip_limits(ax, ok_values, failed_present)
+            note_coincident_lines(ax, unit_of(coords[k]))
+            ax.set_ylabel(f"{coords[k]} ({unit_of(coords[k])})")
+            ax.set_xlabel("t (s)")
+            if sweep and row == 0:
+                ax.set_title(name)
             ax.grid(alpha=0.3)
-        axes[-1][0].set_xlabel("t (s)")
-        axes[0][0].legend(fontsize=7, ncol=3)
+            _finish_legend(ax, fontsize=6, ncol=2 if len(members) > 6 else 1)
     fig.suptitle(f"{summary['experiment']} on {summary['robot']}: responses")
     fig.tight_layout()
-    save_figure(fig, os.path.join(plots, "responses.png"), 120)
-    plt.close(fig)
+    return fig
 
 
 def value(m, key):
@@ -128,87 +323,171 @@ def value(m, key):
     return float("nan") if v is None else v
 
 
-def plot_metrics(summary, plots):
-    cases = [c for c in summary["cases"] if c["status"] == "ok" and c["steps"]]
+def metrics_figure(folder, summary):
+    """Bars of the four metrics per case (and step), a bar per segment; a failed case keeps its
+    place on the axis, without bars, and is named in the legend with its status."""
+    cases = summary["cases"]
     if summary["sweep"] != "none" or not cases:
-        return
+        return None
+    logs = Logs(folder)
     segments = summary["segments"]
-    fig, axes = plt.subplots(2, 2, figsize=(10, 6.5))
-    labels = []
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7))
+    slots = []  # (label, case, step or None)
     for c in cases:
-        for k, _ in enumerate(c["steps"]):
-            labels.append(c["controller"] + (f" #{k + 1}" if len(c["steps"]) > 1 else ""))
+        steps = c["steps"] if c["status"] == "ok" else []
+        if steps:
+            for k, step in enumerate(steps):
+                slots.append((case_name(c) + (f" #{k + 1}" if len(steps) > 1 else ""), c, step))
+        else:
+            slots.append((case_name(c) + " ✗", c, None))
     width = 0.8 / len(segments)
-    for ax, (key, title) in zip(axes.flat, METRICS):
+    for ax, (key, title, unit) in zip(axes.flat, METRICS):
         for s, seg in enumerate(segments):
-            ys = [value(step["segments"][s], key) for c in cases for step in c["steps"]]
-            xs = [i + (s - (len(segments) - 1) / 2) * width for i in range(len(ys))]
-            ax.bar(xs, ys, width=width, label=seg)
-        ax.set_xticks(range(len(labels)))
-        ax.set_xticklabels(labels, rotation=45, ha="right", fontsize=7)
+            xs = [i + (s - (len(segments) - 1) / 2) * width for i in range(len(slots))]
+            ys = [value(step["segments"][s], key) if step is not None else math.nan
+                  for _, _, step in slots]
+            ax.bar(xs, ys, width=width, label=seg, color=f"C{s}",
+                   hatch=None if s == 0 else "//", edgecolor="white")
+        for i, (_, c, step) in enumerate(slots):
+            if step is None:
+                ax.text(i, 0.02, status_note(c, logs), rotation=90, ha="center", va="bottom",
+                        fontsize=7, color=FAILED_COLOUR, transform=ax.get_xaxis_transform())
+        ax.set_xticks(range(len(slots)))
+        ax.set_xticklabels([label for label, _, _ in slots], rotation=45, ha="right", fontsize=7)
+        for tick, (_, c, _) in zip(ax.get_xticklabels(), slots):
+            if c["status"] != "ok":
+                tick.set_color(FAILED_COLOUR)
+        ax.set_ylabel(f"{title} ({unit})")
         ax.set_title(title)
         ax.grid(axis="y", alpha=0.3)
-    axes[0][0].legend()
+        handles, labels = ax.get_legend_handles_labels()
+        for c in cases:
+            if c["status"] != "ok":
+                handles.append(Patch(facecolor="none", edgecolor=FAILED_COLOUR))
+                labels.append(f"{label_of(c, logs)}: no metrics")
+        ax.legend(handles, labels, fontsize=6)
     fig.suptitle(f"{summary['experiment']} on {summary['robot']}: metrics")
     fig.tight_layout()
-    save_figure(fig, os.path.join(plots, "metrics.png"), 120)
-    plt.close(fig)
+    return fig
 
 
-def plot_sweep(summary, plots):
+SWEEP_AXES = {"kp": ("ΔK_P", "%", 100.0), "ki": ("ΔK_I", "%", 100.0), "p": ("p", "-", 1.0)}
+
+
+def sweep_figure(folder, summary):
+    """Metrics against the swept quantity, one line per controller; the MG goals are categories
+    (markers side by side, goal labels on the axis). Failed levels are marked with an X at the
+    bottom of the panel and named in the legend."""
     if summary["sweep"] == "none":
-        return
+        return None
+    logs = Logs(folder)
     segments = summary["segments"]
     groups = {}
     for c in summary["cases"]:
         groups.setdefault(c["controller"], []).append(c)
-    fig, axes = plt.subplots(len(segments), 2, figsize=(10, 3.3 * len(segments)), squeeze=False)
     goal = summary["sweep"] == "goal"
+    fig, axes = plt.subplots(len(segments), 2, figsize=(11, 3.6 * len(segments)), squeeze=False)
+    goals = []
+    for c in summary["cases"]:
+        if c["variation"] not in goals:
+            goals.append(c["variation"])
     for s, seg in enumerate(segments):
-        for col, (key, title) in enumerate(METRICS[:2]):
+        for col, (key, title, unit) in enumerate(METRICS[:2]):
             ax = axes[s][col]
-            for name, members in groups.items():
-                xs, ys = [], []
+            for g, (name, members) in enumerate(groups.items()):
+                style = line_style(g)
+                xs, ys, failed = [], [], []
                 for c in members:
-                    x = c["variation_value"] * (100.0 if summary["sweep"] in ("kp", "ki") else 1.0)
-                    y = value(c["steps"][0]["segments"][s], key) if c["status"] == "ok" else math.nan
-                    xs.append(x)
-                    ys.append(y)
-                ax.plot(xs, ys, "o-", label=name, ms=3)
+                    if goal:
+                        x = goals.index(c["variation"]) + (g - (len(groups) - 1) / 2) * 0.8 / len(groups)
+                    else:
+                        x = c["variation_value"] * SWEEP_AXES.get(summary["sweep"], ("", "", 1.0))[2]
+                    if c["status"] == "ok" and c["steps"]:
+                        xs.append(x)
+                        ys.append(value(c["steps"][0]["segments"][s], key))
+                    else:
+                        failed.append((x, c))
+                if goal:  # categories: markers only, each controller its own
+                    style = dict(style, linestyle="None", marker=_GOAL_MARKERS[g % len(_GOAL_MARKERS)])
+                else:
+                    style = dict(style, marker=style["marker"] or _GOAL_MARKERS[g % len(_GOAL_MARKERS)])
+                ax.plot(xs, ys, label=name, markersize=4.5, **style)
+                unsettled = [x for x, y in zip(xs, ys) if not math.isfinite(y)]
+                if unsettled:  # no value (not settled): an open marker on the top edge
+                    ax.plot(unsettled, [1.0] * len(unsettled), marker=style["marker"],
+                            markerfacecolor="none", color=style["color"], linestyle="None",
+                            markersize=5, transform=ax.get_xaxis_transform(), clip_on=False,
+                            label=f"{name}: not settled (top edge)")
+                for x, c in failed:
+                    ax.plot([x], [0.0], marker="X", color=FAILED_COLOUR, markersize=7,
+                            linestyle="None", label=label_of(c, logs),
+                            transform=ax.get_xaxis_transform(), clip_on=False)
             if goal:
-                first = groups[next(iter(groups))]
-                ax.set_xticks([c["variation_value"] for c in first])
-                ax.set_xticklabels([c["variation"] for c in first], rotation=30, fontsize=7)
-            xlabel = {"kp": "ΔK_P (%)", "ki": "ΔK_I (%)", "goal": "goal", "p": "p"}[summary["sweep"]]
-            ax.set_xlabel(xlabel)
+                ax.set_xticks(range(len(goals)))
+                ax.set_xticklabels(goals, rotation=30, fontsize=7)
+                ax.set_xlabel("goal q̄_u (rad)")
+            else:
+                quantity, xunit, _ = SWEEP_AXES.get(summary["sweep"], (summary["sweep"], "-", 1.0))
+                ax.set_xlabel(f"{quantity} ({xunit})")
+            ax.set_ylabel(f"{title} ({unit})")
             ax.set_title(f"{title}, {seg}")
             if key == "steady_state_error":
                 ax.axhspan(-10, 10, color="g", alpha=0.06)
             ax.grid(alpha=0.3)
-    axes[0][0].legend(fontsize=7)
+            note_coincident_lines(ax, unit, categorical=goal)
+            _finish_legend(ax, fontsize=6)
     fig.suptitle(f"{summary['experiment']} on {summary['robot']}: sweep over {summary['sweep']}")
     fig.tight_layout()
-    save_figure(fig, os.path.join(plots, "sweep.png"), 120)
-    plt.close(fig)
+    return fig
 
 
-def plot_saturation(summary, plots):
-    ps = sorted({c["p"] for c in summary["cases"] if c["law"] == "psatid-poly"})
-    if summary["sweep"] != "p" and len(ps) < 1:
-        return
-    fig, ax = plt.subplots(figsize=(6, 4))
+def saturation_figure(folder, summary):
+    """s_p(y) for each p of the polynomial-saturation cases, and tanh; a p whose case failed says
+    so in the legend."""
+    poly = [c for c in summary["cases"] if c["law"] == "psatid-poly"]
+    ps = sorted({c["p"] for c in poly})
+    if summary["sweep"] != "p" and not ps:
+        return None
+    logs = Logs(folder)
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
     ys = [-3 + 6 * i / 600 for i in range(601)]
-    for p in ps:
-        ax.plot(ys, [y / (1 + abs(y) ** p) ** (1 / p) for y in ys], label=f"s_p, p={p}")
-    ax.plot(ys, [math.tanh(y) for y in ys], "k--", label="s_t = tanh")
-    ax.set_xlabel("y")
-    ax.set_ylabel("s(y)")
+    for i, p in enumerate(ps):
+        failed = [label_of(c, logs) for c in poly if c["p"] == p and c["status"] != "ok"]
+        label = f"s_p, p={p}" + (f" (case {', '.join(failed)})" if failed else "")
+        ax.plot(ys, [y / (1 + abs(y) ** p) ** (1 / p) for y in ys], label=label, markevery=50,
+                markersize=3.5, **line_style(i))
+    ax.plot(ys, [math.tanh(y) for y in ys], label="s_t = tanh", markevery=50, markersize=3.5,
+            **dict(line_style(len(ps)), color="black"))
+    ax.set_xlabel("y (-)")
+    ax.set_ylabel("s(y) (-)")
     ax.grid(alpha=0.3)
+    note_coincident_lines(ax, "")
     ax.legend(fontsize=7)
     ax.set_title("Saturation functions")
     fig.tight_layout()
-    save_figure(fig, os.path.join(plots, "saturation.png"), 120)
-    plt.close(fig)
+    return fig
+
+
+def _save(fig, plots, name, dpi=120):
+    if fig is not None:
+        save_figure(fig, os.path.join(plots, name), dpi)
+        plt.close(fig)
+
+
+def plot_responses(folder, summary, plots):
+    _save(responses_figure(folder, summary), plots, "responses.png")
+
+
+def plot_metrics(folder, summary, plots):
+    _save(metrics_figure(folder, summary), plots, "metrics.png")
+
+
+def plot_sweep(folder, summary, plots):
+    _save(sweep_figure(folder, summary), plots, "sweep.png")
+
+
+def plot_saturation(folder, summary, plots):
+    _save(saturation_figure(folder, summary), plots, "saturation.png")
 
 
 BACKBONE_PANELS_PER_PAGE = 9
@@ -291,9 +570,9 @@ def main():
     plots = os.path.join(folder, "plots")
     os.makedirs(plots, exist_ok=True)
     plot_responses(folder, summary, plots)
-    plot_metrics(summary, plots)
-    plot_sweep(summary, plots)
-    plot_saturation(summary, plots)
+    plot_metrics(folder, summary, plots)
+    plot_sweep(folder, summary, plots)
+    plot_saturation(folder, summary, plots)
     plot_backbone(folder, summary, plots)
     return 0
 
