@@ -67,7 +67,7 @@ def save_figure(fig, path, dpi):
     `path`, so a plot is either the old one or the new one, never a half-written PNG."""
     tmp = path + ".tmp.png"
     try:
-        fig.savefig(tmp, dpi=dpi)
+        fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
@@ -252,7 +252,7 @@ def _draw_reference(ax, logs, members, coordinate):
             refs.append((log["t"], log[column("ref", coordinate)]))
     if not refs:
         return []
-    same = all(r[1] == refs[0][1] for r in refs) or len(refs) == 1
+    same = all(a == b for r in refs for a, b in zip(r[1], refs[0][1]))  # on the common times
     if same:
         t, y = max(refs, key=lambda r: len(r[0]))
         ax.plot(t, y, label="reference", **REFERENCE_STYLE)
@@ -283,8 +283,9 @@ def responses_figure(folder, summary):
     for c in cases:
         groups.setdefault(c["controller"] if sweep else "", []).append(c)
     ncols = len(groups)
-    fig, axes = plt.subplots(len(moving), ncols, figsize=(max(7.5, 4.6 * ncols), 2.8 * len(moving)),
-                             squeeze=False)
+    fig, axes = plt.subplots(len(moving), ncols,
+                             figsize=(max(9.0, 5.2 * ncols), max(3.8, 2.9 * len(moving))),
+                             squeeze=False, layout="constrained")
     for col, (name, members) in enumerate(groups.items()):
         for row, k in enumerate(moving):
             ax = axes[row][col]
@@ -306,15 +307,21 @@ def responses_figure(folder, summary):
                     ok_values += log[column("q", coords[k])]
             ok_values += _draw_reference(ax, logs, members, coords[k])
             _clip_limits(ax, ok_values, failed_present)
+            lo, hi = ax.get_ylim()
+            for ln in ax.get_lines():  # a log's end outside the panel: marked on its edge
+                if ln.get_label() == "_log end":
+                    ln.set_ydata([min(max(float(ln.get_ydata()[0]), lo), hi)])
             note_coincident_lines(ax, unit_of(coords[k]))
             ax.set_ylabel(f"{coords[k]} ({unit_of(coords[k])})")
             ax.set_xlabel("t (s)")
             if sweep and row == 0:
                 ax.set_title(name)
             ax.grid(alpha=0.3)
-            _finish_legend(ax, fontsize=6, ncol=2 if len(members) > 6 else 1)
+            if len(members) > 6:  # many lines: the legend beside the panel
+                _finish_legend(ax, fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+            else:
+                _finish_legend(ax, fontsize=6)
     fig.suptitle(f"{summary['experiment']} on {summary['robot']}: responses")
-    fig.tight_layout()
     return fig
 
 
@@ -331,7 +338,7 @@ def metrics_figure(folder, summary):
         return None
     logs = Logs(folder)
     segments = summary["segments"]
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7))
+    fig, axes = plt.subplots(2, 2, figsize=(11, 9))
     slots = []  # (label, case, step or None)
     for c in cases:
         steps = c["steps"] if c["status"] == "ok" else []
@@ -352,6 +359,10 @@ def metrics_figure(folder, summary):
             if step is None:
                 ax.text(i, 0.02, status_note(c, logs), rotation=90, ha="center", va="bottom",
                         fontsize=7, color=FAILED_COLOUR, transform=ax.get_xaxis_transform())
+            elif all(step["segments"][s].get(key) is None for s in range(len(segments))):
+                # a completed case without this metric (settling and peak time when not settled)
+                ax.text(i, 0.02, "not settled", rotation=90, ha="center", va="bottom",
+                        fontsize=7, color="0.35", transform=ax.get_xaxis_transform())
         ax.set_xticks(range(len(slots)))
         ax.set_xticklabels([label for label, _, _ in slots], rotation=45, ha="right", fontsize=7)
         for tick, (_, c, _) in zip(ax.get_xticklabels(), slots):
@@ -525,11 +536,11 @@ def backbone_figures(folder, summary):
         fig = plt.figure(figsize=(4.4 * ncols, 4.4 * nrows))
         for i, cid in enumerate(ids):
             ax = fig.add_subplot(nrows, ncols, i + 1, projection="3d")
-            for (c, t), pts in sorted(data.items()):
-                if c != cid:
-                    continue
+            snapshots = [(t, pts) for (c, t), pts in sorted(data.items()) if c == cid]
+            for k, (t, pts) in enumerate(snapshots):
                 ax.plot([p[0] for p in pts], [p[1] for p in pts], [p[2] for p in pts],
-                        label=f"t = {t:g} s")
+                        label=f"t = {t:g} s", markevery=max(1, len(pts) // 5), markersize=3,
+                        **line_style(k))
             ax.set_xlim(centre[0] - half, centre[0] + half)
             ax.set_ylim(centre[1] - half, centre[1] + half)
             ax.set_zlim(centre[2] - half, centre[2] + half)
