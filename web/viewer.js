@@ -413,7 +413,11 @@
 
   function selectCase(i, t) {
     current = Math.min(Math.max(0, i | 0), cases.length - 1);
-    for (const li of list.children) li.classList.toggle("current", Number(li.dataset.index) === current);
+    for (const li of list.children) {
+      const on = Number(li.dataset.index) === current;
+      li.classList.toggle("current", on);
+      if (on) li.scrollIntoView({ block: "nearest" });
+    }
     const c = cases[current];
     const slider = document.getElementById("time");
     slider.max = String(drawable(c) ? c.t.length - 1 : 0);
