@@ -98,6 +98,8 @@
     controls.screenSpacePanning = true;
     controls.update();
     document.getElementById("ortho").checked = ortho;
+    for (const axis of ["x", "y", "z"])
+      for (const sprite of tickLabels[axis]) sprite.visible = HIDDEN_TICKS[name] !== axis;
   }
 
   // ---- static scene: grid, axes, labels in metres, base platform ------------------------------
@@ -129,6 +131,8 @@
     const digits = Math.max(0, Math.ceil(-Math.log10(step) - 1e-9));
     return v.toFixed(digits) + " m";
   }
+  const tickLabels = { x: [], y: [], z: [] };
+  const HIDDEN_TICKS = { front: "y", side: "x", top: "z" }; // the axis the camera looks along
   (function buildStatic() {
     const step = niceStep(span / 8);
     const half = Math.ceil((0.75 * span) / step) * step;
@@ -138,18 +142,24 @@
     grid.rotation.x = Math.PI / 2; // GridHelper lies in x-z; the world's ground is z = 0
     grid.position.set(cx, cy, 0);
     world.add(grid);
-    const axisLength = step * 2;
+    const axisLength = step;
     world.add(new THREE.AxesHelper(axisLength));
     const h = span / 28;
-    label("x", [axisLength * 1.1, 0, 0], h);
-    label("y", [0, axisLength * 1.1, 0], h);
-    label("z", [0, 0, axisLength * 1.1], h);
-    for (let k = -Math.round(half / step); k <= Math.round(half / step); k += 2) {
+    label("x", [axisLength + 0.6 * h, 0, 0], h);
+    label("y", [0, axisLength + 0.6 * h, 0], h);
+    label("z", [0, 0, axisLength + 0.8 * h], h);
+    // tick labels in metres along the x and y axes (every other grid line) and up the z axis;
+    // a view along an axis hides that axis's labels (they would fall on one point)
+    const n = Math.round(half / step);
+    for (let k = -n; k <= n; k += 2) {
       if (k === 0) continue;
-      label(metres(cx + k * step, step), [cx + k * step, cy - half - h, 0], h * 0.8);
-      label(metres(cy + k * step, step), [cx + half + h, cy + k * step, 0], h * 0.8);
+      tickLabels.x.push(label("x " + metres(k * step, step), [k * step, -0.9 * h, 0], h * 0.7));
+      tickLabels.y.push(label("y " + metres(k * step, step), [-2.4 * h, k * step, 0], h * 0.7));
     }
-    label(metres(0, step), [cx - h, cy - half - h, 0], h * 0.8);
+    const top = scene.bounds ? scene.bounds.max[2] : span;
+    for (let k = 1; k * step <= top + 1e-9; ++k)
+      tickLabels.z.push(label("z " + metres(k * step, step), [-2.4 * h, 0, k * step], h * 0.7));
+    label(metres(0, step), [-1.5 * h, -0.9 * h, 0], h * 0.7);
     // base platform
     const base = robot.base;
     const r0 = robot.segments[0].radius_m;
