@@ -2,7 +2,8 @@ softshape_add_test(viewer_test SOURCES viewer_test.cpp
   LIBS softshape::viewer softshape::kinematics softshape::runlog LABELS unit)
 
 # The commands that write pages: exit codes and messages (tests/apps/expect_exit.sh).
-if(NOT TARGET softshape)
+# (Only with three.js: without it every page command says so instead.)
+if(NOT TARGET softshape OR NOT SOFTSHAPE_THREE_JS OR NOT SOFTSHAPE_ORBIT_CONTROLS_JS)
   return()
 endif()
 set(cli $<TARGET_FILE:softshape>)

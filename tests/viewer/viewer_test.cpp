@@ -215,7 +215,7 @@ TEST(Viewer, ADivergedRunIsDrawnUpToItsLastFiniteState) {
 }
 
 TEST(Viewer, RunPageInlinesThreeJsAndAnEscapedSceneWithinASizeBound) {
-  ASSERT_TRUE(checkAvailable()) << checkAvailable().message();
+  if (Status s = checkAvailable(); !s) GTEST_SKIP() << s.message();
   const TempDir dir;
   const Model model = sv2();
   runlog::LogFile log = syntheticLog(model, 4.0, dir.file("run.csv"));
@@ -243,7 +243,7 @@ TEST(Viewer, RunPageInlinesThreeJsAndAnEscapedSceneWithinASizeBound) {
 }
 
 TEST(Viewer, ExperimentPageListsEveryCaseWithItsStatusInOrder) {
-  ASSERT_TRUE(checkAvailable()) << checkAvailable().message();
+  if (Status s = checkAvailable(); !s) GTEST_SKIP() << s.message();
   const TempDir dir;
   const Model model = sv2();
   fs::create_directories(dir.path() / "logs");
@@ -303,6 +303,8 @@ TEST(Viewer, BadInputGetsAnErrorNamingWhatIsWrong) {
   ASSERT_FALSE(c.hasValue());
   EXPECT_NE(c.error().message.find("points per segment: value 1"), std::string::npos);
 
+  // The page writers (they need three.js).
+  if (Status s = checkAvailable(); !s) GTEST_SKIP() << s.message();
   const TempDir dir;
   auto missing = writeRunPage(dir.file("none.csv"), dir.file("none.html"));
   ASSERT_FALSE(missing.hasValue());
