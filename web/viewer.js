@@ -249,7 +249,7 @@
   const show = { tubes: true, platforms: true }; // URL tubes=0, platforms=0
 
   function drawable(c) {
-    return c && c.t && c.t.length > 0;
+    return Boolean(c && c.t && c.t.length > 0); // three.js hides only on visible === false
   }
   function frameAt(c, t) {
     // the frame nearest to t

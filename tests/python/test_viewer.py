@@ -7,6 +7,7 @@ centre and the visible height (span) given in the URL, so the world point (x, z)
 is checked the same way."""
 import csv
 import io
+import json
 import os
 import shutil
 import subprocess
@@ -75,7 +76,8 @@ def wait_ready(driver, case=None):
             return False
         return case is None or body.get_attribute("data-case") == str(case)
     WebDriverWait(driver, 30).until(ready)
-    return float(driver.find_element(By.TAG_NAME, "body").get_attribute("data-time"))
+    shown = driver.find_element(By.TAG_NAME, "body").get_attribute("data-time")
+    return float(shown) if shown else None  # empty for a case without a log
 
 
 def console_errors(driver):
@@ -210,3 +212,34 @@ def test_cases_switch_by_the_url_hash_and_failed_cases_are_marked(browser):
     status = browser.find_element(By.ID, "case-status").text
     assert "PD 32/3" in status and "diverged" in status
     assert console_errors(browser) == []
+
+
+def test_a_case_without_a_log_is_listed_and_nothing_is_drawn_for_it(browser):
+    folder = work_dir("viewer_nolog")
+    log = os.path.join(folder, "logs", "000_pd.csv")
+    os.makedirs(os.path.dirname(log), exist_ok=True)
+    done = cli("simulate", "--robot", "sv1", "--target", "0.2,0,0", "--duration", "1", "--out",
+               log, "--force")
+    assert done.returncode == 0, done.stderr
+    # A summary as the runner writes it for a case that never ran (setup error: no log).
+    summary = {"experiment": "NOLOG", "robot": "sv1", "title": "a case without a log",
+               "cases": [{"controller": "PD", "variation": "", "status": "ok",
+                          "log": "logs/000_pd.csv"},
+                         {"controller": "PD bad", "variation": "", "status": "setup error",
+                          "message": "kp: value -1: expected > 0", "log": None}]}
+    with open(os.path.join(folder, "summary.json"), "w", encoding="utf-8") as f:
+        json.dump(summary, f)
+    done = cli("view", folder, "--force")
+    assert done.returncode == 0, done.stderr
+    page = os.path.join(folder, "viewer.html")
+    open_page(browser, front_url(page, 0.5, case=0), case=0)
+    tip_centroid(canvas_pixels(browser))  # drawn
+    open_page(browser, front_url(page, 0.5, case=1), case=1)
+    assert console_errors(browser) == []
+    pixels = canvas_pixels(browser)
+    tip = (pixels[:, :, 0] >= 230) & (pixels[:, :, 1] <= 40) & (pixels[:, :, 2] >= 230)
+    assert not tip.any()  # no robot for a case without a log
+    overlay = browser.find_element(By.ID, "overlay").text
+    assert "no log drawn (setup error: kp: value -1: expected > 0)" in overlay
+    item = browser.find_elements(By.CSS_SELECTOR, "#case-list li")[1]
+    assert "setup error" in item.text and "failed" in item.get_attribute("class")
