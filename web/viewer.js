@@ -10,6 +10,19 @@
   const GHOST_COLOUR = 0x7fd0ff;
 
   const scene = JSON.parse(document.getElementById("scene").textContent);
+  // "frames_encoding": "delta": every frame after the first holds differences from the previous
+  // frame (integers); undo that once here.
+  function accumulate(frames) {
+    const add = (cur, prev) => {
+      for (let i = 0; i < cur.length; ++i) {
+        if (Array.isArray(cur[i])) add(cur[i], prev[i]);
+        else cur[i] += prev[i];
+      }
+    };
+    for (let f = 1; f < frames.length; ++f) add(frames[f], frames[f - 1]);
+  }
+  if (scene.frames_encoding === "delta")
+    for (const c of scene.cases) for (const key of ["backbone", "tendons", "normals"]) if (c[key]) accumulate(c[key]);
   const S = scene.scale; // metres per stored unit
   const robot = scene.robot;
   const nseg = robot.segments.length;

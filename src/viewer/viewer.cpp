@@ -160,10 +160,35 @@ std::string jsonForScript(const nlohmann::json& scene) {
   return out;
 }
 
+/// Subtracts from every integer of `frames[f]` the same integer of `frames[f - 1]` (nested
+/// arrays of equal shapes), last frame first.
+void subtractPrevious(nlohmann::json& frames) {
+  const auto diff = [](nlohmann::json& cur, const nlohmann::json& prev, auto& self) -> void {
+    for (std::size_t i = 0; i < cur.size() && i < prev.size(); ++i) {
+      if (cur[i].is_array()) {
+        self(cur[i], prev[i], self);
+      } else {
+        cur[i] = cur[i].get<std::int64_t>() - prev[i].get<std::int64_t>();
+      }
+    }
+  };
+  for (std::size_t f = frames.size(); f-- > 1;) diff(frames[f], frames[f - 1], diff);
+}
+
+/// The page's form of the scene: backbone, tendons and normals of every frame after the first as
+/// differences from the previous frame ("frames_encoding": "delta"), about half the size.
+nlohmann::json deltaEncoded(nlohmann::json scene) {
+  for (auto& c : scene["cases"])
+    for (const char* key : {"backbone", "tendons", "normals"})
+      if (c.contains(key)) subtractPrevious(c[key]);
+  scene["frames_encoding"] = "delta";
+  return scene;
+}
+
 Expected<PageInfo> writePage(const nlohmann::json& scene, const std::string& out_path) {
   auto web = findWebDir();
   if (!web) return web.error();
-  auto page = renderPage(scene, *web);
+  auto page = renderPage(deltaEncoded(scene), *web);
   if (!page) return page.error();
   if (Status s = runlog::writeTextFile(out_path, *page); !s) return Error{s.message()};
   PageInfo info;

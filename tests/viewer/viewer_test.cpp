@@ -236,9 +236,29 @@ TEST(Viewer, RunPageInlinesThreeJsAndAnEscapedSceneWithinASizeBound) {
   EXPECT_EQ(scene["format"], std::string(kSceneFormat));
   EXPECT_EQ(scene["cases"][0]["name"], "PD </script><b>");
   EXPECT_EQ(scene["robot"]["segments"].size(), 2u);
-  // The size: three.js and the template, plus at most 1.5 kB per frame of SV2 at 8 points.
+  // The frames after the first are differences from the previous one; summed up they are the
+  // geometry caseJson() computes.
+  EXPECT_EQ(scene["frames_encoding"], "delta");
+  auto whole = caseJson(model, log, options);
+  ASSERT_TRUE(whole.hasValue()) << whole.error().message;
+  for (const char* key : {"backbone", "tendons", "normals"}) {
+    nlohmann::json frames = scene["cases"][0][key];
+    const auto add = [](nlohmann::json& cur, const nlohmann::json& prev, auto& self) -> void {
+      for (std::size_t i = 0; i < cur.size(); ++i) {
+        if (cur[i].is_array()) {
+          self(cur[i], prev[i], self);
+        } else {
+          cur[i] = cur[i].get<std::int64_t>() + prev[i].get<std::int64_t>();
+        }
+      }
+    };
+    for (std::size_t f = 1; f < frames.size(); ++f) add(frames[f], frames[f - 1], add);
+    EXPECT_EQ(frames, (*whole)[key]) << key;
+  }
+  // The size: three.js and the template, plus at most 1 kB per frame of SV2 at 8 points (this
+  // run moves all the time; a converging run's frames are smaller).
   const auto library = fs::file_size(threeJsPath()) + fs::file_size(orbitControlsPath());
-  EXPECT_LT(page.size(), library + 40'000 + 1'500 * 121) << page.size();
+  EXPECT_LT(page.size(), library + 40'000 + 1'000 * 121) << page.size();
   EXPECT_GT(page.size(), library);
 }
 

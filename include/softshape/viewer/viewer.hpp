@@ -7,7 +7,9 @@
 //
 // Scene JSON (format "softshape-viewer", version 1): positions are integers in µm (multiply by
 // `scale` = 1e-6 for metres), unit vectors are integers in millionths; per case the frames hold
-// the log row nearest to each k / display_rate_hz (and the last finite row).
+// the log row nearest to each k / display_rate_hz (and the last finite row). In the page, the
+// backbone, tendons and normals of every frame after the first are differences from the previous
+// frame ("frames_encoding": "delta"; caseJson() returns them whole).
 
 #include <cstdint>
 #include <nlohmann/json.hpp>
