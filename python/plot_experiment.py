@@ -397,7 +397,8 @@ def sweep_figure(folder, summary):
     for c in summary["cases"]:
         groups.setdefault(c["controller"], []).append(c)
     goal = summary["sweep"] == "goal"
-    fig, axes = plt.subplots(len(segments), 2, figsize=(11, 3.6 * len(segments)), squeeze=False)
+    fig, axes = plt.subplots(len(segments), 2, figsize=(13, 3.8 * len(segments)), squeeze=False,
+                             layout="constrained")
     goals = []
     for c in summary["cases"]:
         if c["variation"] not in goals:
@@ -429,14 +430,26 @@ def sweep_figure(folder, summary):
                             markerfacecolor="none", color=style["color"], linestyle="None",
                             markersize=5, transform=ax.get_xaxis_transform(), clip_on=False,
                             label=f"{name}: not settled (top edge)")
-                for x, c in failed:
-                    ax.plot([x], [0.0], marker="X", color=FAILED_COLOUR, markersize=7,
-                            linestyle="None", label=label_of(c, logs),
-                            transform=ax.get_xaxis_transform(), clip_on=False)
+                if failed:
+                    # a legend entry per failed level; many levels of one controller share one
+                    if len(failed) <= 3:
+                        labels = [label_of(c, logs) for _, c in failed]
+                    else:
+                        ends = [logs.end(c) for _, c in failed if logs.end(c) is not None]
+                        statuses = sorted({c["status"] for _, c in failed})
+                        when = f" at {min(ends):.2f}–{max(ends):.2f} s" if ends else ""
+                        labels = [f"{name} ({len(failed)} levels {'/'.join(statuses)}{when}: "
+                                  + ", ".join(c["variation"] for _, c in failed) + ")"]
+                        labels += ["_" + label_of(c, logs) for _, c in failed[1:]]
+                    for (x, c), label in zip(failed, labels):
+                        ax.plot([x], [0.0], marker="X", color=FAILED_COLOUR, markersize=7,
+                                linestyle="None", label=label,
+                                transform=ax.get_xaxis_transform(), clip_on=False)
             if goal:
                 ax.set_xticks(range(len(goals)))
                 ax.set_xticklabels(goals, rotation=30, fontsize=7)
-                ax.set_xlabel("goal q̄_u (rad)")
+                passive = summary.get("target_coordinates") == "passive"
+                ax.set_xlabel("goal q̄_u (rad)" if passive else "goal q̄_a (rad, rad, m)")
             else:
                 quantity, xunit, _ = SWEEP_AXES.get(summary["sweep"], (summary["sweep"], "-", 1.0))
                 ax.set_xlabel(f"{quantity} ({xunit})")
@@ -446,9 +459,11 @@ def sweep_figure(folder, summary):
                 ax.axhspan(-10, 10, color="g", alpha=0.06)
             ax.grid(alpha=0.3)
             note_coincident_lines(ax, unit, categorical=goal)
-            _finish_legend(ax, fontsize=6)
+            if len(ax.get_legend_handles_labels()[1]) > 8:  # crowded: the legend beside the panel
+                _finish_legend(ax, fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+            else:
+                _finish_legend(ax, fontsize=6)
     fig.suptitle(f"{summary['experiment']} on {summary['robot']}: sweep over {summary['sweep']}")
-    fig.tight_layout()
     return fig
 
 
