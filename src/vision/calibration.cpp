@@ -1,6 +1,7 @@
 // Tracker calibration: scale or full camera, and calib.yaml (softshape/vision/calibration.hpp).
 #include "softshape/vision/calibration.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
 #include <opencv2/calib3d.hpp>
@@ -106,15 +107,29 @@ Expected<std::vector<cv::Point2f>> findBoard(const cv::Mat& image,
                    cv::Size(5, 5),
                    cv::Size(-1, -1),
                    cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 60, 1e-4));
-  // The detector may start at either end of the board: the square diagonally outside corner 0 is
-  // dark (docs/tracking.md "Calibration"), otherwise the order is reversed (a 180° turn).
+  // Put the corners in the board's order (docs/tracking.md "Calibration"): corner 0 first, x along
+  // a row, y along a column, z = x × y into the board (away from the camera), so the image's
+  // (row step × column step) is positive; the square diagonally outside corner 0 is dark.
+  const auto step = [&](std::size_t from, std::size_t to) { return corners[to] - corners[from]; };
+  const auto cols = static_cast<std::size_t>(board.columns);
+  const auto rows = static_cast<std::size_t>(board.rows);
+  const cv::Point2f row0 = step(0, 1);
+  const cv::Point2f col0 = step(0, cols);
+  if (row0.x * col0.y - row0.y * col0.x < 0.0F) {
+    // Mirrored: reverse the order of the rows.
+    std::vector<cv::Point2f> flipped;
+    flipped.reserve(corners.size());
+    for (std::size_t r = rows; r-- > 0;)
+      for (std::size_t c = 0; c < cols; ++c) flipped.push_back(corners[r * cols + c]);
+    corners = std::move(flipped);
+  }
   const cv::Point2f c0 = corners.front();
-  const cv::Point2f along_row = corners[1] - c0;
-  const cv::Point2f along_col = corners[static_cast<std::size_t>(board.columns)] - c0;
+  const cv::Point2f along_row = step(0, 1);
+  const cv::Point2f along_col = step(0, cols);
   const double outside = sampleGray(gray, c0 - 0.5F * along_row - 0.5F * along_col);
   const double inside = sampleGray(gray, c0 + 0.5F * along_row + 0.5F * along_col);
   if (outside >= 0.0 && inside >= 0.0 && outside > inside)
-    std::reverse(corners.begin(), corners.end());
+    std::reverse(corners.begin(), corners.end());  // turned by 180°
   return corners;
 }
 

@@ -52,7 +52,7 @@ struct Calibration {
 /// A checkerboard: inner corners per row and column, square side [m].
 struct Checkerboard {
   int columns{7};  ///< inner corners along a row
-  int rows{5};     ///< inner corners along a column
+  int rows{6};     ///< inner corners along a column (one count even, the other odd)
   double square_m{0.02};
   /// Corner positions in the board frame [m]: (c·s, r·s, 0), row-major.
   [[nodiscard]] std::vector<cv::Point3f> corners() const;
