@@ -263,6 +263,7 @@ int runCompare(const TrackArgs& a, const CLI::App& cmd) {
     j["robot"] = scene->model.name;
     j["frames"] = r->frames_used;
     j["offset_s"] = r->offset_s;
+    j["offset_range_s"] = std::vector<double>{r->offset_range_s.x(), r->offset_range_s.y()};
     j["calibrated"] = r->calibrated;
     j["scale_px_per_m"] = r->calibrated ? nlohmann::json() : nlohmann::json(r->scale);
     j["m_per_px"] = r->m_per_px;
@@ -285,6 +286,15 @@ int runCompare(const TrackArgs& a, const CLI::App& cmd) {
       r->frames_used,
       r->offset_s,
       options.estimate_offset ? " (estimated; log time = video time + offset)" : " (given)");
+  if (options.estimate_offset) {
+    const double width = r->offset_range_s.y() - r->offset_range_s.x();
+    std::printf("  offsets fitting within 25 %% of the best: %+.4f .. %+.4f s%s\n",
+                r->offset_range_s.x(),
+                r->offset_range_s.y(),
+                width > 0.1 ? " — poorly determined: start the video before a step, or calibrate "
+                              "(docs/tracking.md)"
+                            : "");
+  }
   if (r->calibrated) {
     std::printf("  frame: track (calibrated, m) = R · robot + t, |t| = %.4f m\n",
                 r->translation.norm());

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
+#include <vector>
 
 #include "softshape/kinematics/kinematics.hpp"
 #include "softshape/model/data.hpp"
@@ -125,6 +126,8 @@ Expected<Comparison> compareTrack(const std::vector<TrackRow>& track,
   }
   const bool scale = !calibrated;
   double best_offset = options.fixed_offset_s;
+  double offset_lo = best_offset;
+  double offset_hi = best_offset;
   if (options.estimate_offset) {
     // A grid at half the finer of the two sampling periods, then golden-section refinement.
     double dt_log = std::numeric_limits<double>::infinity();
@@ -137,14 +140,31 @@ Expected<Comparison> compareTrack(const std::vector<TrackRow>& track,
     const double max = std::max(0.0, options.max_offset_s);
     double best = std::numeric_limits<double>::infinity();
     const auto steps = static_cast<int>(std::ceil(max / h));
+    std::vector<double> grid;
+    std::vector<double> cost;
+    std::size_t best_index = 0;
     for (int k = -steps; k <= steps; ++k) {
       const double d = std::clamp(k * h, -max, max);
       const double rms = fitAt(d, times, points, scene.times, tips, scale).rms;
+      grid.push_back(d);
+      cost.push_back(rms);
       if (rms < best) {
         best = rms;
         best_offset = d;
+        best_index = grid.size() - 1;
       }
     }
+    // The offsets around the best whose fit is within 25 % of it (plus 1e-9 of the track's
+    // spread, for noise-free data): how well the video determines the offset.
+    const double spread =
+        std::sqrt((points.colwise() - points.rowwise().mean()).colwise().squaredNorm().mean());
+    const double level = 1.25 * best + 1e-9 * spread;
+    std::size_t lo = best_index;
+    std::size_t hi = best_index;
+    while (lo > 0 && cost[lo - 1] <= level) --lo;
+    while (hi + 1 < cost.size() && cost[hi + 1] <= level) ++hi;
+    offset_lo = grid[lo];
+    offset_hi = grid[hi];
     double a = std::max(-max, best_offset - h);
     double b = std::min(max, best_offset + h);
     const double phi = 0.5 * (std::sqrt(5.0) - 1.0);
@@ -173,6 +193,7 @@ Expected<Comparison> compareTrack(const std::vector<TrackRow>& track,
   const Fit fit = fitAt(best_offset, times, points, scene.times, tips, scale);
   Comparison c;
   c.offset_s = best_offset;
+  c.offset_range_s = {std::min(offset_lo, best_offset), std::max(offset_hi, best_offset)};
   c.calibrated = calibrated;
   const Matrix3 sR = fit.T.topLeftCorner<3, 3>();
   c.scale = scale ? std::cbrt(sR.determinant()) : 1.0;

@@ -53,7 +53,8 @@ int countFrames(const std::string& path, cv::Size expected) {
 class Cli : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    folder_ = testing::tempFolder("cli");
+    static int suites = 0;  // one folder per suite (Cli, CliBadInput)
+    folder_ = testing::tempFolder("cli" + std::to_string(suites++));
     log_ = testing::writeSimulatedLog(folder_);
   }
   static std::string folder_;

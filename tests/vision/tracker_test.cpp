@@ -167,6 +167,9 @@ TEST(Compare, RecoversAKnownTimeOffsetWithSubPixelError) {
   ASSERT_TRUE(r) << r.error().message;
   EXPECT_FALSE(r->calibrated);
   EXPECT_NEAR(r->offset_s, offset, 0.005);
+  EXPECT_LE(r->offset_range_s.x(), r->offset_s);
+  EXPECT_GE(r->offset_range_s.y(), r->offset_s);
+  EXPECT_LT(r->offset_range_s.y() - r->offset_range_s.x(), 0.05);
   EXPECT_EQ(r->frames_used, 45 - 4);
   EXPECT_LT(r->mean_px, 0.5);
   EXPECT_LT(r->max_px, 1.0);

@@ -31,7 +31,10 @@ struct AxisError {
 };
 
 struct Comparison {
-  double offset_s{0.0};    ///< log time = video time + offset [s]
+  double offset_s{0.0};  ///< log time = video time + offset [s]
+  /// The offsets [s] (lo, hi) around offset_s whose alignment fits within 25 % of the best RMS:
+  /// a wide range means the video does not determine the offset (docs/tracking.md).
+  Eigen::Vector2d offset_range_s{Eigen::Vector2d::Zero()};
   bool calibrated{false};  ///< the track gave x, y, z [m]; otherwise pixels (scale estimated)
   Matrix3 rotation{Matrix3::Identity()};  ///< robot frame → track frame
   Vector3 translation{Vector3::Zero()};   ///< [m or px]
