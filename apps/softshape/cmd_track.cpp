@@ -5,6 +5,7 @@
 //   softshape track --calibrate --out calib.yaml (--scale S | --points u1,v1,u2,v2 --distance D |
 //                   --checkerboard IMG... --board CxR --square S [--scale-only] [--pose-image K])
 //   softshape track TIP.csv --compare LOG [--calib calib.yaml] [--offset S | --max-offset S]
+//   softshape track VIDEO --crop-template u,v [--template-size 21] [--frame K] --out tip.png
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
@@ -13,6 +14,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "softshape/runlog/log.hpp"
@@ -57,6 +59,10 @@ struct TrackArgs {
   double max_offset{2.0};
   double offset{std::nan("")};
   bool json{false};
+  // template cropping
+  std::string crop;
+  int template_size{21};
+  int frame{0};
 };
 
 int fail(const std::string& message, int code = kExitUsage) {
@@ -177,6 +183,37 @@ int runCalibrate(const TrackArgs& a, const CLI::App& cmd) {
         in.cy_px,
         calib.camera.center().norm());
   }
+  return kExitOk;
+}
+
+int runCrop(const TrackArgs& a) {
+  if (a.input.empty())
+    return fail("--crop-template: a VIDEO (file or folder of PNG frames) is required");
+  if (a.out.empty()) return fail("option --out: required: the template image (tip.png) to write");
+  if (auto s = checkOutputFile("--out", a.out, a.force); !s) return fail(s.message());
+  auto at = parseVector("--crop-template", a.crop, 2);
+  if (!at) return fail(at.error().message);
+  auto frame = vi::readFrame(a.input, a.frame);
+  if (!frame) return fail(frame.error().message);
+  auto marker = vi::cropTemplate(*frame, Eigen::Vector2d((*at)[0], (*at)[1]), a.template_size);
+  if (!marker) return fail("option --crop-template: " + marker.error().message);
+  if (auto t = vi::TipTracker::create(*marker, vi::TrackerOptions{}); !t)
+    return fail("option --crop-template: " + t.error().message);
+  std::vector<unsigned char> png;
+  if (!cv::imencode(".png", *marker, png))
+    return fail(a.out + ": PNG encoding failed", kExitWriteFailed);
+  if (Status st = runlog::writeTextFile(
+          a.out, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+      !st)
+    return fail(st.message(), kExitWriteFailed);
+  std::printf("softshape track: %s: %dx%d px template from frame %d of %s at (%g, %g) px\n",
+              a.out.c_str(),
+              marker->cols,
+              marker->rows,
+              a.frame,
+              a.input.c_str(),
+              (*at)[0],
+              (*at)[1]);
   return kExitOk;
 }
 
@@ -383,9 +420,20 @@ void addTrackCommand(CLI::App& app, int& exit_code) {
   cmd->add_option(
       "--offset", args->offset, "--compare: a known time offset [s] (log = video + offset)");
   cmd->add_flag("--json", args->json, "--compare: the report as JSON");
+  cmd->add_option("--crop-template",
+                  args->crop,
+                  "write --out tip.png: the marker cropped around pixel u,v of a frame");
+  cmd->add_option("--template-size", args->template_size, "--crop-template: side [px], odd")
+      ->check(integerIn(5, 255, "px"));
+  cmd->add_option("--frame", args->frame, "--crop-template: the frame to crop from (default 0)")
+      ->check(integerIn(0));
   cmd->callback([args, cmd, &exit_code]() {
-    if (args->calibrate && !args->compare.empty()) {
-      exit_code = fail("--calibrate and --compare: give one mode");
+    const int modes = (args->calibrate ? 1 : 0) + (!args->compare.empty() ? 1 : 0) +
+                      (!args->crop.empty() ? 1 : 0);
+    if (modes > 1) {
+      exit_code = fail("--calibrate, --compare and --crop-template: give one mode");
+    } else if (!args->crop.empty()) {
+      exit_code = runCrop(*args);
     } else if (args->calibrate) {
       exit_code = runCalibrate(*args, *cmd);
     } else if (!args->compare.empty()) {

@@ -254,6 +254,53 @@ Expected<std::vector<TrackSample>> trackVideo(const std::string& video,
   return samples;
 }
 
+Expected<cv::Mat> readFrame(const std::string& video, int index) {
+  std::error_code ec;
+  if (!fs::exists(video, ec)) return Error{video + ": no such video file or frames folder"};
+  if (fs::is_directory(video, ec)) {
+    std::vector<std::string> frames;
+    for (const auto& entry : fs::directory_iterator(video, ec))
+      if (entry.path().extension() == ".png") frames.push_back(entry.path().string());
+    std::sort(frames.begin(), frames.end());
+    if (index < 0 || static_cast<std::size_t>(index) >= frames.size())
+      return Error{
+          fmt::format("{}: frame {}: the folder has {} .png frames", video, index, frames.size())};
+    cv::Mat frame = cv::imread(frames[static_cast<std::size_t>(index)], cv::IMREAD_COLOR);
+    if (frame.empty())
+      return Error{frames[static_cast<std::size_t>(index)] + ": not a readable PNG"};
+    return frame;
+  }
+  cv::VideoCapture capture;
+  if (!capture.open(video) || !capture.isOpened())
+    return Error{video + ": OpenCV cannot open it as a video"};
+  cv::Mat frame;
+  for (int k = 0; k <= index; ++k)
+    if (!capture.read(frame) || frame.empty())
+      return Error{fmt::format("{}: frame {}: the video has {} frames", video, index, k)};
+  return frame;
+}
+
+Expected<cv::Mat> cropTemplate(const cv::Mat& frame, const Eigen::Vector2d& center, int size_px) {
+  if (size_px < 5 || size_px % 2 == 0)
+    return Error{fmt::format("template size {} px: expected an odd number >= 5 px", size_px)};
+  const int half = size_px / 2;
+  const cv::Rect box(static_cast<int>(std::lround(center.x())) - half,
+                     static_cast<int>(std::lround(center.y())) - half,
+                     size_px,
+                     size_px);
+  if ((box & cv::Rect(0, 0, frame.cols, frame.rows)) != box)
+    return Error{fmt::format(
+        "a {} px square around ({}, {}) px: outside the {}x{} px frame: expected a centre at "
+        "least {} px from every edge",
+        size_px,
+        center.x(),
+        center.y(),
+        frame.cols,
+        frame.rows,
+        half)};
+  return frame(box).clone();
+}
+
 std::string trackCsv(const std::vector<TrackSample>& samples, const Calibration* calibration) {
   std::string out = "time,frame,u,v,x,y,z,confidence,status\n";
   for (const TrackSample& s : samples) {

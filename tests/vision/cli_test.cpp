@@ -1,6 +1,7 @@
 // `softshape render` and `softshape track` end to end: the outputs read back with OpenCV, the
 // tracker on a video the CLI rendered, the comparison with the log, and bad input → exit 2 with
 // a message naming the file, the field or flag, the value and what was expected.
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -124,6 +125,41 @@ TEST_F(Cli, TrackARenderedVideoAndCompareWithItsLog) {
   EXPECT_NE(r.output.find("time offset +0.40"), std::string::npos) << r.output;
 }
 
+TEST_F(Cli, CropTemplateFromAFrameTracksTheSameMarker) {
+  const std::string frames = folder_ + "/crop_frames";
+  CliRun r = cli("render " + log_ + " --out " + frames +
+                 "/ --fps 5 --size 320x240 --no-panel --azimuth -90 --elevation 0");
+  ASSERT_EQ(r.code, 0) << r.output;
+  // Where the marker is in frame 0, from the tracker with the rendered template.
+  RenderOptions options;
+  const std::string rendered = folder_ + "/rendered_tip.png";
+  ASSERT_TRUE(cv::imwrite(rendered, renderMarker(19, options, cv::Scalar::all(245))));
+  r = cli("track " + frames + " --template " + rendered + " --out " + folder_ + "/a.csv --force");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto a = readTrackCsv(folder_ + "/a.csv");
+  ASSERT_TRUE(a);
+  const TrackRow first = a->front();
+  const std::string cropped = folder_ + "/cropped_tip.png";
+  r = cli("track " + frames + " --crop-template " + std::to_string(std::lround(first.u)) + "," +
+          std::to_string(std::lround(first.v)) + " --out " + cropped + " --force");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(cv::imread(cropped).size(), cv::Size(21, 21));
+  r = cli("track " + frames + " --template " + cropped + " --out " + folder_ + "/b.csv --force");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto b = readTrackCsv(folder_ + "/b.csv");
+  ASSERT_TRUE(b);
+  ASSERT_EQ(a->size(), b->size());
+  // The same motion up to the crop's rounding (a constant shift below a pixel).
+  const double du = (*b)[0].u - (*a)[0].u;
+  const double dv = (*b)[0].v - (*a)[0].v;
+  EXPECT_LT(std::hypot(du, dv), 1.0);
+  for (std::size_t k = 0; k < a->size(); ++k) {
+    EXPECT_EQ((*b)[k].status, TrackStatus::kTracked) << k;
+    EXPECT_NEAR((*b)[k].u - du, (*a)[k].u, 0.3) << k;
+    EXPECT_NEAR((*b)[k].v - dv, (*a)[k].v, 0.3) << k;
+  }
+}
+
 TEST_F(Cli, CalibrateWritesAScaleTheTrackerReads) {
   const std::string calib = folder_ + "/scale.yaml";
   CliRun r =
@@ -205,6 +241,10 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"RenderStartOutsideLog",
                  "render {LOG} --out {F}/y.mp4 --start 5",
                  "option --start: value 5 s: expected a time in the log's"},
+        BadInput{"CropOutsideFrame",
+                 "track {F}/bad_frames --crop-template 2,2 --out {F}/t.png",
+                 "option --crop-template: a 21 px square around (2, 2) px: outside the 160x120 px "
+                 "frame"},
         BadInput{"CompareBadCsv",
                  "track {F}/bad_calib.yaml --compare {LOG}",
                  "{F}/bad_calib.yaml:1: header"}),

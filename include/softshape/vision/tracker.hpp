@@ -72,6 +72,15 @@ class TipTracker {
                                                             const TrackerOptions& options,
                                                             double fps_override = 0.0);
 
+/// Frame `index` (from 0) of a video file or PNG-frames folder; errors name the file.
+[[nodiscard]] Expected<cv::Mat> readFrame(const std::string& video, int index = 0);
+
+/// A template for the tracker: the `size_px` square (odd, ≥ 5) of `frame` centred on the pixel
+/// nearest `center` [px]; an error when it does not fit inside the frame.
+[[nodiscard]] Expected<cv::Mat> cropTemplate(const cv::Mat& frame,
+                                             const Eigen::Vector2d& center,
+                                             int size_px);
+
 /// tip.csv text (docs/tracking.md "tip.csv"): time, frame, u, v, x, y, z, confidence, status;
 /// x, y, z from `calibration` (NaN without one, and where lost).
 [[nodiscard]] std::string trackCsv(const std::vector<TrackSample>& samples,
