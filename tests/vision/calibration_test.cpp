@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <numbers>
 #include <opencv2/imgproc.hpp>
+#include <ostream>
 
 #include "vision_fixtures.hpp"
 
@@ -152,6 +153,7 @@ TEST(CalibrationYaml, RoundTripsBothKinds) {
 struct BadField {
   std::string yaml;
   std::string expected;
+  friend void PrintTo(const BadField& b, std::ostream* os) { *os << b.expected; }
 };
 
 class CalibrationYamlErrors : public ::testing::TestWithParam<BadField> {};

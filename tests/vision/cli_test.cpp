@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
+#include <ostream>
 #include <string>
 #include <sys/wait.h>
 
@@ -175,6 +176,7 @@ struct BadInput {
   std::string name;
   std::string args;  ///< {F} = the test folder, {LOG} = the log
   std::string message;
+  friend void PrintTo(const BadInput& b, std::ostream* os) { *os << b.name; }
 };
 
 class CliBadInput : public Cli, public ::testing::WithParamInterface<BadInput> {};

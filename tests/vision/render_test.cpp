@@ -9,6 +9,7 @@
 #include <numbers>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
+#include <ostream>
 
 #include "softshape/model/robot_file.hpp"
 
@@ -52,6 +53,10 @@ bool near(const cv::Vec3b& pixel, const cv::Scalar& color, int tolerance) {
 
 struct Case {
   double dx, dy, dl, azimuth, elevation;
+  friend void PrintTo(const Case& c, std::ostream* os) {
+    *os << "q = (" << c.dx << ", " << c.dy << ", " << c.dl << "), azimuth " << c.azimuth
+        << " rad, elevation " << c.elevation << " rad";
+  }
 };
 
 class RenderBackbone : public ::testing::TestWithParam<Case> {};
