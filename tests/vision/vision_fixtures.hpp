@@ -17,10 +17,22 @@
 
 namespace softshape::vision::testing {
 
-/// A fresh folder under the test temporary directory.
+/// A fresh folder `name` in this test process's folder under the test temporary directory; the
+/// process's folder is removed when the process exits.
 inline std::string tempFolder(const std::string& name) {
-  const std::filesystem::path p = std::filesystem::path(::testing::TempDir()) /
-                                  ("softshape_vision_" + std::to_string(::getpid()) + "_" + name);
+  struct Owned {
+    std::filesystem::path root = std::filesystem::path(::testing::TempDir()) /
+                                 ("softshape_vision_" + std::to_string(::getpid()));
+    Owned(const Owned&) = delete;
+    Owned& operator=(const Owned&) = delete;
+    Owned() = default;
+    ~Owned() {
+      std::error_code ec;
+      std::filesystem::remove_all(root, ec);
+    }
+  };
+  static const Owned owned;
+  const std::filesystem::path p = owned.root / name;
   std::filesystem::remove_all(p);
   std::filesystem::create_directories(p);
   return p.string();
