@@ -14,40 +14,8 @@
 namespace softshape::vision {
 namespace {
 
-/// The board seen by `camera` (from its z < 0 side): a white card one square wider than the pattern
-/// on every side, dark squares where (a + b) is even for square (a, b), a = −1 … columns − 1
-/// (docs/tracking.md).
-cv::Mat renderBoard(const Camera& camera, const Checkerboard& board) {
-  cv::Mat image(
-      camera.intrinsics.height_px, camera.intrinsics.width_px, CV_8UC3, cv::Scalar::all(120));
-  const double s = board.square_m;
-  const auto quad = [&](double x0, double y0, double x1, double y1, const cv::Scalar& color) {
-    std::vector<cv::Point> pts;
-    for (const auto& [x, y] : {std::pair{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}}) {
-      const auto p = camera.project(Vector3(x, y, 0.0));
-      ASSERT_TRUE(p);
-      pts.emplace_back(static_cast<int>(std::lround(p->x() * 16)),
-                       static_cast<int>(std::lround(p->y() * 16)));
-    }
-    cv::fillConvexPoly(image, pts, color, cv::LINE_AA, 4);
-  };
-  quad(-2 * s, -2 * s, (board.columns + 1) * s, (board.rows + 1) * s, cv::Scalar::all(235));
-  for (int a = -1; a < board.columns; ++a)
-    for (int b = -1; b < board.rows; ++b)
-      if ((a + b) % 2 == 0) quad(a * s, b * s, (a + 1) * s, (b + 1) * s, cv::Scalar::all(25));
-  return image;
-}
-
-Camera knownCamera(double azimuth, double elevation, double distance, const Checkerboard& board) {
-  const Vector3 centre(
-      0.5 * (board.columns - 1) * board.square_m, 0.5 * (board.rows - 1) * board.square_m, 0.0);
-  Camera c = orbitCamera(320, 240, azimuth, elevation, distance, centre, 0.8);
-  c.intrinsics.fx_px = 400.0;
-  c.intrinsics.fy_px = 400.0;
-  c.intrinsics.cx_px = 161.0;
-  c.intrinsics.cy_px = 118.0;
-  return c;
-}
+using testing::knownCamera;
+using testing::renderBoard;
 
 TEST(Calibration, ScaleFromAFrontoParallelBoard) {
   const Checkerboard board{7, 6, 0.01};

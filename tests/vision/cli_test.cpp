@@ -172,6 +172,50 @@ TEST_F(Cli, CalibrateWritesAScaleTheTrackerReads) {
   EXPECT_DOUBLE_EQ(c->m_per_px, 0.0005);
 }
 
+TEST_F(Cli, CalibrateACameraFromBoardsAndRenderThroughIt) {
+  const Checkerboard board{7, 6, 0.02};
+  const std::vector<std::pair<double, double>> views = {{0.3, -1.0},
+                                                        {1.6, -0.9},
+                                                        {2.8, -0.95},
+                                                        {-1.9, -0.85},
+                                                        {-0.6, -1.2},
+                                                        {0.9, -1.35},
+                                                        {-2.9, -0.9},
+                                                        {2.2, -0.85}};
+  std::string images;
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    const std::string name = folder_ + "/board" + std::to_string(i) + ".png";
+    ASSERT_TRUE(cv::imwrite(
+        name,
+        testing::renderBoard(testing::knownCamera(views[i].first, views[i].second, 0.42, board),
+                             board)));
+    images += " " + name;
+  }
+  const std::string calib = folder_ + "/camera.yaml";
+  CliRun r = cli("track --calibrate --checkerboard" + images +
+                 " --board 7x6 --square 0.02 --pose-image 1 --out " + calib + " --force");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("camera from 8 images"), std::string::npos) << r.output;
+  auto c = readCalibration(calib);
+  ASSERT_TRUE(c) << c.error().message;
+  EXPECT_NEAR(c->camera.intrinsics.fx_px, 400.0, 4.0);
+  const Camera truth = testing::knownCamera(views[1].first, views[1].second, 0.42, board);
+  EXPECT_LT((c->camera.center() - truth.center()).norm(), 0.004);
+  // The camera file is a camera for `render`: frames of its image size.
+  const std::string frames = folder_ + "/camera_frames";
+  r = cli("render " + log_ + " --camera " + calib + " --out " + frames + "/ --fps 2 --no-panel");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(cv::imread(frames + "/frame_00000.png").size(), cv::Size(320, 240));
+  // A scale calibration is not a camera.
+  const std::string scale = folder_ + "/scale_only.yaml";
+  r = cli("track --calibrate --scale 0.001 --out " + scale + " --force");
+  ASSERT_EQ(r.code, 0) << r.output;
+  r = cli("render " + log_ + " --camera " + scale + " --out " + folder_ + "/x.mp4 --force");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("kind scale: expected a camera calibration"), std::string::npos)
+      << r.output;
+}
+
 struct BadInput {
   std::string name;
   std::string args;  ///< {F} = the test folder, {LOG} = the log
