@@ -1,6 +1,6 @@
 // `softshape render LOG --out shape.mp4|shape.gif|frames/`: an animation of a run log (robot from
 // its sidecar): backbone, tendons, platforms, tip marker, the reference shape as a ghost and the
-// time series beside it (docs/visualisation-render.md). Built with the vision module (OpenCV);
+// time series beside it (docs/visualisation.md). Built with the vision module (OpenCV);
 // without it, `render` and `track` say so.
 #include <CLI/CLI.hpp>
 #include <cmath>

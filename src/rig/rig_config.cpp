@@ -202,24 +202,28 @@ void parseImus(Reader& reader, const YAML::Node& node, const Model& model, RigCo
     const std::string path = fmt::format("imus[{}]", i);
     const MapView m(reader, node[i], path, {"name", "port", "mount"});
     if (!m.valid()) continue;
-    std::optional<std::size_t> k;
+    // The IMU's index in the robot, or none: a plain index, not std::optional (GCC 12 at -O3
+    // reports the optional's payload as maybe uninitialised here, a false positive).
+    constexpr std::size_t kNone = static_cast<std::size_t>(-1);
+    std::size_t k = kNone;
     if (const Entry* e = m.lookup("name", true, "an IMU name of the robot file");
         e != nullptr && e->value.IsScalar()) {
-      k = robotItem(reader, *e, m.childPath("name"), names, "IMU", model.name);
-      if (k && listed_at[*k] >= 0) {
+      if (const auto found = robotItem(reader, *e, m.childPath("name"), names, "IMU", model.name))
+        k = *found;
+      if (k != kNone && listed_at[k] >= 0) {
         reader.failValue(
-            e->value, m.childPath("name"), fmt::format("each IMU once (imus[{}])", listed_at[*k]));
-        k.reset();
+            e->value, m.childPath("name"), fmt::format("each IMU once (imus[{}])", listed_at[k]));
+        k = kNone;
       }
     } else if (e != nullptr) {
       reader.failValue(e->value, m.childPath("name"), "an IMU name of the robot file");
     }
-    if (k) listed_at[*k] = static_cast<int>(i);
+    if (k != kNone) listed_at[k] = static_cast<int>(i);
     const auto port = text(reader, m, "port", true);
     std::optional<Quaternion> mount;
     if (const Entry* e = m.lookup("mount", false, "a unit quaternion [w, x, y, z]"))
       mount = mountQuaternion(reader, e->value, m.childPath("mount"));
-    if (k && port) cfg.imus[*k] = {model.imus[*k].name, *port, mount};
+    if (k != kNone && port) cfg.imus[k] = {model.imus[k].name, *port, mount};
   }
   for (std::size_t k = 0; k < listed_at.size(); ++k)
     if (listed_at[k] < 0)

@@ -1,5 +1,5 @@
 #pragma once
-// Rendering of runs (docs/visualisation-render.md): the robot's backbone, tendons, platforms, tip
+// Rendering of runs (docs/visualisation.md): the robot's backbone, tendons, platforms, tip
 // marker and the reference shape as a ghost, seen through a Camera and drawn with OpenCV, beside a
 // panel of the time series q and q̄. Every point comes from the library's kinematics
 // (forwardKinematics, framePose, sampleBackbone).
