@@ -14,9 +14,13 @@
 #include <unistd.h>
 #include <vector>
 
+#include "softshape/core/read_file.hpp"
+#include "softshape/experiment/campaign.hpp"
+#include "softshape/experiment/mpi_runner.hpp"
 #include "softshape/experiment/report.hpp"
 #include "softshape/experiment/runner.hpp"
 #include "softshape/experiment/spec.hpp"
+#include "softshape/model/robot_file.hpp"
 #include "softshape/rt/periodic_loop.hpp"
 
 #include "cli_common.hpp"
@@ -40,6 +44,12 @@ struct ExperimentArgs {
   std::string rig;
   std::string plot_script;
   std::string variant;  ///< --variant: a named variant of the spec(s), empty = as written
+  // Campaigns at scale (docs/scaling.md).
+  std::string shard;               ///< --shard i/N, empty = every case
+  bool resume{false};              ///< --resume: run only the cases the journal lacks
+  long case_index{-1};             ///< --case INDEX, −1 = every case
+  long draws{0};                   ///< --draws N, 0 = the spec's
+  bool mpi{false};                 ///< --mpi: the master–worker runner over MPI
   std::vector<std::string> given;  ///< the flags given explicitly on the command line
   [[nodiscard]] bool isGiven(const std::string& flag) const {
     return std::find(given.begin(), given.end(), flag) != given.end();
@@ -68,12 +78,12 @@ std::string reportFolder(const ExperimentArgs& a,
 
 /// The plot script: --plot-script, $SOFTSHAPE_PLOT_SCRIPT, or python/plot_experiment.py in the
 /// current folder, the source tree above the executable, or the installed share/softshape/.
-std::string findPlotScript(const ExperimentArgs& a) {
+std::string findScript(const std::string& given, const char* env_name, const char* file) {
   namespace fs = std::filesystem;
-  if (!a.plot_script.empty()) return a.plot_script;
-  if (const char* env = std::getenv("SOFTSHAPE_PLOT_SCRIPT")) return env;
+  if (!given.empty()) return given;
+  if (const char* env = std::getenv(env_name)) return env;
   std::error_code ec;
-  const fs::path rel = fs::path("python") / "plot_experiment.py";
+  const fs::path rel = fs::path("python") / file;
   if (fs::exists(fs::current_path() / rel, ec)) return (fs::current_path() / rel).string();
   // Walk up from the executable (build/<folder>/apps/softshape/softshape) to the source tree.
   fs::path dir = fs::read_symlink("/proc/self/exe", ec).parent_path();
@@ -85,6 +95,16 @@ std::string findPlotScript(const ExperimentArgs& a) {
     if (dir == dir.parent_path()) break;
   }
   return {};
+}
+
+std::string findPlotScript(const ExperimentArgs& a) {
+  return findScript(a.plot_script, "SOFTSHAPE_PLOT_SCRIPT", "plot_experiment.py");
+}
+
+/// python/plot_campaign.py, found like the experiment plot script
+/// ($SOFTSHAPE_CAMPAIGN_PLOT_SCRIPT).
+std::string findCampaignPlotScript() {
+  return findScript({}, "SOFTSHAPE_CAMPAIGN_PLOT_SCRIPT", "plot_campaign.py");
 }
 
 void progressBar(const std::string& label, std::size_t done, std::size_t total) {
@@ -102,8 +122,120 @@ void progressBar(const std::string& label, std::size_t done, std::size_t total) 
   std::fflush(stderr);
 }
 
-int runExperiment(const ExperimentArgs& a) {
+// ---- Campaigns at scale: --shard, --case, --resume, --mpi (docs/scaling.md) ----
+
+/// Any of the flags that make a run a campaign run (journal, campaign.json, cases.jsonl).
+bool scaleFlags(const ExperimentArgs& a) {
+  return !a.shard.empty() || a.resume || a.case_index >= 0 || a.mpi || a.draws > 0;
+}
+
+struct CampaignRun {
+  std::vector<experiment::CaseResult> results;  ///< the slice's cases in index order
+  std::optional<experiment::CaseJournal> journal;
+  nlohmann::json meta;
+  std::size_t reused{0};  ///< cases taken from an earlier run (--resume)
+};
+
+/// Runs the slice of `spec` the flags ask for, journaling each finished case, reusing with
+/// --resume the cases an earlier run of the same campaign left in `dir` or in the journal.
+Expected<CampaignRun> runAtScale(const ExperimentArgs& a,
+                                 const Model& model,
+                                 const experiment::ExperimentSpec& spec,
+                                 const experiment::CampaignSource& source,
+                                 const std::string& dir,
+                                 experiment::CampaignOptions options,
+                                 const experiment::MpiSession* session) {
   namespace ex = softshape::experiment;
+  const std::vector<ex::CaseSpec> cases = ex::expandCases(spec);
+  ex::Shard shard;
+  if (!a.shard.empty()) shard = *ex::parseShard(a.shard);
+  if (a.case_index >= 0) {
+    if (static_cast<std::size_t>(a.case_index) >= cases.size())
+      return Error{
+          fmt::format("option --case: value {}: expected a case index in [0, {}] ({} has {} cases)",
+                      a.case_index,
+                      cases.size() - 1,
+                      spec.source,
+                      cases.size())};
+    shard = ex::Shard{static_cast<std::size_t>(a.case_index), cases.size()};
+  }
+  CampaignRun run;
+  const std::string fingerprint = ex::campaignFingerprint(spec);
+  run.meta = ex::campaignMeta(spec, source, shard, cases.size());
+  auto journal = ex::CaseJournal::open(ex::CaseJournal::pathFor(dir), fingerprint, a.resume);
+  if (!journal) return journal.error();
+  run.journal = std::move(*journal);
+  std::map<std::size_t, nlohmann::json> done;
+  if (a.resume) {
+    std::error_code ec;
+    if (std::filesystem::exists(std::filesystem::path(dir) / "campaign.json", ec)) {
+      auto folder = ex::readCampaignFolder(dir);
+      if (!folder) return folder.error();
+      const std::string theirs = folder->meta.value("fingerprint", std::string());
+      if (theirs != fingerprint)
+        return Error{fmt::format(
+            "option --resume: {}: results of another campaign (fingerprint {}, this one {}): "
+            "expected the folder of this campaign, or --force to replace it",
+            dir,
+            theirs,
+            fingerprint)};
+      for (auto& rec : folder->records) done[rec.value("index", cases.size())] = std::move(rec);
+    }
+    for (const auto& [index, rec] : run.journal->loaded()) done[index] = rec;
+  }
+  const std::vector<std::size_t> slice = ex::shardIndices(cases.size(), shard);
+  std::vector<std::size_t> todo;
+  for (const std::size_t i : slice)
+    if (!done.contains(i)) todo.push_back(i);
+  ex::CaseJournal* j = &*run.journal;
+  options.on_result = [j](const ex::CaseResult& r) { (void)j->append(ex::caseRecord(r)); };
+  std::vector<ex::CaseResult> fresh;
+  if (!todo.empty()) {
+    options.indices = todo;
+    fresh = session != nullptr ? ex::runCampaignMaster(*session, model, spec, options)
+                               : ex::runCampaign(model, spec, options);
+  } else if (session != nullptr) {
+    options.indices = {};
+    options.stop_requested = []() { return true; };  // nothing to do: release the workers
+    (void)ex::runCampaignMaster(*session, model, spec, options);
+  }
+  std::size_t k = 0;
+  for (const std::size_t i : slice) {
+    if (k < fresh.size() && fresh[k].spec.index == i) {
+      run.results.push_back(std::move(fresh[k++]));
+      continue;
+    }
+    auto r = ex::caseFromRecord(done.at(i), cases[i]);
+    if (!r) return Error{dir + ": " + r.error().message};
+    run.results.push_back(std::move(*r));
+    ++run.reused;
+  }
+  return run;
+}
+
+int runExperimentOn(const ExperimentArgs& a, const experiment::MpiSession* session, bool& complete);
+
+int runExperiment(const ExperimentArgs& a) {
+  if (!a.mpi) {
+    bool complete = false;
+    return runExperimentOn(a, nullptr, complete);
+  }
+  auto session = experiment::MpiSession::init();
+  if (!session) return fail("option --mpi: " + session.error().message);
+  // Only rank 0 reports; the workers' output would repeat it.
+  if ((*session)->rank() != 0) (void)std::freopen("/dev/null", "w", stdout);
+  bool complete = false;
+  const int code = runExperimentOn(a, session->get(), complete);
+  // A rank that stops before the job's end would leave the others waiting: end them all.
+  if (!complete && (*session)->size() > 1) (*session)->abort(code == 0 ? kExitFailed : code);
+  return code;
+}
+
+int runExperimentOn(const ExperimentArgs& a,
+                    const experiment::MpiSession* session,
+                    bool& complete) {
+  namespace ex = softshape::experiment;
+  std::vector<ex::CampaignSource> sources;  // spec text and source of each spec (campaign.json)
   // Which specs: built-in ids (with the M1/M2 variant from --robot) or a file.
   std::vector<ex::ExperimentSpec> specs;
   std::vector<std::string> ids;
@@ -138,6 +270,9 @@ int runExperiment(const ExperimentArgs& a) {
       spec = ex::selectVariant(*spec, a.variant);
       if (!spec) return fail(spec.error().message);
     }
+    auto spec_text = readFileBounded(a.experiment, kMaxYamlFileBytes, "experiment file");
+    if (!spec_text) return fail(spec_text.error().message);
+    sources.push_back({*spec_text, spec->source, spec->variant, {}, {}, 0});
     // A spec file names its robot and control path; an explicit flag overrides them, saying so.
     if (a.isGiven("--robot") && a.robot != spec->robot) {
       std::printf(
@@ -180,6 +315,8 @@ int runExperiment(const ExperimentArgs& a) {
       std::printf("%s\n", ex::builtinExperimentText(id, m_variant)->c_str());
       continue;
     }
+    sources.push_back(
+        {*ex::builtinExperimentText(id, m_variant), spec->source, spec->variant, {}, {}, 0});
     specs.push_back(std::move(*spec));
   }
   if (a.print_spec) return 0;
@@ -209,14 +346,47 @@ int runExperiment(const ExperimentArgs& a) {
     std::printf("softshape experiment: %s backend: the cases run one by one in real time\n",
                 a.backend.c_str());
 
+  // Campaign runs: the flags checked, the robot made absolute (campaign.json names it for merge).
+  if (!a.shard.empty())
+    if (auto shard = ex::parseShard(a.shard); !shard)
+      return fail("option --shard: " + shard.error().message);
+  if (!a.shard.empty() && a.case_index >= 0) return fail("option --case: not with --shard");
+  std::vector<bool> at_scale(specs.size(), false);
+  for (std::size_t si = 0; si < specs.size(); ++si) {
+    auto& spec = specs[si];
+    if (a.draws > 0) {
+      const bool random = std::any_of(spec.campaign.factors.begin(),
+                                      spec.campaign.factors.end(),
+                                      [](const ex::FactorSpec& f) { return f.axis < 0; });
+      if (!random)
+        return fail(
+            fmt::format("option --draws: {} has no random factors (campaign.random)", spec.source));
+      spec.campaign.draws = static_cast<std::size_t>(a.draws);
+    }
+    at_scale[si] = !spec.campaign.empty() || scaleFlags(a);
+    if (!at_scale[si]) continue;
+    if (*backend != ex::ExperimentBackend::kSim && scaleFlags(a))
+      return fail(
+          "options --shard, --case, --resume, --mpi: campaigns run on the sim backend only");
+    if (!builtinRobotYaml(spec.robot))
+      spec.robot = std::filesystem::absolute(spec.robot).lexically_normal().string();
+    sources[si].robot = spec.robot;
+    sources[si].control_path = spec.control_path;
+    sources[si].draws = spec.campaign.draws;
+    if (auto s = ex::checkCampaignPaths(spec); !s) return fail(s.message());
+  }
+
   // Every output folder is checked before anything runs: a long campaign is not refused at its end.
   std::vector<Model> spec_models;
-  for (const auto& spec : specs) {
+  for (std::size_t si = 0; si < specs.size(); ++si) {
+    const auto& spec = specs[si];
     Expected<Model> spec_model =
         spec.robot == robot ? Expected<Model>(model) : loadModel(spec.robot);
     if (!spec_model) return fail(spec.source + ": robot: " + spec_model.error().message);
     if (auto s = ex::checkSpecForModel(spec, *spec_model); !s) return fail(s.message());
-    if (auto s = ex::checkReportFolder(reportFolder(a, *spec_model, spec), a.force); !s)
+    const bool replace = a.force || (a.resume && at_scale[si]);
+    const bool writer = session == nullptr || session->rank() == 0;
+    if (auto s = ex::checkReportFolder(reportFolder(a, *spec_model, spec), replace); writer && !s)
       return fail(s.message());
     spec_models.push_back(std::move(*spec_model));
   }
@@ -232,7 +402,18 @@ int runExperiment(const ExperimentArgs& a) {
   for (std::size_t si = 0; si < specs.size(); ++si) {
     auto& spec = specs[si];
     const Model* spec_model = &spec_models[si];
+    const bool worker = session != nullptr && session->rank() != 0;
+    if (worker) {
+      // MPI ranks 1…: run what rank 0 sends (it writes every output).
+      if (auto s = ex::runCampaignWorker(*session, *spec_model, spec); !s) return fail(s.message());
+      continue;
+    }
     if (stop_requested()) {
+      if (session != nullptr) {
+        ex::CampaignOptions none;
+        none.stop_requested = []() { return true; };
+        (void)ex::runCampaignMaster(*session, *spec_model, spec, none);
+      }
       std::printf("%s: not run (stopped by %s)\n",
                   spec.id.c_str(),
                   signalName(rt::ScopedStopSignals::pendingSignal()));
@@ -249,7 +430,20 @@ int runExperiment(const ExperimentArgs& a) {
       };
     }
     const auto start = std::chrono::steady_clock::now();
-    auto results = ex::runCampaign(*spec_model, spec, options);
+    const std::string dir = reportFolder(a, *spec_model, spec);
+    std::vector<ex::CaseResult> results;
+    std::optional<CampaignRun> scaled;
+    if (at_scale[si]) {
+      auto run = runAtScale(a, *spec_model, spec, sources[si], dir, options, session);
+      if (!run) return fail(run.error().message);
+      scaled = std::move(*run);
+      results = std::move(scaled->results);
+      if (scaled->reused > 0)
+        std::printf(
+            "  --resume: %zu of %zu cases from the earlier run\n", scaled->reused, results.size());
+    } else {
+      results = ex::runCampaign(*spec_model, spec, options);
+    }
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     auto table = ex::makeExperimentTable(*spec_model, spec, results);
@@ -257,14 +451,16 @@ int runExperiment(const ExperimentArgs& a) {
     std::printf("%s\n", ex::renderText(*table).c_str());
     std::size_t failed = 0;
     for (const auto& r : results) failed += r.ok() ? 0u : 1u;
-    const std::string dir = reportFolder(a, *spec_model, spec);
     ex::ReportFiles files;
     files.logs = !a.no_logs;
-    files.replace = a.force;
+    files.replace = a.force || (a.resume && at_scale[si]);
+    if (scaled) files.extra = ex::campaignFiles(*spec_model, spec, results, scaled->meta);
     const int signo = rt::ScopedStopSignals::pendingSignal();
     if (signo != 0) files.interrupted_by = signalName(signo);
     if (auto s = ex::writeExperimentReport(dir, *spec_model, spec, results, *table, files); !s)
       return fail(s.message(), kExitWriteFailed);
+    // The report is in place: a complete campaign needs its journal no more.
+    if (scaled && signo == 0) scaled->journal->remove();
     std::size_t not_completed = 0;
     for (const auto& r : results)
       not_completed +=
@@ -287,12 +483,16 @@ int runExperiment(const ExperimentArgs& a) {
                   signalName(rt::ScopedStopSignals::pendingSignal()));
     } else if (!a.no_plots) {
       std::error_code ec;
-      if (script.empty()) {
-        std::printf("  plots skipped: python/plot_experiment.py not found (--plot-script)\n");
+      // A campaign's plots (metric vs factor, distributions, pass maps) are plot_campaign.py's.
+      const bool campaign_plots = !spec.campaign.empty();
+      const std::string plot = campaign_plots ? findCampaignPlotScript() : script;
+      if (plot.empty()) {
+        std::printf("  plots skipped: python/%s not found (--plot-script)\n",
+                    campaign_plots ? "plot_campaign.py" : "plot_experiment.py");
       } else if (!std::filesystem::exists(a.python, ec)) {
         std::printf("  plots skipped: %s not found\n", a.python.c_str());
       } else {
-        const std::string cmd = fmt::format("'{}' '{}' '{}'", a.python, script, dir);
+        const std::string cmd = fmt::format("'{}' '{}' '{}'", a.python, plot, dir);
         const int rc = std::system(cmd.c_str());
         // std::system ignores SIGINT while the script runs; a Ctrl-C that ended the script stops
         // the campaign as it would have stopped it here.
@@ -312,6 +512,7 @@ int runExperiment(const ExperimentArgs& a) {
   const double total =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - campaign_start).count();
   if (specs.size() > 1) std::printf("campaign: %zu experiments in %.2f s\n", specs.size(), total);
+  complete = true;
   if (const int signo = rt::ScopedStopSignals::pendingSignal(); signo != 0) {
     std::fprintf(stderr,
                  "softshape experiment: stopped by %s; the summaries list the completed cases\n",
@@ -364,6 +565,21 @@ void addExperimentCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--python", args->python, "Python interpreter for the plots")
       ->capture_default_str();
   cmd->add_option("--plot-script", args->plot_script, "path of python/plot_experiment.py");
+  cmd->add_option("--shard",
+                  args->shard,
+                  "run the slice i/N of the cases (index mod N = i); softshape merge joins the "
+                  "slices' folders");
+  cmd->add_option("--case", args->case_index, "run the case of this index alone (0-based)")
+      ->check(integerIn(0));
+  cmd->add_flag("--resume",
+                args->resume,
+                "run only the cases an interrupted or killed run of the same campaign lacks");
+  cmd->add_option("--draws", args->draws, "Monte-Carlo draws per grid point (campaign.draws)")
+      ->check(integerIn(1));
+  cmd->add_flag("--mpi",
+                args->mpi,
+                "run the cases over MPI (mpirun -np N softshape experiment ... --mpi): rank 0 "
+                "hands out cases and writes the outputs");
   cmd->callback([args, cmd, &exit_code]() {
     args->given.clear();
     for (const auto* opt : cmd->get_options())

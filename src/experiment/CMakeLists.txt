@@ -26,3 +26,27 @@ softshape_add_module(experiment SOURCES ${experiment_sources} ${spec_generated}
        softshape::rig softshape::twin softshape::hw
   PRIVATE_DEPS fmt::fmt yaml-cpp nlohmann_json::nlohmann_json)
 target_include_directories(softshape_experiment PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# The MPI campaign runner (mpi_runner.cpp, docs/scaling.md). AUTO: on when CMake finds MPI
+# (Debian: libopenmpi-dev). The runner calls MPI's C API from C++: FindMPI's CXX component without
+# the deprecated C++ bindings (the project enables no C compiler). Linked by path
+# (MPI_CXX_LIBRARIES) so that the installed package needs no MPI CMake target.
+set(SOFTSHAPE_WITH_MPI AUTO CACHE STRING "Build the MPI campaign runner: AUTO, ON or OFF")
+set_property(CACHE SOFTSHAPE_WITH_MPI PROPERTY STRINGS AUTO ON OFF)
+if(NOT SOFTSHAPE_WITH_MPI STREQUAL "OFF")
+  if(SOFTSHAPE_WITH_MPI STREQUAL "ON")
+    set(MPI_CXX_SKIP_MPICXX TRUE)
+    find_package(MPI REQUIRED COMPONENTS CXX)
+  else()
+    set(MPI_CXX_SKIP_MPICXX TRUE)
+    find_package(MPI QUIET COMPONENTS CXX)
+  endif()
+  if(MPI_CXX_FOUND)
+    target_compile_definitions(softshape_experiment PRIVATE SOFTSHAPE_HAVE_MPI OMPI_SKIP_MPICXX)
+    target_include_directories(softshape_experiment SYSTEM PRIVATE ${MPI_CXX_INCLUDE_DIRS})
+    target_link_libraries(softshape_experiment PRIVATE ${MPI_CXX_LIBRARIES})
+    message(STATUS "softshape: MPI campaign runner on (${MPI_CXX_LIBRARIES})")
+  else()
+    message(STATUS "softshape: MPI campaign runner off (MPI not found)")
+  endif()
+endif()

@@ -171,12 +171,14 @@ Expected<ReportTable> makeExperimentTable(const Model& model,
 
   // Wrap: [Variation] + base columns + Status; blank the metrics of failed cases.
   ReportTable table(base->title());
-  const bool sweep = spec.sweep.kind != SweepKind::kNone;
+  const bool campaign = !spec.campaign.factors.empty();
+  const bool sweep = spec.sweep.kind != SweepKind::kNone || campaign;
   if (sweep) {
-    const char* header = spec.sweep.kind == SweepKind::kProportional ? "ΔK_P"
-                         : spec.sweep.kind == SweepKind::kIntegral   ? "ΔK_I"
-                         : spec.sweep.kind == SweepKind::kGoal       ? "Goal"
-                                                                     : "p value";
+    const char* header = campaign                                      ? "Scenario"
+                         : spec.sweep.kind == SweepKind::kProportional ? "ΔK_P"
+                         : spec.sweep.kind == SweepKind::kIntegral     ? "ΔK_I"
+                         : spec.sweep.kind == SweepKind::kGoal         ? "Goal"
+                                                                       : "p value";
     table.addColumn({header, "", "", {}, Align::kLeft});
   }
   std::size_t first_metric = 0;
@@ -305,6 +307,14 @@ Status writeExperimentReport(const std::string& dir_text,
         std::vector<double>(r.spec.controller.deadband.begin(), r.spec.controller.deadband.end());
     c["reset_integral"] = r.spec.controller.reset_integral;
     c["seed"] = r.spec.seed;
+    if (!spec.campaign.factors.empty()) {
+      nlohmann::json factors = nlohmann::json::object();
+      for (std::size_t i = 0; i < spec.campaign.factors.size() && i < r.spec.factor_values.size();
+           ++i)
+        factors[spec.campaign.factors[i].path] = r.spec.factor_values[i];
+      c["scenario"] = r.spec.scenario;
+      c["factors"] = factors;
+    }
     c["status"] = toString(r.status);
     c["message"] = r.message;
     c["wall_time"] = r.wall_time;
@@ -367,6 +377,8 @@ Status writeExperimentReport(const std::string& dir_text,
   summary["cases"] = cases;
   if (auto s = write("backbone.csv", backbone); !s) return s;
   if (auto s = write("summary.json", summary.dump(1) + "\n"); !s) return s;
+  for (const auto& [name, text] : files.extra)
+    if (auto s = write(name, text); !s) return s;
   if (auto s = putInPlace(dir, final_dir); !s) return s;
   staging.release();
   return {};

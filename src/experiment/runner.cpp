@@ -18,6 +18,7 @@
 #include "softshape/control/control_stack.hpp"
 #include "softshape/control/controller.hpp"
 #include "softshape/control/reference.hpp"
+#include "softshape/experiment/campaign.hpp"
 #include "softshape/kinematics/kinematics.hpp"
 #include "softshape/loop/closed_loop.hpp"
 #include "softshape/loop/sim_backend.hpp"
@@ -107,6 +108,7 @@ void computeMetrics(const Model& model, const ExperimentSpec& spec, CaseResult& 
 /// first tick is one period after the start; the case log's t counts from the first tick, and
 /// ends before the ramp-down that follows the duration.
 void runOnRig(const Model& model,
+              const Model& plant_base,
               const ExperimentSpec& spec,
               const CaseSpec& c,
               const control::ControllerParams& params,
@@ -120,7 +122,7 @@ void runOnRig(const Model& model,
     return setupError(std::string("the ") + toString(spec.backend) +
                       " backend drives motor currents: it runs the stack path only (--path stack)");
   SteadyClock clock;
-  const Model plant_model = applyMismatch(model, spec.mismatch);
+  const Model plant_model = applyMismatch(plant_base, spec.mismatch);
   // `started` points into one of the two: an emulated rig (which holds its emulators and, after
   // them, the runner on them) or a rig file's devices.
   std::optional<twin::EmulatedRig> emulated;
@@ -244,7 +246,93 @@ const char* toString(CaseStatus status) noexcept {
   return "?";
 }
 
+namespace {
+
+/// Puts a controller or reference factor's value into the case; spec and robot factors are applied
+/// when the case runs (caseExperimentSpec, caseModels).
+void applyCaseFactor(const FactorTarget& t, double v, CaseSpec& c) {
+  if (t.kind == FactorTarget::Kind::kReference) {
+    c.reference[static_cast<std::size_t>(t.setpoint)].target[t.element] = v;
+    return;
+  }
+  if (t.kind != FactorTarget::Kind::kController) return;
+  if (t.controller >= 0 && static_cast<std::size_t>(t.controller) != c.controller_index) return;
+  ControllerSpec& k = c.controller;
+  if (t.field == "p") {
+    k.p = static_cast<int>(std::lround(v));
+    return;
+  }
+  VectorX& g = t.field == "kp"   ? k.kp
+               : t.field == "kd" ? k.kd
+               : t.field == "ki" ? k.ki
+                                 : k.deadband;
+  if (t.field == "deadband" && g.size() == 0) g = VectorX::Zero(1);
+  if (t.element < 0) {
+    g.setConstant(v);
+  } else if (t.element < g.size()) {
+    g[t.element] = v;
+  } else {
+    // One value broadcast: expand to the element asked for (the rest keep the value).
+    const double base = g.size() > 0 ? g[0] : 0.0;
+    const Index old = g.size();
+    g.conservativeResize(t.element + 1);
+    for (Index i = old; i < g.size(); ++i) g[i] = base;
+    g[t.element] = v;
+  }
+}
+
+/// The campaign's cases: controller × scenario (grid point × draw).
+std::vector<CaseSpec> expandCampaign(const ExperimentSpec& spec) {
+  const CampaignSpec& cp = spec.campaign;
+  const std::size_t scenarios = cp.scenarios();
+  const std::size_t draws = std::max<std::size_t>(cp.draws, 1);
+  std::vector<std::optional<FactorTarget>> targets;
+  for (const auto& f : cp.factors) {
+    auto t = resolveFactorPath(f.path, spec);
+    targets.push_back(t ? std::optional<FactorTarget>(*t) : std::nullopt);
+  }
+  // Factor values per scenario (shared by the controllers).
+  std::vector<std::vector<double>> values(scenarios, std::vector<double>(cp.factors.size(), 0.0));
+  for (std::size_t sc = 0; sc < scenarios; ++sc) {
+    std::size_t grid = sc / draws;
+    std::vector<std::size_t> level(cp.axis_sizes.size(), 0);
+    for (std::size_t a = cp.axis_sizes.size(); a-- > 0;) {
+      level[a] = grid % cp.axis_sizes[a];
+      grid /= cp.axis_sizes[a];
+    }
+    const std::uint64_t seed = drawSeed(spec.seed, sc);
+    for (std::size_t fi = 0; fi < cp.factors.size(); ++fi) {
+      const FactorSpec& f = cp.factors[fi];
+      values[sc][fi] = f.axis >= 0 ? f.values[level[static_cast<std::size_t>(f.axis)]]
+                                   : drawFactor(f, caseSeed(seed, fi));
+    }
+  }
+  std::vector<CaseSpec> cases;
+  for (std::size_t ci = 0; ci < spec.controllers.size(); ++ci) {
+    for (std::size_t sc = 0; sc < scenarios; ++sc) {
+      CaseSpec c;
+      c.index = cases.size();
+      c.controller_index = ci;
+      c.level_index = sc;
+      c.scenario = sc;
+      c.controller = spec.controllers[ci];
+      c.reference = spec.reference;
+      c.factor_values = values[sc];
+      for (std::size_t fi = 0; fi < cp.factors.size(); ++fi)
+        if (targets[fi]) applyCaseFactor(*targets[fi], values[sc][fi], c);
+      c.variation = fmt::format("#{}", sc);
+      c.variation_value = static_cast<double>(sc);
+      c.seed = caseSeed(spec.seed, c.index);
+      cases.push_back(std::move(c));
+    }
+  }
+  return cases;
+}
+
+}  // namespace
+
 std::vector<CaseSpec> expandCases(const ExperimentSpec& spec) {
+  if (!spec.campaign.factors.empty()) return expandCampaign(spec);
   std::vector<CaseSpec> cases;
   for (std::size_t ci = 0; ci < spec.controllers.size(); ++ci) {
     const std::size_t levels = spec.sweep.size();
@@ -306,7 +394,12 @@ loop::SimBackendOptions simBackendOptions(const ExperimentSpec& spec,
   return o;
 }
 
-nlohmann::json caseMetadata(const Model& model, const ExperimentSpec& spec, const CaseSpec& c) {
+nlohmann::json caseMetadata(const Model& model,
+                            const ExperimentSpec& campaign_spec,
+                            const CaseSpec& c) {
+  // The case's own values of the campaign's spec-level factors (duration, noise, mismatch, ...).
+  auto case_spec = caseExperimentSpec(campaign_spec, c);
+  const ExperimentSpec& spec = case_spec ? *case_spec : campaign_spec;
   const auto values = [](const VectorX& v) {
     return std::vector<double>(v.data(), v.data() + v.size());
   };
@@ -335,6 +428,16 @@ nlohmann::json caseMetadata(const Model& model, const ExperimentSpec& spec, cons
   j["mismatch"] = {{"stiffness_scale", spec.mismatch.stiffness_scale},
                    {"damping_scale", spec.mismatch.damping_scale},
                    {"mass_scale", spec.mismatch.mass_scale}};
+  if (spec.mismatch.tendon_offset_scale != 1.0)
+    j["mismatch"]["tendon_offset_scale"] = spec.mismatch.tendon_offset_scale;
+  if (!spec.campaign.factors.empty()) {
+    // The varied fields and their values in this case (docs/experiments.md "Campaigns").
+    nlohmann::json factors = nlohmann::json::object();
+    for (std::size_t i = 0; i < spec.campaign.factors.size() && i < c.factor_values.size(); ++i)
+      factors[spec.campaign.factors[i].path] = c.factor_values[i];
+    j["factors"] = factors;
+    j["scenario"] = c.scenario;
+  }
   j["noise"] = {{"angle_std", spec.noise.angle_std},
                 {"length_std", spec.noise.length_std},
                 {"angle_rate_std", spec.noise.angle_rate_std},
@@ -375,10 +478,18 @@ Model applyMismatch(const Model& model, const MismatchSpec& m) {
     b.mass *= m.mass_scale;
     b.director_weights *= m.mass_scale;
   }
+  if (m.tendon_offset_scale != 1.0) {
+    // τ = J_T F with column j = (d_x, d_y, −1) on tendon j's segment: the bending rows scale.
+    for (auto& t : plant.tendons) t.offset *= m.tendon_offset_scale;
+    for (int k = 0; k < plant.nq && k < plant.tendon_jacobian.rows(); ++k)
+      if (plant.isAngle(k)) plant.tendon_jacobian.row(k) *= m.tendon_offset_scale;
+  }
   return plant;
 }
 
-CaseResult runCase(const Model& model, const ExperimentSpec& spec, const CaseSpec& c) {
+CaseResult runCase(const Model& campaign_model,
+                   const ExperimentSpec& campaign_spec,
+                   const CaseSpec& c) {
   CaseResult r;
   r.spec = c;
   const auto start = std::chrono::steady_clock::now();
@@ -392,6 +503,13 @@ CaseResult runCase(const Model& model, const ExperimentSpec& spec, const CaseSpe
     return finish();
   };
   try {
+    // The case's spec and models: the campaign's spec-level and robot-file factors applied.
+    auto case_spec = caseExperimentSpec(campaign_spec, c);
+    if (!case_spec) return setupError(case_spec.error().message);
+    auto models = caseModels(campaign_model, campaign_spec, c);
+    if (!models) return setupError(models.error().message);
+    const ExperimentSpec& spec = *case_spec;
+    const Model& model = models->nominal;
     // Controller.
     auto law = control::parseControlLaw(c.controller.law);
     if (!law) return setupError(law.error().message);
@@ -424,7 +542,7 @@ CaseResult runCase(const Model& model, const ExperimentSpec& spec, const CaseSpe
       r.setpoints.push_back({c.reference[static_cast<std::size_t>(i)].time, reference->full(i)});
 
     if (spec.backend != ExperimentBackend::kSim) {
-      runOnRig(model, spec, c, *params, *reference, r);
+      runOnRig(model, models->plant, spec, c, *params, *reference, r);
       return finish();
     }
     // Loop and simulated robot (the plant gets the spec's mismatch).
@@ -437,7 +555,7 @@ CaseResult runCase(const Model& model, const ExperimentSpec& spec, const CaseSpe
     loop_options.divergence_angle = spec.divergence_angle;
     auto closed_loop = loop::ClosedLoop::create(model, *params, *reference, loop_options);
     if (!closed_loop) return setupError(closed_loop.error().message);
-    const Model plant_model = applyMismatch(model, spec.mismatch);
+    const Model plant_model = applyMismatch(models->plant, spec.mismatch);
     auto backend = loop::SimBackend::create(plant_model, simBackendOptions(spec, *kind, c.seed));
     if (!backend) return setupError("simulated robot: " + backend.error().message);
     const loop::LoopResult result = closed_loop->run(**backend);
@@ -465,7 +583,11 @@ CaseResult runCase(const Model& model, const ExperimentSpec& spec, const CaseSpe
 std::vector<CaseResult> runCampaign(const Model& model,
                                     const ExperimentSpec& spec,
                                     const CampaignOptions& options) {
-  const std::vector<CaseSpec> cases = expandCases(spec);
+  const std::vector<CaseSpec> all = expandCases(spec);
+  std::vector<CaseSpec> subset;
+  for (const std::size_t i : options.indices)
+    if (i < all.size()) subset.push_back(all[i]);
+  const std::vector<CaseSpec>& cases = options.indices.empty() ? all : subset;
   std::vector<CaseResult> results(cases.size());
   if (cases.empty()) return results;
   int jobs = options.jobs > 0 ? options.jobs
@@ -488,6 +610,7 @@ std::vector<CaseResult> runCampaign(const Model& model,
       results[i] = runCase(model, spec, cases[i]);
       if (!options.keep_logs) results[i].log = runlog::Table{};
       const std::lock_guard<std::mutex> lock(progress_mutex);
+      if (options.on_result) options.on_result(results[i]);
       ++finished;
       if (options.on_progress) options.on_progress(finished, cases.size());
     }

@@ -16,6 +16,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "softshape/core/read_file.hpp"
+#include "softshape/experiment/campaign.hpp"
 #include "softshape/model/robot_file.hpp"
 #include "softshape/model/yaml_reader.hpp"
 
@@ -375,6 +376,145 @@ void parseVariants(Reader& r, const YAML::Node& node, ExperimentSpec& s) {
   }
 }
 
+constexpr std::string_view kDistExpectation =
+    "uniform {low, high}, normal {mean, std}, lognormal {median, sigma} or truncated_normal "
+    "{mean, std, low, high}";
+
+/// One factor entry {path, values} (grid, `axis` >= 0) or {path, dist, ...} (random).
+void parseFactor(Reader& r,
+                 const YAML::Node& node,
+                 const std::string& path,
+                 int axis,
+                 const ExperimentSpec& s,
+                 std::vector<FactorSpec>& out) {
+  const MapView m(r,
+                  node,
+                  path,
+                  axis >= 0 ? std::initializer_list<std::string_view>{"path", "values"}
+                            : std::initializer_list<std::string_view>{
+                                  "path", "dist", "low", "high", "mean", "std", "median", "sigma"});
+  if (!m.valid()) return;
+  FactorSpec f;
+  f.axis = axis;
+  if (auto p = m.get("path", true, "a field path"); p.IsDefined()) {
+    if (readString(r, p, m.childPath("path"), f.path)) {
+      f.where = where(r, p);
+      auto target = resolveFactorPath(f.path, s);
+      if (!target) r.failValue(p, m.childPath("path"), target.error().message);
+      if (std::any_of(
+              out.begin(), out.end(), [&](const FactorSpec& o) { return o.path == f.path; }))
+        r.failValue(p, m.childPath("path"), "a path no other factor varies");
+    }
+  }
+  if (axis >= 0) {
+    if (auto v = m.get("values", true, "a non-empty list of numbers"); v.IsDefined()) {
+      VectorX values;
+      if (isNonEmptyList(r, v, m.childPath("values"), "numbers") &&
+          readVector(r, v, m.childPath("values"), Bound::kAny, values))
+        f.values.assign(values.data(), values.data() + values.size());
+    }
+    out.push_back(std::move(f));
+    return;
+  }
+  std::string dist;
+  if (auto d = m.get("dist", true, kDistExpectation); d.IsDefined())
+    (void)readChoice(
+        r, d, m.childPath("dist"), {"uniform", "normal", "lognormal", "truncated_normal"}, dist);
+  const auto need = [&](std::string_view key, Bound bound, double& v) {
+    if (auto n = m.get(key, true, boundText(bound)); n.IsDefined())
+      (void)readDouble(r, n, m.childPath(key), bound, v);
+  };
+  if (dist == "uniform") {
+    f.dist = Distribution::kUniform;
+    need("low", Bound::kAny, f.low);
+    need("high", Bound::kAny, f.high);
+    if (!(f.high > f.low)) r.failValue(node["high"], m.childPath("high"), "high > low");
+  } else if (dist == "normal" || dist == "truncated_normal") {
+    f.dist = dist == "normal" ? Distribution::kNormal : Distribution::kTruncatedNormal;
+    need("mean", Bound::kAny, f.mean);
+    need("std", Bound::kNonNegative, f.std);
+    if (f.dist == Distribution::kTruncatedNormal) {
+      need("low", Bound::kAny, f.low);
+      need("high", Bound::kAny, f.high);
+      if (!(f.high > f.low)) r.failValue(node["high"], m.childPath("high"), "high > low");
+      // Rejection sampling: the interval must hold a fair part of the mass.
+      const double sd = std::max(f.std, 1e-300);
+      const double mass = 0.5 * (std::erfc((f.low - f.mean) / (sd * std::sqrt(2.0))) -
+                                 std::erfc((f.high - f.mean) / (sd * std::sqrt(2.0))));
+      if (f.high > f.low && f.std > 0.0 && mass < 1e-3)
+        r.failValue(
+            node["low"],
+            m.childPath("low"),
+            fmt::format("an interval holding >= 0.1 % of N(mean, std²) (it holds {:.2g})", mass));
+    }
+  } else if (dist == "lognormal") {
+    f.dist = Distribution::kLogNormal;
+    need("median", Bound::kPositive, f.median);
+    need("sigma", Bound::kNonNegative, f.sigma);
+  }
+  out.push_back(std::move(f));
+}
+
+/// `campaign: {grid: [...], random: [...], draws: N, criteria: {...}}`.
+void parseCampaign(Reader& r, const YAML::Node& node, ExperimentSpec& s) {
+  const MapView m(r, node, "campaign", {"grid", "random", "draws", "criteria"});
+  if (!m.valid()) return;
+  CampaignSpec& c = s.campaign;
+  if (auto g = m.get("grid", false, "a list of axes"); g.IsDefined()) {
+    if (isNonEmptyList(r, g, "campaign.grid", "axes ({path, values} or {zip: [...]})")) {
+      for (std::size_t i = 0; i < g.size(); ++i) {
+        const std::string path = fmt::format("campaign.grid[{}]", i);
+        const int axis = static_cast<int>(c.axis_sizes.size());
+        const std::size_t first = c.factors.size();
+        if (g[i].IsMap() && g[i]["zip"].IsDefined()) {
+          const MapView z(r, g[i], path, {"zip"});
+          const YAML::Node list = z.get("zip", true, "a list of {path, values}");
+          if (isNonEmptyList(r, list, path + ".zip", "{path, values}"))
+            for (std::size_t k = 0; k < list.size(); ++k)
+              parseFactor(r, list[k], fmt::format("{}.zip[{}]", path, k), axis, s, c.factors);
+        } else {
+          parseFactor(r, g[i], path, axis, s, c.factors);
+        }
+        const std::size_t size = c.factors.size() > first ? c.factors[first].values.size() : 0;
+        for (std::size_t k = first; k < c.factors.size(); ++k)
+          if (c.factors[k].values.size() != size)
+            r.failValue(g[i],
+                        path,
+                        fmt::format("zipped lists of one length ({} values in the first, {} in "
+                                    "'{}')",
+                                    size,
+                                    c.factors[k].values.size(),
+                                    c.factors[k].path));
+        c.axis_sizes.push_back(std::max<std::size_t>(size, 1));
+      }
+    }
+  }
+  if (auto n = m.get("random", false, "a list of {path, dist, ...}"); n.IsDefined()) {
+    if (isNonEmptyList(r, n, "campaign.random", "{path, dist, ...}"))
+      for (std::size_t i = 0; i < n.size(); ++i)
+        parseFactor(r, n[i], fmt::format("campaign.random[{}]", i), -1, s, c.factors);
+  }
+  const bool random = std::any_of(
+      c.factors.begin(), c.factors.end(), [](const FactorSpec& f) { return f.axis < 0; });
+  if (auto n = m.get("draws", random, "an integer >= 1 (the Monte-Carlo draws)"); n.IsDefined()) {
+    int draws = 0;
+    if (readInt(r, n, "campaign.draws", 1, 100000000, draws)) {
+      c.draws = static_cast<std::size_t>(draws);
+      if (!random) r.failValue(n, "campaign.draws", "draws only with a 'random:' list");
+    }
+  }
+  if (auto n = m.get("criteria", false, "a criteria map"); n.IsDefined()) {
+    const MapView w(
+        r, n, "campaign.criteria", {"steady_state_error", "overshoot", "settling_time", "settled"});
+    CriteriaSpec k;
+    optDouble(r, w, "steady_state_error", Bound::kNonNegative, k.steady_state_error);
+    optDouble(r, w, "overshoot", Bound::kNonNegative, k.overshoot);
+    optDouble(r, w, "settling_time", Bound::kPositive, k.settling_time);
+    optBool(r, w, "settled", k.settled);
+    c.criteria = k;
+  }
+}
+
 ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
   ExperimentSpec s;
   s.source = r.source();
@@ -402,6 +542,7 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
                    "motor_speed_limit",
                    "ideal_actuator",
                    "controller_defaults",
+                   "campaign",
                    "variants"});
   if (!m.valid()) return s;
   if (auto n = m.get("id", true, "an experiment id"); n.IsDefined())
@@ -570,10 +711,14 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
     optDouble(r, w, "length_rate_std", Bound::kNonNegative, s.noise.length_rate_std);
   }
   if (auto n = m.get("mismatch", false, "a mismatch map"); n.IsDefined()) {
-    const MapView w(r, n, "mismatch", {"stiffness_scale", "damping_scale", "mass_scale"});
+    const MapView w(r,
+                    n,
+                    "mismatch",
+                    {"stiffness_scale", "damping_scale", "mass_scale", "tendon_offset_scale"});
     optDouble(r, w, "stiffness_scale", Bound::kPositive, s.mismatch.stiffness_scale);
     optDouble(r, w, "damping_scale", Bound::kPositive, s.mismatch.damping_scale);
     optDouble(r, w, "mass_scale", Bound::kPositive, s.mismatch.mass_scale);
+    optDouble(r, w, "tendon_offset_scale", Bound::kPositive, s.mismatch.tendon_offset_scale);
   }
   if (auto n = m.get("seed", false, "an unsigned integer"); n.IsDefined()) {
     if (const auto seed = scalarAs<std::uint64_t>(n))
@@ -628,6 +773,11 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
   }
   optBool(r, m, "motor_speed_limit", s.motor_speed_limit);
   optBool(r, m, "ideal_actuator", s.ideal_actuator);
+  if (auto n = m.get("campaign", false, "a campaign map"); n.IsDefined()) {
+    parseCampaign(r, n, s);
+    if (s.sweep.kind != SweepKind::kNone)
+      r.failValue(n, "campaign", "no campaign with a sweep (vary the field by path instead)");
+  }
   // Last: a variant's values are checked against the base spec's reference and snapshots.
   if (auto n = m.get("variants", false, "a map of variants"); n.IsDefined()) parseVariants(r, n, s);
   return s;
@@ -728,6 +878,26 @@ Expected<ExperimentSpec> selectVariant(const ExperimentSpec& spec, const std::st
   if (d.reset_integral) out.controller_defaults.reset_integral = d.reset_integral;
   applyControllerDefaults(out.controller_defaults, out.controllers);
   return out;
+}
+
+const char* toString(Distribution dist) noexcept {
+  switch (dist) {
+    case Distribution::kUniform:
+      return "uniform";
+    case Distribution::kNormal:
+      return "normal";
+    case Distribution::kLogNormal:
+      return "lognormal";
+    case Distribution::kTruncatedNormal:
+      return "truncated_normal";
+  }
+  return "?";
+}
+
+std::size_t CampaignSpec::scenarios() const {
+  std::size_t n = 1;
+  for (const std::size_t a : axis_sizes) n *= a;
+  return n * std::max<std::size_t>(draws, 1);
 }
 
 const char* toString(SweepKind kind) noexcept {

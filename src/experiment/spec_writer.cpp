@@ -64,6 +64,8 @@ bool defaultMetrics(const MetricSpec& m) {
 Expected<std::string> experimentYaml(const ExperimentSpec& spec,
                                      const std::string& header_comment) {
   Problems problems;
+  if (!spec.campaign.empty())
+    problems.add("field 'campaign': the writer writes specs without a campaign only");
   if (spec.sweep.kind != SweepKind::kNone)
     problems.add(fmt::format("field 'sweep': kind {}: the writer writes sweep kind none only",
                              toString(spec.sweep.kind)));
@@ -130,7 +132,8 @@ Expected<std::string> experimentYaml(const ExperimentSpec& spec,
     out << YAML::EndMap;
   }
   const MismatchSpec& mm = spec.mismatch;
-  if (mm.stiffness_scale != 1.0 || mm.damping_scale != 1.0 || mm.mass_scale != 1.0) {
+  if (mm.stiffness_scale != 1.0 || mm.damping_scale != 1.0 || mm.mass_scale != 1.0 ||
+      mm.tendon_offset_scale != 1.0) {
     out << YAML::Key << "mismatch" << YAML::Value << YAML::Flow << YAML::BeginMap;
     out << YAML::Key << "stiffness_scale" << YAML::Value;
     emitNumber(out, mm.stiffness_scale, "mismatch.stiffness_scale", problems);
@@ -138,6 +141,10 @@ Expected<std::string> experimentYaml(const ExperimentSpec& spec,
     emitNumber(out, mm.damping_scale, "mismatch.damping_scale", problems);
     out << YAML::Key << "mass_scale" << YAML::Value;
     emitNumber(out, mm.mass_scale, "mismatch.mass_scale", problems);
+    if (mm.tendon_offset_scale != 1.0) {
+      out << YAML::Key << "tendon_offset_scale" << YAML::Value;
+      emitNumber(out, mm.tendon_offset_scale, "mismatch.tendon_offset_scale", problems);
+    }
     out << YAML::EndMap;
   }
   out << YAML::Key << "controllers" << YAML::Value << YAML::BeginSeq;

@@ -7,6 +7,8 @@
 #include <nlohmann/json.hpp>
 #include <span>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "softshape/core/expected.hpp"
 #include "softshape/experiment/report_table.hpp"
@@ -38,6 +40,9 @@ struct ReportFiles {
   /// Non-empty when the campaign was stopped by a signal ("SIGINT", "SIGTERM"): summary.json
   /// records it ("complete": false, "interrupted_by") with each case's status.
   std::string interrupted_by{};
+  /// More files written into the folder with the others (name, text): a campaign's
+  /// campaignFiles() (campaign.hpp).
+  std::vector<std::pair<std::string, std::string>> extra{};
 };
 
 /// The refusal writeExperimentReport() gives for an existing `dir` without `replace`, or success;

@@ -37,13 +37,19 @@ struct CaseSpec {
   std::string variation;        ///< sweep label, e.g. "-20 %", "(0.3, 0, 0)", "p=5"; empty
   double variation_value{0.0};  ///< numeric sweep value (relative change, goal index, p)
   std::uint64_t seed{0};        ///< this case's seed
+  /// Campaign cases: the scenario (grid point × draw; controllers share it) and the value of each
+  /// campaign factor (ExperimentSpec::campaign.factors order) in this case.
+  std::size_t scenario{0};
+  std::vector<double> factor_values;
 };
 
 /// Per-case seed: a SplitMix64 mix of the campaign seed and the case index, kept to 53 bits
 /// (runlog::kMaxSeed) so that JSON readers (MATLAB, JavaScript) keep it exact.
 [[nodiscard]] std::uint64_t caseSeed(std::uint64_t campaign_seed, std::size_t index) noexcept;
 
-/// The cases of an experiment: for each controller, for each sweep level.
+/// The cases of an experiment: for each controller, for each sweep level (or, with a campaign,
+/// for each scenario: grid point × draw, the grid's first axis slowest). Case index =
+/// controller × levels + level; its noise seed caseSeed(seed, index).
 [[nodiscard]] std::vector<CaseSpec> expandCases(const ExperimentSpec& spec);
 
 enum class CaseStatus {
@@ -98,6 +104,11 @@ struct CampaignOptions {
   /// started are marked kNotRun. Running simulated cases finish (they take milliseconds); a rig
   /// case stops on the signal itself (ramp-down) and is marked kInterrupted.
   std::function<bool()> stop_requested{};
+  /// The case indices to run (a shard, the cases a resumed campaign still lacks, one --case);
+  /// empty = every case. Results come back in this order.
+  std::vector<std::size_t> indices{};
+  /// Called with each finished case (not the ones marked kNotRun), serialised, from the workers.
+  std::function<void(const CaseResult&)> on_result{};
 };
 
 /// Runs every case of `spec` on `model`; results in case order.

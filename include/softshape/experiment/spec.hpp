@@ -110,6 +110,54 @@ struct MismatchSpec {
   double stiffness_scale{1.0};  ///< plant K × this (> 0)
   double damping_scale{1.0};    ///< plant D × this (> 0)
   double mass_scale{1.0};       ///< plant segment and rigid-body masses and inertias × this (> 0)
+  /// Plant tendon offsets (d_x, d_y) × this (> 0): the moment arms the tendons really have, while
+  /// the controller's tendon allocation keeps the nominal ones (acts on the stack path only).
+  double tendon_offset_scale{1.0};
+};
+
+/// A Monte-Carlo distribution of a campaign factor (docs/experiments.md "Campaigns").
+enum class Distribution {
+  kUniform,          ///< U(low, high)
+  kNormal,           ///< N(mean, std²)
+  kLogNormal,        ///< ln x ~ N(ln median, sigma²)
+  kTruncatedNormal,  ///< N(mean, std²) restricted to [low, high] (rejection)
+};
+/// "uniform", "normal", "lognormal", "truncated_normal".
+[[nodiscard]] const char* toString(Distribution dist) noexcept;
+
+/// One varied field of a campaign: a grid axis (or one list of a zipped axis) with `values`, or a
+/// random factor drawn per Monte-Carlo draw from `dist`.
+struct FactorSpec {
+  std::string path;  ///< e.g. "plant.segments[0].youngs_modulus", "controllers[*].kp", "duration"
+  int axis{-1};      ///< grid axis index; −1 = a random factor
+  std::vector<double> values;  ///< grid values (axis >= 0)
+  Distribution dist{Distribution::kUniform};
+  double low{0.0}, high{1.0};      ///< uniform bounds; truncated-normal bounds
+  double mean{0.0}, std{1.0};      ///< normal and truncated normal
+  double median{1.0}, sigma{0.0};  ///< lognormal: ln x ~ N(ln median, sigma²)
+  std::string where{};             ///< "<source>:<line>:<col>" of the path (messages)
+};
+
+/// Pass criteria of a campaign case, per tabulated segment and step (the worst counts): settled
+/// within the record, |steady-state error| and overshoot within bounds [% of the step], settling
+/// time within `settling_time` [s]. A case that failed to run does not pass.
+struct CriteriaSpec {
+  double steady_state_error{10.0};  ///< [%] (the thesis's 10 % threshold, §VI)
+  double overshoot{10.0};           ///< [%]
+  double settling_time{1e300};      ///< [s]; default: any time within the record
+  bool settled{true};               ///< require the band to be reached and kept
+};
+
+/// `campaign:` of a spec: any-field grids (cartesian product over axes, zipped lists within an
+/// axis) × Monte-Carlo draws, and pass criteria.
+struct CampaignSpec {
+  std::vector<FactorSpec> factors;      ///< grid factors (axis order) then random factors
+  std::vector<std::size_t> axis_sizes;  ///< values per grid axis
+  std::size_t draws{0};                 ///< Monte-Carlo draws per grid point (0 = no random part)
+  std::optional<CriteriaSpec> criteria;
+  [[nodiscard]] bool empty() const { return factors.empty() && !criteria; }
+  /// Grid points × draws (1 without factors).
+  [[nodiscard]] std::size_t scenarios() const;
 };
 
 /// Which coordinates of a segment enter its table cell (combineWorst over them).
@@ -154,6 +202,7 @@ struct ExperimentSpec {
   double rtol{1e-5};  ///< relative tolerance of the error-controlled integrators; atol = 1e-3 rtol
   std::vector<ControllerSpec> controllers;
   SweepSpec sweep;
+  CampaignSpec campaign;  ///< any-field grids and Monte-Carlo draws (empty: none)
   NoiseSpec noise;
   MismatchSpec mismatch;
   std::uint64_t seed{1};
