@@ -603,7 +603,6 @@ nlohmann::json caseRecord(const CaseResult& r) {
     segments.push_back(cells);
   }
   j["segments"] = segments;
-  j["wall_time"] = num(r.wall_time);
   return j;
 }
 
@@ -655,7 +654,6 @@ Expected<CaseResult> caseFromRecord(const nlohmann::json& j, const CaseSpec& c) 
       }
       r.segments.push_back(std::move(cells));
     }
-    if (auto w = fromNum(j.at("wall_time"), "wall_time")) r.wall_time = *w;
     return r;
   } catch (const nlohmann::json::exception& e) {
     return Error{fmt::format("case record {}: {}", c.index, e.what())};
