@@ -415,9 +415,10 @@ Status checkCampaignPaths(const ExperimentSpec& spec) {
     const FactorSpec& f = spec.campaign.factors[i];
     auto t = resolveFactorPath(f.path, spec);
     if (!t) {
-      errors += fmt::format("{}{}: field 'campaign': value '{}': expected {}",
+      errors += fmt::format("{}{}: field '{}': value '{}': expected {}",
                             errors.empty() ? "" : "\n",
                             f.where.empty() ? spec.source : f.where,
+                            f.field.empty() ? std::string("campaign") : f.field,
                             f.path,
                             t.error().message);
       continue;
@@ -434,9 +435,10 @@ Status checkCampaignPaths(const ExperimentSpec& spec) {
     std::string list;
     for (const auto& field : fields) list += (list.empty() ? "" : ", ") + prefix + field;
     errors += fmt::format(
-        "{}{}: field 'campaign': value '{}': no such numeric field of robot {}: expected one of {}",
+        "{}{}: field '{}': value '{}': no such numeric field of robot {}: expected one of {}",
         errors.empty() ? "" : "\n",
         f.where.empty() ? spec.source : f.where,
+        f.field.empty() ? std::string("campaign") : f.field,
         f.path,
         spec.robot,
         list);

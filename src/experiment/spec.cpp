@@ -399,6 +399,7 @@ void parseFactor(Reader& r,
   if (auto p = m.get("path", true, "a field path"); p.IsDefined()) {
     if (readString(r, p, m.childPath("path"), f.path)) {
       f.where = where(r, p);
+      f.field = m.childPath("path");
       auto target = resolveFactorPath(f.path, s);
       if (!target) r.failValue(p, m.childPath("path"), target.error().message);
       if (std::any_of(

@@ -136,6 +136,7 @@ struct FactorSpec {
   double mean{0.0}, std{1.0};      ///< normal and truncated normal
   double median{1.0}, sigma{0.0};  ///< lognormal: ln x ~ N(ln median, sigma²)
   std::string where{};             ///< "<source>:<line>:<col>" of the path (messages)
+  std::string field{};             ///< the path's spec field, e.g. "campaign.grid[0].path"
 };
 
 /// Pass criteria of a campaign case, per tabulated segment and step (the worst counts): settled
