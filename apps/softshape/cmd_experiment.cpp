@@ -179,7 +179,10 @@ Expected<CampaignRun> runAtScale(const ExperimentArgs& a,
             dir,
             theirs,
             fingerprint)};
-      for (auto& rec : folder->records) done[rec.value("index", cases.size())] = std::move(rec);
+      for (auto& rec : folder->records) {
+        const std::size_t index = rec.value("index", cases.size());
+        done[index] = std::move(rec);
+      }
     }
     for (const auto& [index, rec] : run.journal->loaded()) done[index] = rec;
   }

@@ -1,0 +1,19 @@
+# A spec whose campaign names a robot field that does not exist (cli.campaign_bad_path).
+id: SMALL
+title: small campaign (CLI tests)
+robot: sv1
+reference:
+  - {time: 0.0, target: [0.2, 0.0, 0.0]}
+duration: 2.0
+seed: 5
+controllers:
+  - {label: "PD+", law: pdplus, kp: 21, kd: 1}
+  - {label: "PID", law: pid, kp: 16, kd: 2, ki: 11}
+campaign:
+  grid:
+    - {path: "plant.segments[0].young", values: [0.3e6]}
+  random:
+    - {path: mismatch.damping_scale, dist: lognormal, median: 1.0, sigma: 0.3}
+    - {path: noise.angle_std, dist: uniform, low: 0.0, high: 1.0e-3}
+  draws: 4
+  criteria: {steady_state_error: 2, overshoot: 5}
