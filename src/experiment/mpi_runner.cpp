@@ -2,9 +2,11 @@
 // refusal.
 #include "softshape/experiment/mpi_runner.hpp"
 
+#include <chrono>
 #include <cstdlib>
 #include <fmt/format.h>
 #include <string>
+#include <thread>
 
 #include "softshape/experiment/campaign.hpp"
 
@@ -79,8 +81,15 @@ std::vector<CaseResult> runCampaignMaster(const MpiSession& session,
   for (int w = 1; w < session.size(); ++w) handOut(w);
   std::string buffer;
   while (active > 0) {
+    // Poll and sleep rather than block in MPI_Probe: Open MPI's blocking calls spin, and a
+    // spinning master would take a core from the workers (cases take tens of milliseconds, so a
+    // 0.2 ms poll costs under 1 %).
     MPI_Status status;
-    MPI_Probe(MPI_ANY_SOURCE, kTagResult, MPI_COMM_WORLD, &status);
+    for (int flag = 0;;) {
+      MPI_Iprobe(MPI_ANY_SOURCE, kTagResult, MPI_COMM_WORLD, &flag, &status);
+      if (flag != 0) break;
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
     int count = 0;
     MPI_Get_count(&status, MPI_CHAR, &count);
     buffer.assign(static_cast<std::size_t>(count), '\0');
