@@ -13,6 +13,11 @@ if(TARGET softshape)
     set_tests_properties(cli.${script} PROPERTIES LABELS integration SKIP_RETURN_CODE 77
       TIMEOUT 300)
   endforeach()
+  add_test(NAME cli.campaign_slurm_array
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/slurm_array.sh ${cli} ${campaign_spec}
+            ${CMAKE_CURRENT_BINARY_DIR}/campaign_slurm_array.d
+            ${PROJECT_SOURCE_DIR}/tools/slurm/campaign.sbatch)
+  set_tests_properties(cli.campaign_slurm_array PROPERTIES LABELS integration TIMEOUT 300)
   add_test(NAME cli.campaign_bad_path
     COMMAND sh ${PROJECT_SOURCE_DIR}/tests/apps/expect_exit.sh 2
       "field 'campaign.grid\\[0\\].path': value 'plant.segments\\[0\\].young': no such numeric field of robot sv1: expected one of plant.gravity\\[0\\]"

@@ -21,7 +21,7 @@ for sig in KILL INT; do
   # Wait for some cases in the journal (or the run's end), then stop it.
   tries=0
   while [ "$tries" -lt 600 ]; do
-    lines=$(cat "$journal" 2>/dev/null | wc -l)
+    lines=$(wc -l <"$journal" 2>/dev/null || echo 0)
     [ "$lines" -ge 20 ] && break
     kill -0 "$pid" 2>/dev/null || break
     sleep 0.05

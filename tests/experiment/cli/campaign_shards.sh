@@ -32,7 +32,10 @@ echo "shards 1, 2, 3, 7: merged tables equal the unsharded run's"
 run --out "$tmp/case" --case 13
 row_full=$(awk -F, '$1 == 13' "$full/cases.csv")
 row_case=$(awk -F, '$1 == 13' "$tmp/case/sv1/small/cases.csv")
-[ -n "$row_full" ] && [ "$row_full" = "$row_case" ] || { echo "FAIL: --case 13: '$row_case' vs '$row_full'"; exit 1; }
+if [ -z "$row_full" ] || [ "$row_full" != "$row_case" ]; then
+  echo "FAIL: --case 13: '$row_case' vs '$row_full'"
+  exit 1
+fi
 # A shard of another campaign (another seed) is refused, naming both folders.
 sed 's/^seed: 5$/seed: 6/' "$spec" >"$tmp/other.yaml"
 "$cli" experiment "$tmp/other.yaml" --no-plots --no-logs --out "$tmp/other" --shard 1/2 >/dev/null ||
