@@ -6,7 +6,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <numbers>
@@ -309,6 +311,51 @@ TEST(Campaign, CriteriaDecideThePassFractionAndTheWorstCase) {
   EXPECT_EQ(casePasses(spec, results[0]), false);
   EXPECT_EQ(pd.at("worst").at("index").get<int>(), 0);
   EXPECT_DOUBLE_EQ(pd.at("worst").at("factors").at("controllers[0].kp").get<double>(), 2.0);
+}
+
+TEST(Campaign, TendonOffsetMismatchActsOnTheStackPathOnly) {
+  const Model model = loadBuiltin("sv1");
+  for (const char* path : {"stack", "torque"}) {
+    const auto spec =
+        parse(pdSpec("  grid:\n    - {path: mismatch.tendon_offset_scale, values: [0.8, 1.0]}\n",
+                     std::string("control_path: ") + path + "\n"));
+    const auto results = runCampaign(model, spec, {.jobs = 2});
+    ASSERT_EQ(results.size(), 2u);
+    if (std::string(path) == "stack") {
+      // Shorter moment arms than the allocation assumes: less torque, PD stays further short.
+      EXPECT_GT(error(results[0]), error(results[1]) + 1.0);
+    } else {
+      EXPECT_EQ(error(results[0]), error(results[1]));  // no tendons on the torque path
+    }
+  }
+}
+
+TEST(Campaign, TheJournalKeepsFinishedCasesAndRefusesAnotherCampaign) {
+  const std::string dir = ::testing::TempDir() + "campaign_journal/sv1/c";
+  const std::string path = CaseJournal::pathFor(dir);
+  EXPECT_THAT(path, HasSubstr("campaign_journal/sv1/.c.journal.jsonl"));
+  {
+    auto j = CaseJournal::open(path, "00000000000000aa", false);
+    ASSERT_TRUE(j) << j.error().message;
+    ASSERT_TRUE(j->append({{"index", 3}, {"status", "ok"}}));
+    ASSERT_TRUE(j->append({{"index", 4}, {"status", "not run"}}));
+  }
+  {
+    // A record cut short by a kill is skipped.
+    std::FILE* f = std::fopen(path.c_str(), "a");
+    ASSERT_NE(f, nullptr);
+    std::fputs("{\"index\": 5, \"sta", f);
+    std::fclose(f);
+  }
+  auto again = CaseJournal::open(path, "00000000000000aa", true);
+  ASSERT_TRUE(again) << again.error().message;
+  ASSERT_EQ(again->loaded().size(), 1u);  // case 3; 4 was not run, 5 is cut short
+  EXPECT_EQ(again->loaded()[0].first, 3u);
+  auto other = CaseJournal::open(path, "00000000000000bb", true);
+  ASSERT_FALSE(other);
+  EXPECT_THAT(other.error().message, HasSubstr("journal of another campaign"));
+  again->remove();
+  EXPECT_FALSE(std::filesystem::exists(path));
 }
 
 TEST(Campaign, ShardsPartitionTheCases) {
