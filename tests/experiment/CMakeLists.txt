@@ -6,7 +6,7 @@ softshape_add_test(experiment_test SOURCES ${experiment_test_sources} LIBS softs
 if(TARGET softshape)
   set(cli $<TARGET_FILE:softshape>)
   set(campaign_spec ${CMAKE_CURRENT_SOURCE_DIR}/cli/small_campaign.yaml)
-  foreach(script campaign_shards campaign_resume campaign_mpi)
+  foreach(script campaign_shards campaign_resume campaign_mpi campaign_plots)
     add_test(NAME cli.${script}
       COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli/${script}.sh ${cli} ${campaign_spec}
               ${CMAKE_CURRENT_BINARY_DIR}/${script}.d)
