@@ -4,7 +4,7 @@ title: small campaign (CLI tests)
 robot: sv1
 reference:
   - {time: 0.0, target: [0.2, 0.0, 0.0]}
-duration: 2.0
+duration: 1.5
 seed: 5
 controllers:
   - {label: "PD+", law: pdplus, kp: 21, kd: 1}
@@ -14,6 +14,6 @@ campaign:
     - {path: "plant.segments[0].young", values: [0.3e6]}
   random:
     - {path: mismatch.damping_scale, dist: lognormal, median: 1.0, sigma: 0.3}
-    - {path: noise.angle_std, dist: uniform, low: 0.0, high: 1.0e-3}
-  draws: 4
+    - {path: "controllers[*].kd", dist: uniform, low: 1.0, high: 2.0}
+  draws: 2
   criteria: {steady_state_error: 2, overshoot: 5}

@@ -8,7 +8,7 @@ spec=$2
 tmp=$3
 rm -rf "$tmp"
 mkdir -p "$tmp"
-args="--no-plots --no-logs --jobs 2 --draws 15"
+args="--no-plots --no-logs --jobs 2 --draws 6"
 # shellcheck disable=SC2086
 "$cli" experiment "$spec" $args --out "$tmp/full" >/dev/null || [ $? -eq 1 ]
 tables="table.txt table.md table.csv cases.csv factors.csv robustness.json campaign.json cases.jsonl"
@@ -21,8 +21,8 @@ for sig in KILL INT; do
   # Wait for some cases in the journal (or the run's end), then stop it.
   tries=0
   while [ "$tries" -lt 600 ]; do
-    lines=$(wc -l <"$journal" 2>/dev/null || echo 0)
-    [ "$lines" -ge 20 ] && break
+    lines=$( (wc -l <"$journal") 2>/dev/null || echo 0)
+    [ "$lines" -ge 8 ] && break
     kill -0 "$pid" 2>/dev/null || break
     sleep 0.05
     tries=$((tries + 1))

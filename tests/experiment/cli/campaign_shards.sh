@@ -29,11 +29,11 @@ for n in 1 2 3 7; do
 done
 echo "shards 1, 2, 3, 7: merged tables equal the unsharded run's"
 # One case alone: its cases.csv row is the campaign's row.
-run --out "$tmp/case" --case 13
-row_full=$(awk -F, '$1 == 13' "$full/cases.csv")
-row_case=$(awk -F, '$1 == 13' "$tmp/case/sv1/small/cases.csv")
+run --out "$tmp/case" --case 7
+row_full=$(awk -F, '$1 == 7' "$full/cases.csv")
+row_case=$(awk -F, '$1 == 7' "$tmp/case/sv1/small/cases.csv")
 if [ -z "$row_full" ] || [ "$row_full" != "$row_case" ]; then
-  echo "FAIL: --case 13: '$row_case' vs '$row_full'"
+  echo "FAIL: --case 7: '$row_case' vs '$row_full'"
   exit 1
 fi
 # A shard of another campaign (another seed) is refused, naming both folders.
