@@ -1106,7 +1106,7 @@ Expected<CampaignFolder> readCampaignFolder(const std::string& dir) {
 }
 
 Expected<MergedCampaign> mergeCampaignFolders(std::span<const std::string> dirs) {
-  if (dirs.empty()) return Error{"merge: no folders given"};
+  if (dirs.empty()) return Error{"no folders given"};
   std::vector<CampaignFolder> folders;
   for (const auto& d : dirs) {
     auto f = readCampaignFolder(d);
@@ -1117,13 +1117,13 @@ Expected<MergedCampaign> mergeCampaignFolders(std::span<const std::string> dirs)
   for (const auto& f : folders) {
     const std::string theirs = f.meta["fingerprint"].get<std::string>();
     if (theirs != fp)
-      return Error{fmt::format(
-          "merge: {} (campaign {}) and {} (campaign {}) are shards of different campaigns: "
-          "expected folders of one campaign",
-          folders.front().dir,
-          fp,
-          f.dir,
-          theirs)};
+      return Error{
+          fmt::format("{} (campaign {}) and {} (campaign {}) are shards of different campaigns: "
+                      "expected folders of one campaign",
+                      folders.front().dir,
+                      fp,
+                      f.dir,
+                      theirs)};
   }
   MergedCampaign m;
   m.fingerprint = fp;
@@ -1137,11 +1137,11 @@ Expected<MergedCampaign> mergeCampaignFolders(std::span<const std::string> dirs)
                               : ControlPath::kTorque;
   m.source.draws = meta.value("draws", std::size_t{0});
   auto spec = rebuildSpec(m.source);
-  if (!spec) return Error{"merge: the campaign's spec: " + spec.error().message};
+  if (!spec) return Error{"the campaign's spec: " + spec.error().message};
   m.spec = std::move(*spec);
   if (const std::string again = campaignFingerprint(m.spec); again != fp)
     return Error{fmt::format(
-        "merge: {}: the spec rebuilt from campaign.json has fingerprint {}, expected {} (another "
+        "{}: the spec rebuilt from campaign.json has fingerprint {}, expected {} (another "
         "softshape version or a changed robot file)",
         folders.front().dir,
         again,
@@ -1153,14 +1153,10 @@ Expected<MergedCampaign> mergeCampaignFolders(std::span<const std::string> dirs)
     for (const auto& rec : f.records) {
       const auto i = rec.value("index", cases.size());
       if (i >= cases.size())
-        return Error{
-            fmt::format("merge: {}: case {}: expected an index < {}", f.dir, i, cases.size())};
+        return Error{fmt::format("{}: case {}: expected an index < {}", f.dir, i, cases.size())};
       if (by_index[i] != nullptr && *by_index[i] != rec)
-        return Error{
-            fmt::format("merge: case {} differs between {} and {}: expected one result per case",
-                        i,
-                        from[i],
-                        f.dir)};
+        return Error{fmt::format(
+            "case {} differs between {} and {}: expected one result per case", i, from[i], f.dir)};
       by_index[i] = &rec;
       from[i] = f.dir;
     }
@@ -1173,7 +1169,7 @@ Expected<MergedCampaign> mergeCampaignFolders(std::span<const std::string> dirs)
     for (std::size_t k = 0; k < missing.size() && k < 10; ++k)
       list += (k ? ", " : "") + std::to_string(missing[k]);
     if (missing.size() > 10) list += ", ...";
-    return Error{fmt::format("merge: {} of {} cases missing ({}): expected every shard's folder",
+    return Error{fmt::format("{} of {} cases missing ({}): expected every shard's folder",
                              missing.size(),
                              cases.size(),
                              list)};
