@@ -19,6 +19,7 @@
 #include "softshape/runlog/log.hpp"
 
 #include "softshape_testing.hpp"
+#include "temp_dir.hpp"
 
 namespace softshape::runlog {
 namespace {
@@ -26,32 +27,9 @@ namespace {
 namespace fs = std::filesystem;
 
 /// A fresh, empty folder for one test, removed afterwards.
-class TempDir {
+class TempDir : public softshape::testing::TempDir {
  public:
-  TempDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() /
-            (std::string("softshape_runlog_") + info->name() + "_" + std::to_string(::getpid()));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  ~TempDir() {
-    std::error_code ec;
-    fs::permissions(path_, fs::perms::owner_all, fs::perm_options::add, ec);
-    fs::remove_all(path_, ec);
-  }
-  [[nodiscard]] std::string file(const std::string& name) const { return (path_ / name).string(); }
-  [[nodiscard]] const fs::path& path() const { return path_; }
-  [[nodiscard]] std::vector<std::string> entries() const {
-    std::vector<std::string> out;
-    for (const auto& e : fs::directory_iterator(path_)) out.push_back(e.path().filename().string());
-    return out;
-  }
-
- private:
-  fs::path path_;
+  TempDir() : softshape::testing::TempDir("runlog") {}
 };
 
 Table specialTable() {

@@ -21,32 +21,17 @@
 #include "softshape/runlog/columns.hpp"
 #include "softshape/runlog/log.hpp"
 
+#include "temp_dir.hpp"
+
 namespace softshape::viewer {
 namespace {
 
 namespace fs = std::filesystem;
 
 /// A fresh, empty folder for one test, removed afterwards.
-class TempDir {
+class TempDir : public softshape::testing::TempDir {
  public:
-  TempDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() /
-            (std::string("softshape_viewer_") + info->name() + "_" + std::to_string(::getpid()));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  [[nodiscard]] std::string file(const std::string& name) const { return (path_ / name).string(); }
-  [[nodiscard]] const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
+  TempDir() : softshape::testing::TempDir("viewer") {}
 };
 
 Model sv2() {
