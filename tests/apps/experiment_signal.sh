@@ -1,6 +1,8 @@
 #!/bin/sh
 # experiment_signal.sh <softshape> <spec.yaml> <work dir>
-# Sends SIGTERM to `softshape experiment` one second into a campaign of several-second cases and
+# Sends SIGTERM to `softshape experiment` one second into a campaign of several-second cases (one
+# second after the command has installed its SIGTERM handler: start-up under the sanitizers on a
+# loaded machine can take longer than a second by itself) and
 # fails unless it exits 3, leaves no staging folder, and writes a summary.json that says the run is
 # incomplete, lists every case with its status (completed ones first, the rest "not run") and
 # points only at logs that exist and are complete (as many rows as the case's duration implies).
@@ -11,6 +13,19 @@ rm -rf "$dir"
 mkdir -p "$dir" || exit 1
 "$cli" experiment "$spec" --out "$dir" --no-plots --jobs 1 > "$dir/stdout.txt" 2> "$dir/stderr.txt" &
 pid=$!
+# Wait (up to 60 s) until SIGTERM (15, bit 14 of /proc/<pid>/status's SigCgt mask) is caught.
+tries=0
+while :; do
+  mask=$(sed -n 's/^SigCgt:[[:space:]]*//p' "/proc/$pid/status" 2>/dev/null)
+  if [ -n "$mask" ] && [ $(( 0x$mask & 0x4000 )) -ne 0 ]; then break; fi
+  tries=$((tries + 1))
+  if [ "$tries" -gt 600 ] || ! kill -0 "$pid" 2>/dev/null; then
+    echo "experiment_signal: the command never installed its SIGTERM handler" >&2
+    kill -KILL "$pid" 2>/dev/null
+    exit 1
+  fi
+  sleep 0.1
+done
 sleep 1
 kill -TERM "$pid"
 wait "$pid"
