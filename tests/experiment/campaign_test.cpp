@@ -16,18 +16,14 @@
 #include "softshape/experiment/report.hpp"
 #include "softshape/model/robot_file.hpp"
 
+#include "builtin_model.hpp"
+
 namespace softshape::experiment {
 namespace {
 
 using ::testing::HasSubstr;
 
-Model loadBuiltin(const std::string& name) {
-  auto description = loadRobot(name);
-  EXPECT_TRUE(description) << description.error().message;
-  auto model = buildModel(*description);
-  EXPECT_TRUE(model) << model.error().message;
-  return *model;
-}
+using softshape::testing::builtinModel;
 
 ExperimentSpec parse(const std::string& text) {
   auto spec = parseExperimentYaml(text, "c.yaml");
@@ -50,7 +46,7 @@ double error(const CaseResult& r) {
 }
 
 TEST(Campaign, GridOverARobotFieldVariesThePlantAndAStifferPlantLeavesALargerPdError) {
-  const Model model = loadBuiltin("sv1");
+  const Model model = builtinModel("sv1");
   const auto spec = parse(
       pdSpec("  grid:\n    - {path: \"plant.segments[0].youngs_modulus\", values: [0.2e6, 0.367e6, "
              "0.8e6]}\n"));
@@ -72,7 +68,7 @@ TEST(Campaign, GridOverARobotFieldVariesThePlantAndAStifferPlantLeavesALargerPdE
 }
 
 TEST(Campaign, RobotPrefixVariesPlantAndControllerModelAlike) {
-  const Model model = loadBuiltin("sv1");
+  const Model model = builtinModel("sv1");
   const auto spec =
       parse(pdSpec("  grid:\n    - {path: \"robot.segments[0].mass\", values: [0.5]}\n"));
   const auto cases = expandCases(spec);
@@ -84,7 +80,7 @@ TEST(Campaign, RobotPrefixVariesPlantAndControllerModelAlike) {
 }
 
 TEST(Campaign, ControllerAndSensorFactorsReachTheRun) {
-  const Model model = loadBuiltin("sv1");
+  const Model model = builtinModel("sv1");
   const auto spec =
       parse(pdSpec("  grid:\n    - {path: \"controllers[*].kp\", values: [5, 20]}\n"
                    "    - {path: noise.angle_std, values: [0, 0.01]}\n"));
@@ -129,7 +125,7 @@ TEST(Campaign, ZippedListsStepTogether) {
 }
 
 TEST(Campaign, MonteCarloDrawsAreReproducibleAndCaseKAloneEqualsCaseKInTheCampaign) {
-  const Model model = loadBuiltin("sv1");
+  const Model model = builtinModel("sv1");
   const auto spec = parse(pdSpec(
       "  random:\n    - {path: mismatch.stiffness_scale, dist: lognormal, median: 1, sigma: 0.3}\n"
       "    - {path: noise.angle_std, dist: uniform, low: 0, high: 0.002}\n  draws: 6\n"));
@@ -236,7 +232,7 @@ TEST(Campaign, DistributionsHaveTheirDocumentedMoments) {
 }
 
 TEST(Campaign, CaseRecordsRoundTripExactly) {
-  const Model model = loadBuiltin("sv1");
+  const Model model = builtinModel("sv1");
   auto spec = parse(pdSpec("  grid:\n    - {path: mismatch.damping_scale, values: [0.5, 1]}\n",
                            "control_path: stack\n"));
   const auto results = runCampaign(model, spec, {.jobs = 2});
@@ -297,7 +293,7 @@ TEST(Campaign, AMissingPathIsRefusedWithTheValidFields) {
 }
 
 TEST(Campaign, CriteriaDecideThePassFractionAndTheWorstCase) {
-  const Model model = loadBuiltin("sv1");
+  const Model model = builtinModel("sv1");
   const auto spec =
       parse(pdSpec("  grid:\n    - {path: \"controllers[0].kp\", values: [2, 40]}\n"
                    "  criteria: {steady_state_error: 20, overshoot: 50}\n"));
@@ -314,7 +310,7 @@ TEST(Campaign, CriteriaDecideThePassFractionAndTheWorstCase) {
 }
 
 TEST(Campaign, TendonOffsetMismatchActsOnTheStackPathOnly) {
-  const Model model = loadBuiltin("sv1");
+  const Model model = builtinModel("sv1");
   for (const char* path : {"stack", "torque"}) {
     const auto spec =
         parse(pdSpec("  grid:\n    - {path: mismatch.tendon_offset_scale, values: [0.8, 1.0]}\n",

@@ -11,6 +11,8 @@
 #include "softshape/experiment/report.hpp"
 #include "softshape/model/robot_file.hpp"
 
+#include "builtin_model.hpp"
+
 namespace softshape::experiment {
 namespace {
 
@@ -21,13 +23,7 @@ bool sameBits(const std::vector<double>& a, const std::vector<double>& b) {
 
 using ::testing::HasSubstr;
 
-Model loadBuiltin(const std::string& name) {
-  auto description = loadRobot(name);
-  EXPECT_TRUE(description) << description.error().message;
-  auto model = buildModel(*description);
-  EXPECT_TRUE(model) << model.error().message;
-  return *model;
-}
+using softshape::testing::builtinModel;
 
 ExperimentSpec parse(const std::string& text) {
   auto spec = parseExperimentYaml(text, "test.yaml");
@@ -69,7 +65,7 @@ TEST(ExperimentRunner, ExpandsSweepsIntoCases) {
 }
 
 TEST(ExperimentRunner, MismatchScalesThePlant) {
-  const Model model = loadBuiltin("sv1");
+  const Model model = builtinModel("sv1");
   const Model plant = applyMismatch(model, {1.5, 1.0, 2.0});
   EXPECT_NEAR(plant.stiffness[0], 1.5 * model.stiffness[0], 1e-12);
   EXPECT_NEAR(plant.segments[0].mass, 2.0 * model.segments[0].mass, 1e-15);
@@ -86,7 +82,7 @@ controllers:
 )";
 
 TEST(ExperimentRunner, ShortSiCaseReachesItsTarget) {
-  const Model model = loadBuiltin("sv1");
+  const Model model = builtinModel("sv1");
   const ExperimentSpec spec = parse(kShortSi);
   const auto cases = expandCases(spec);
   const CaseResult r = runCase(model, spec, cases[0]);
@@ -110,7 +106,7 @@ TEST(ExperimentRunner, ShortSiCaseReachesItsTarget) {
 }
 
 TEST(ExperimentRunner, DeterministicForASeedIndependentOfJobs) {
-  const Model model = loadBuiltin("sv1");
+  const Model model = builtinModel("sv1");
   ExperimentSpec spec = parse(std::string(kShortSi) +
                               "noise: {angle_std: 2.0e-4, angle_rate_std: 1.0e-3}\nseed: 7\n"
                               "sweep: {kind: kp, levels: [-0.1, 0.1]}\n");
@@ -151,7 +147,7 @@ TEST(ExperimentRunner, DeterministicForASeedIndependentOfJobs) {
 }
 
 TEST(ExperimentRunner, FailingCasesAreReportedWithoutLosingTheOthers) {
-  const Model model = loadBuiltin("sv1");
+  const Model model = builtinModel("sv1");
   // Case 0: gains of the wrong size (setup error); case 1: K_D = 40 at 100 Hz is unstable in
   // discrete time (diverges); case 2: fine.
   const ExperimentSpec spec = parse(R"(id: T
@@ -200,7 +196,7 @@ TEST(ExperimentRunner, TheVirtualRigBackendAgreesWithTheSimulatedRobot) {
   // The same case on the emulated rig (real drivers over pseudo-terminals, real time) and on the
   // simulated robot in process: the step metrics agree within the rig's sensor quantisation
   // (IMU 2^-14 rad, 4096-count encoders) and its one-tick start offset.
-  const Model model = loadBuiltin("sv1");
+  const Model model = builtinModel("sv1");
   ExperimentSpec spec = parse(std::string(kShortSi) + "control_path: stack\n");
   spec.duration = 1.5;
   spec.controllers.resize(1);  // PD+
@@ -224,7 +220,7 @@ TEST(ExperimentRunner, TheVirtualRigBackendAgreesWithTheSimulatedRobot) {
 }
 
 TEST(ExperimentRunner, ControlStackPathReachesTheTargetThroughCurrents) {
-  const Model model = loadBuiltin("sv1");
+  const Model model = builtinModel("sv1");
   ExperimentSpec spec = parse(std::string(kShortSi) + "control_path: stack\n");
   ASSERT_EQ(spec.control_path, ControlPath::kStack);
   const auto cases = expandCases(spec);
@@ -252,7 +248,7 @@ TEST(ExperimentRunner, ControlStackPathReachesTheTargetThroughCurrents) {
 }
 
 TEST(ExperimentRunner, PassiveTargetsOnSv2GiveOneColumnPerSegment) {
-  const Model model = loadBuiltin("sv2");
+  const Model model = builtinModel("sv2");
   const ExperimentSpec spec = parse(R"(id: T
 robot: sv2
 targets: passive

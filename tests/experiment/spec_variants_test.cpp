@@ -14,14 +14,14 @@
 #include "softshape/experiment/spec.hpp"
 #include "softshape/model/robot_file.hpp"
 
+#include "builtin_model.hpp"
+
 namespace softshape::experiment {
 namespace {
 
 using ::testing::HasSubstr;
 
-Model builtinModel(const std::string& name) {
-  return buildModel(loadRobot(name).value()).value();
-}
+using softshape::testing::builtinModel;
 
 const char* kWithDefaults = R"(id: T
 robot: sv1

@@ -21,6 +21,7 @@
 #include "softshape/runlog/columns.hpp"
 #include "softshape/runlog/log.hpp"
 
+#include "builtin_model.hpp"
 #include "temp_dir.hpp"
 
 namespace softshape::viewer {
@@ -35,11 +36,7 @@ class TempDir : public softshape::testing::TempDir {
 };
 
 Model sv2() {
-  auto description = loadRobot("sv2");
-  EXPECT_TRUE(description.hasValue());
-  auto model = buildModel(*description);
-  EXPECT_TRUE(model.hasValue());
-  return *model;
+  return softshape::testing::builtinModel("sv2");
 }
 
 /// The state of the synthetic run at time t: every coordinate moving (bends up to 0.5 rad).

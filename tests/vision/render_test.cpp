@@ -13,6 +13,7 @@
 
 #include "softshape/model/robot_file.hpp"
 
+#include "builtin_model.hpp"
 #include "vision_fixtures.hpp"
 
 namespace softshape::vision {
@@ -29,9 +30,7 @@ Vector3 pccPoint(double dx, double dy, double length, double sigma) {
 }
 
 Model sv1() {
-  auto d = loadRobot("sv1");
-  EXPECT_TRUE(d);
-  return buildModel(*d).value();
+  return softshape::testing::builtinModel("sv1");
 }
 
 double distanceToPolyline(const Eigen::Vector2d& p, const std::vector<Eigen::Vector2d>& line) {
