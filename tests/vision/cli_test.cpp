@@ -40,17 +40,7 @@ CliRun cli(const std::string& args) {
   return r;
 }
 
-int countFrames(const std::string& path, cv::Size expected) {
-  cv::VideoCapture capture(path);
-  EXPECT_TRUE(capture.isOpened()) << path;
-  int frames = 0;
-  cv::Mat frame;
-  while (capture.read(frame)) {
-    EXPECT_EQ(frame.size(), expected);
-    ++frames;
-  }
-  return frames;
-}
+using testing::countFrames;
 
 class Cli : public ::testing::Test {
  protected:

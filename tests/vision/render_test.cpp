@@ -193,16 +193,7 @@ class VideoOutput : public ::testing::Test {
 TEST_F(VideoOutput, Mp4ReadsBackWithItsFrameCountAndSize) {
   const std::string path = testing::tempFolder("mp4") + "/shape.mp4";
   writeFrames(path, 12);
-  cv::VideoCapture capture(path);
-  ASSERT_TRUE(capture.isOpened());
-  int frames = 0;
-  cv::Mat frame;
-  while (capture.read(frame)) {
-    EXPECT_EQ(frame.cols, 320);
-    EXPECT_EQ(frame.rows, 160);
-    ++frames;
-  }
-  EXPECT_EQ(frames, 12);
+  EXPECT_EQ(testing::countFrames(path, cv::Size(320, 160)), 12);
   // Nothing but the video is left in the folder (the temporary was renamed).
   int files = 0;
   for ([[maybe_unused]] const auto& e :
@@ -215,16 +206,7 @@ TEST_F(VideoOutput, GifThroughFfmpeg) {
   if (findFfmpeg().empty()) GTEST_SKIP() << "ffmpeg is not on PATH (Debian package ffmpeg)";
   const std::string path = testing::tempFolder("gif") + "/shape.gif";
   writeFrames(path, 6);
-  cv::VideoCapture capture(path);
-  ASSERT_TRUE(capture.isOpened());
-  int frames = 0;
-  cv::Mat frame;
-  while (capture.read(frame)) {
-    EXPECT_EQ(frame.cols, 320);
-    EXPECT_EQ(frame.rows, 160);
-    ++frames;
-  }
-  EXPECT_EQ(frames, 6);
+  EXPECT_EQ(testing::countFrames(path, cv::Size(320, 160)), 6);
 }
 
 TEST_F(VideoOutput, FolderOfPngFrames) {

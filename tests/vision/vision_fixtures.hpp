@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 #include <string>
 #include <unistd.h>
 #include <utility>
@@ -120,6 +121,19 @@ inline cv::Mat renderBoard(const Camera& camera, const Checkerboard& board) {
     for (int b = -1; b < board.rows; ++b)
       if ((a + b) % 2 == 0) quad(a * s, b * s, (a + 1) * s, (b + 1) * s, cv::Scalar::all(25));
   return image;
+}
+
+/// The frames of a video file read back through OpenCV, each checked to be `expected` in size.
+inline int countFrames(const std::string& path, cv::Size expected) {
+  cv::VideoCapture capture(path);
+  EXPECT_TRUE(capture.isOpened()) << path;
+  int frames = 0;
+  cv::Mat frame;
+  while (capture.read(frame)) {
+    EXPECT_EQ(frame.size(), expected);
+    ++frames;
+  }
+  return frames;
 }
 
 /// The test camera of the calibration tests: 320 × 240 px, f = 400 px, c = (161, 118) px, on an
