@@ -865,27 +865,4 @@ void velocityJacobian(const Model& model,
   }
 }
 
-void forwardDynamicsJacobians(const Model& model,
-                              Data& data,
-                              const ConstVectorRef& q,
-                              const ConstVectorRef& v,
-                              const ConstVectorRef& tau,
-                              Eigen::Ref<MatrixX> dqdd_dq,
-                              Eigen::Ref<MatrixX> dqdd_dv) {
-  SOFTSHAPE_ASSERT(dqdd_dq.rows() == model.nq && dqdd_dq.cols() == model.nq);
-  velocityJacobian(model, data, q, v, dqdd_dv);
-  // Central differences of the C q̇ path (which leaves data.C as velocityJacobian set it).
-  data.q_scratch = q;
-  for (Index k = 0; k < model.nq; ++k) {
-    const double h = 1e-6 * std::max(1.0, std::abs(q[k]));
-    data.q_scratch[k] = q[k] + h;
-    dqdd_dq.col(k) = forwardDynamics(model, data, data.q_scratch, v, tau);
-    data.q_scratch[k] = q[k] - h;
-    dqdd_dq.col(k) -= forwardDynamics(model, data, data.q_scratch, v, tau);
-    dqdd_dq.col(k) /= 2.0 * h;
-    data.q_scratch[k] = q[k];
-  }
-  forwardDynamics(model, data, q, v, tau);  // leave data at (q, v)
-}
-
 }  // namespace softshape

@@ -1,1 +1,1 @@
-softshape_add_test(dynamics_test SOURCES dynamics_test.cpp equilibrium_test.cpp LIBS softshape::dynamics LABELS "unit;property")
+softshape_add_test(dynamics_test SOURCES dynamics_test.cpp equilibrium_test.cpp derivatives_test.cpp LIBS softshape::dynamics LABELS "unit;property")

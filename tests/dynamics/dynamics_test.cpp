@@ -9,6 +9,7 @@
 #include "softshape/kinematics/kinematics.hpp"
 #include "softshape/math/pcc_functions.hpp"
 
+#include "dynamics_fixtures.hpp"
 #include "sample_robots.hpp"
 #include "softshape_testing.hpp"
 
@@ -16,34 +17,10 @@ namespace softshape {
 namespace {
 
 using testing::compareMatrices;
-
-struct Fixture {
-  Model model;
-  explicit Fixture(const RobotDescription& d) : model(buildModel(d).value()) {}
-};
-
-VectorX randomQ(std::mt19937_64& rng, const Model& model, double bend = 1.0) {
-  VectorX q = testing::uniformVector(rng, model.nq, -bend, bend);
-  for (int k = 0; k < model.nq; ++k) {
-    if (!model.isAngle(k)) q[k] *= 0.01;  // δL in metres
-  }
-  return q;
-}
-
-MatrixX massMatrix(const Model& model, const VectorX& q) {
-  Data data(model);
-  computeDynamicsTerms(model, data, q, VectorX::Zero(model.nq));
-  return data.M;
-}
-
-std::vector<RobotDescription> robots() {
-  RobotDescription mounted = testing::sampleSv2();
-  mounted.segments[1].mount.rotation =
-      Quaternion(Eigen::AngleAxisd(0.4, Vector3(0.2, 1, 0).normalized()));
-  mounted.rigid_bodies.push_back(
-      {"imu", 1, 0.05, Vector3(0.01, 0.0, 0.005), Vector3(1e-5, 2e-5, 2.5e-5).asDiagonal()});
-  return {testing::sampleSv1(), testing::sampleSv2(), mounted, testing::sampleChain(4)};
-}
+using testing::Fixture;
+using testing::massMatrix;
+using testing::randomQ;
+using testing::robots;
 
 TEST(MassMatrix, IsSymmetricPositiveDefiniteOnRandomConfigurations) {
   std::mt19937_64 rng(1);

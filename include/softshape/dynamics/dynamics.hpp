@@ -58,16 +58,43 @@ void velocityJacobian(const Model& model,
                       const ConstVectorRef& v,
                       Eigen::Ref<MatrixX> out);
 
-/// Jacobians of q̈ = f(q, q̇, τ): ∂q̈/∂q (central differences of the exact dynamics, step 1e-6 scaled)
-/// and ∂q̈/∂q̇ = −M⁻¹(2C + D) (exact: the Christoffel symbols are symmetric in their last two
-/// indices). Both nq × nq. No allocation; leaves data at (q, v) as forwardDynamics does (and data.C
-/// at (q, v) as well).
+/// How forwardDynamicsJacobians evaluates ∂q̈/∂q.
+enum class DerivativeMethod {
+  kAnalytic,  ///< exact: −M⁻¹ ∂τ/∂q of inverseDynamicsDerivatives at q̈ (dual numbers)
+  kCentralDifferences,  ///< central differences of forwardDynamics, step 1e-6 max(1, |q_k|)
+};
+
+/// Jacobians of q̈ = f(q, q̇, τ): ∂q̈/∂q (DerivativeMethod) and ∂q̈/∂q̇ = −M⁻¹(2C + D) (exact: the
+/// Christoffel symbols are symmetric in their last two indices). Both nq × nq. No allocation;
+/// leaves data at (q, v) as forwardDynamics does (data.qdd = q̈) and data.C at (q, v) as well.
 void forwardDynamicsJacobians(const Model& model,
                               Data& data,
                               const ConstVectorRef& q,
                               const ConstVectorRef& v,
                               const ConstVectorRef& tau,
                               Eigen::Ref<MatrixX> dqdd_dq,
-                              Eigen::Ref<MatrixX> dqdd_dv);
+                              Eigen::Ref<MatrixX> dqdd_dv,
+                              DerivativeMethod method = DerivativeMethod::kAnalytic);
+
+/// Exact partial derivatives of inverse dynamics τ = M q̈ + C q̇ + D q̇ + G + K q at (q, q̇, q̈):
+/// ∂τ/∂q, ∂τ/∂q̇ (= 2C + D) and ∂τ/∂q̈ (= M), each nq × nq, column k the derivative along
+/// coordinate k. Forward-mode dual numbers (eight directions a pass) through the recursive
+/// Newton–Euler pass of rnea.hpp: rounding-level exact, no allocation. Any output may be an
+/// empty (0 × 0) matrix to skip it.
+void inverseDynamicsDerivatives(const Model& model,
+                                const ConstVectorRef& q,
+                                const ConstVectorRef& v,
+                                const ConstVectorRef& a,
+                                Eigen::Ref<MatrixX> dtau_dq,
+                                Eigen::Ref<MatrixX> dtau_dv,
+                                Eigen::Ref<MatrixX> dtau_da);
+
+/// τ of the recursive Newton–Euler pass (rnea.hpp) in double: the same as inverseDynamics to
+/// rounding by a different algorithm, for checks. No allocation.
+void inverseDynamicsRecursive(const Model& model,
+                              const ConstVectorRef& q,
+                              const ConstVectorRef& v,
+                              const ConstVectorRef& a,
+                              VectorRef tau);
 
 }  // namespace softshape
