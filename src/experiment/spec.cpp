@@ -570,7 +570,7 @@ ExperimentSpec parseDocument(Reader& r, const YAML::Node& root) {
     (void)readChoice(r,
                      n,
                      "integrator",
-                     {"rosenbrock", "sdirk", "cvode", "rk4", "implicit-euler"},
+                     {"rosenbrock", "rosenbrock2", "sdirk", "cvode", "rk4", "implicit-euler"},
                      s.integrator);
 
   optDouble(r, m, "rtol", Bound::kPositive, s.rtol);

@@ -345,12 +345,15 @@ std::string_view integratorName(IntegratorKind kind) noexcept {
       return "implicit-euler";
     case IntegratorKind::kRosenbrock:
       return "rosenbrock";
+    case IntegratorKind::kRosenbrock2:
+      return "rosenbrock2";
   }
   return "unknown";
 }
 
 std::optional<IntegratorKind> integratorFromName(std::string_view name) noexcept {
   for (const auto kind : {IntegratorKind::kRosenbrock,
+                          IntegratorKind::kRosenbrock2,
                           IntegratorKind::kSdirk,
                           IntegratorKind::kCvode,
                           IntegratorKind::kRk4,
@@ -361,7 +364,7 @@ std::optional<IntegratorKind> integratorFromName(std::string_view name) noexcept
 }
 
 std::string_view integratorNameList() noexcept {
-  return "rosenbrock (default), sdirk, cvode, rk4, implicit-euler";
+  return "rosenbrock (default), rosenbrock2, sdirk, cvode, rk4, implicit-euler";
 }
 
 std::unique_ptr<Integrator> makeIntegrator(IntegratorKind kind,
@@ -378,7 +381,8 @@ std::unique_ptr<Integrator> makeIntegrator(IntegratorKind kind,
     case IntegratorKind::kImplicitEuler:
       return std::make_unique<ImplicitEulerIntegrator>(state_size, options);
     case IntegratorKind::kRosenbrock:
-      return makeRosenbrockIntegrator(state_size, options, {});
+    case IntegratorKind::kRosenbrock2:
+      return makeRosenbrockIntegrator(state_size, options, {}, kind);
   }
   return nullptr;
 }

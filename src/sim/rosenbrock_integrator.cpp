@@ -1,5 +1,6 @@
-// The error-controlled Rosenbrock-W integrator ROS34PW2 (the default): linearly implicit, one LU
-// of W = I − hγJ per step size, no Newton iteration; the Jacobian may be stale (W-method).
+// The error-controlled Rosenbrock-W integrators: ROS34PW2 (kRosenbrock, the default) and ROS2
+// (kRosenbrock2). Linearly implicit, one LU of W = I − hγJ per step size, no Newton iteration;
+// the Jacobian may be stale (W-methods: the order holds for any J).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -74,7 +75,32 @@ constexpr TransformedTableau transformTableau() {
   return t;
 }
 
-constexpr TransformedTableau kTableau = transformTableau();
+// A method in the transformed variables: its stages, γ and the error estimate's order.
+struct Method {
+  int stages;
+  double gamma;
+  TransformedTableau tableau;
+  double error_exponent;  ///< 1/(p̂ + 1), p̂ the embedded solution's order: err ∝ h^(p̂+1)
+};
+
+constexpr Method kRos34pw2{kStages, kGamma, transformTableau(), 1.0 / 3.0};
+
+// ROS2 of Verwer, Spee, Blom & Hundsdorfer (1999): 2 stages, order 2 for any J (W-method),
+// L-stable, γ = 1 + 1/√2; embedded order-1 solution x + h k₁. Published form (k_i slopes):
+//   (I − γhJ) k₁ = f(x),  (I − γhJ) k₂ = f(x + h k₁) − 2k₁,  x⁺ = x + (3/2) h k₁ + (1/2) h k₂.
+// With u_i = γh k_i: a₂₁ = 1/γ, c₂₁ = −2/γ, m = (3/2, 1/2)/γ, e = m − (1, 0)/γ = (1/2, 1/2)/γ.
+constexpr double kGammaRos2 = 1.7071067811865475;
+constexpr TransformedTableau ros2Tableau() {
+  TransformedTableau t;
+  t.a[1][0] = 1.0 / kGammaRos2;
+  t.c[1][0] = -2.0 / kGammaRos2;
+  t.m[0] = 1.5 / kGammaRos2;
+  t.m[1] = 0.5 / kGammaRos2;
+  t.e[0] = 0.5 / kGammaRos2;
+  t.e[1] = 0.5 / kGammaRos2;
+  return t;
+}
+constexpr Method kRos2{2, kGammaRos2, ros2Tableau(), 0.5};
 
 /// Number of equal sub-steps of at most `max_step` covering [t0, t1].
 long numFixedSteps(double t0, double t1, double max_step) noexcept {
@@ -84,8 +110,13 @@ long numFixedSteps(double t0, double t1, double max_step) noexcept {
 
 class RosenbrockIntegrator final : public Integrator {
  public:
-  RosenbrockIntegrator(int n, IntegratorOptions options, JacobianTransform transform)
+  RosenbrockIntegrator(int n,
+                       IntegratorOptions options,
+                       JacobianTransform transform,
+                       IntegratorKind kind)
       : Integrator(options),
+        kind_(kind),
+        method_(kind == IntegratorKind::kRosenbrock2 ? kRos2 : kRos34pw2),
         transform_(std::move(transform)),
         jac_raw_(MatrixX::Zero(n, n)),
         jac_(MatrixX::Zero(n, n)),
@@ -143,10 +174,11 @@ class RosenbrockIntegrator final : public Integrator {
         h = 0.25 * h_try;
         continue;
       }
-      // Elementary controller on the embedded (order 2) estimate: err ∝ h³.
-      const double fac = std::clamp(kSafety * std::pow(std::max(err, 1e-10), -1.0 / 3.0),
-                                    kMinFactor,
-                                    rejections_in_row > 0 ? 1.0 : kMaxFactor);
+      // Elementary controller on the embedded estimate: err ∝ h^(p̂+1).
+      const double fac =
+          std::clamp(kSafety * std::pow(std::max(err, 1e-10), -method_.error_exponent),
+                     kMinFactor,
+                     rejections_in_row > 0 ? 1.0 : kMaxFactor);
       h = h_try * fac;
       if (err <= 1.0) {
         t = last ? t1 : t + h_try;
@@ -178,9 +210,7 @@ class RosenbrockIntegrator final : public Integrator {
     h_ = 0.0;
     h_first_ = 0.0;
   }
-  [[nodiscard]] IntegratorKind kind() const noexcept override {
-    return IntegratorKind::kRosenbrock;
-  }
+  [[nodiscard]] IntegratorKind kind() const noexcept override { return kind_; }
 
  private:
   /// Largest relative change of h for which the factorised W of an earlier step size is kept:
@@ -259,7 +289,7 @@ class RosenbrockIntegrator final : public Integrator {
   void prepareIterationMatrix(double h) {
     if (h == h_lu_) return;
     if (options_.adaptive && h_lu_ > 0.0 && std::abs(h - h_lu_) <= kStepReuse * h_lu_) return;
-    w_ = -(h * kGamma) * jac_;
+    w_ = -(h * method_.gamma) * jac_;
     w_.diagonal().array() += 1.0;
     // A singular W (a corrupt Jacobian) leaves NaN in the stages: the step is rejected as
     // non-finite and h shrinks.
@@ -270,16 +300,17 @@ class RosenbrockIntegrator final : public Integrator {
 
   /// One step of size h from x (f0_ = f(x)): x1_ = x⁺, err_ = x⁺ − x̂⁺.
   void step(Plant& plant, const ConstVectorRef& x, double h) {
-    const double hg = h * kGamma;
-    for (int i = 0; i < kStages; ++i) {
+    const TransformedTableau& tableau = method_.tableau;
+    const double hg = h * method_.gamma;
+    for (int i = 0; i < method_.stages; ++i) {
       if (i == 0) {
         f_ = f0_;
       } else {
         stage_ = x;
-        for (int j = 0; j < i; ++j) stage_ += kTableau.a[i][j] * u_[static_cast<std::size_t>(j)];
+        for (int j = 0; j < i; ++j) stage_ += tableau.a[i][j] * u_[static_cast<std::size_t>(j)];
         plant.rhs(stage_, f_);
         for (int j = 0; j < i; ++j) {
-          f_ += (kTableau.c[i][j] / h) * u_[static_cast<std::size_t>(j)];
+          f_ += (tableau.c[i][j] / h) * u_[static_cast<std::size_t>(j)];
         }
       }
       VectorX& u = u_[static_cast<std::size_t>(i)];
@@ -290,12 +321,12 @@ class RosenbrockIntegrator final : public Integrator {
         u.setConstant(std::numeric_limits<double>::quiet_NaN());
       }
     }
-    stats_.rhs_evals += kStages - 1;
+    stats_.rhs_evals += method_.stages - 1;
     x1_ = x;
     err_.setZero();
-    for (int j = 0; j < kStages; ++j) {
-      x1_ += kTableau.m[j] * u_[static_cast<std::size_t>(j)];
-      err_ += kTableau.e[j] * u_[static_cast<std::size_t>(j)];
+    for (int j = 0; j < method_.stages; ++j) {
+      x1_ += tableau.m[j] * u_[static_cast<std::size_t>(j)];
+      err_ += tableau.e[j] * u_[static_cast<std::size_t>(j)];
     }
   }
 
@@ -317,6 +348,8 @@ class RosenbrockIntegrator final : public Integrator {
     return std::sqrt(sum / static_cast<double>(n));
   }
 
+  IntegratorKind kind_;
+  const Method& method_;
   JacobianTransform transform_;
   MatrixX jac_raw_;          ///< ∂f/∂x as evaluated (possibly stale)
   MatrixX jac_;              ///< the J of W = I − hγJ: transform(jac_raw_)
@@ -336,9 +369,11 @@ class RosenbrockIntegrator final : public Integrator {
 
 std::unique_ptr<Integrator> makeRosenbrockIntegrator(int state_size,
                                                      IntegratorOptions options,
-                                                     JacobianTransform transform) {
+                                                     JacobianTransform transform,
+                                                     IntegratorKind kind) {
   SOFTSHAPE_DEMAND(state_size > 0);
-  return std::make_unique<RosenbrockIntegrator>(state_size, options, std::move(transform));
+  SOFTSHAPE_DEMAND(kind == IntegratorKind::kRosenbrock || kind == IntegratorKind::kRosenbrock2);
+  return std::make_unique<RosenbrockIntegrator>(state_size, options, std::move(transform), kind);
 }
 
 }  // namespace softshape::sim

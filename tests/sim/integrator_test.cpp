@@ -106,6 +106,7 @@ TEST(SimIntegrators, ImplicitMethodsStableAtTheControlPeriodWhereRk4Diverges) {
   for (const auto kind : {IntegratorKind::kImplicitEuler,
                           IntegratorKind::kSdirk,
                           IntegratorKind::kRosenbrock,
+                          IntegratorKind::kRosenbrock2,
                           IntegratorKind::kRk4}) {
     IntegratorOptions o;
     o.fixed_step = 0.01;

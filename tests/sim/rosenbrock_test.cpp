@@ -1,6 +1,6 @@
-// The Rosenbrock-W integrator (ROS34PW2): order of convergence with the exact and with perturbed
-// Jacobians, agreement with CVODE, determinism, no allocation, energy decay (one step per hold in
-// closed loop: tests/loop/sim_closed_loop_test.cpp).
+// The Rosenbrock-W integrators (ROS34PW2, ROS2): order of convergence with the exact and with
+// perturbed Jacobians, agreement with CVODE, determinism, no allocation, energy decay (one step per
+// hold in closed loop: tests/loop/sim_closed_loop_test.cpp).
 #include <cmath>
 #include <gtest/gtest.h>
 #include <limits>
@@ -29,12 +29,16 @@ Model softSv1() {
 }
 
 /// State after `holds` free holds of 10 ms from the bent state, fixed steps of at most `h`.
-State fixedStepRun(const Model& m, double h, int holds, JacobianTransform transform = {}) {
+State fixedStepRun(const Model& m,
+                   double h,
+                   int holds,
+                   JacobianTransform transform = {},
+                   IntegratorKind kind = IntegratorKind::kRosenbrock) {
   Plant plant(m);
   IntegratorOptions o;
   o.adaptive = false;
   o.fixed_step = h;
-  auto integ = makeRosenbrockIntegrator(plant.stateSize(), o, std::move(transform));
+  auto integ = makeRosenbrockIntegrator(plant.stateSize(), o, std::move(transform), kind);
   State x = bentState(m);
   const Input u = Input::zero(m);
   for (int k = 0; k < holds; ++k) {
@@ -44,11 +48,14 @@ State fixedStepRun(const Model& m, double h, int holds, JacobianTransform transf
 }
 
 /// Observed order from three runs at h, h/2, h/4: log2 of the ratio of successive differences.
-double observedOrder(const Model& m, double h, const JacobianTransform& transform = {}) {
+double observedOrder(const Model& m,
+                     double h,
+                     const JacobianTransform& transform = {},
+                     IntegratorKind kind = IntegratorKind::kRosenbrock) {
   constexpr int kHolds = 5;
-  const State a = fixedStepRun(m, h, kHolds, transform);
-  const State b = fixedStepRun(m, h / 2, kHolds, transform);
-  const State c = fixedStepRun(m, h / 4, kHolds, transform);
+  const State a = fixedStepRun(m, h, kHolds, transform, kind);
+  const State b = fixedStepRun(m, h / 2, kHolds, transform, kind);
+  const State c = fixedStepRun(m, h / 4, kHolds, transform, kind);
   const double d1 = (a - b).head(m.nq).cwiseAbs().maxCoeff();
   const double d2 = (b - c).head(m.nq).cwiseAbs().maxCoeff();
   EXPECT_GT(d2, 1e-13);  // above round-off: the ratio means something
@@ -71,6 +78,36 @@ TEST(SimRosenbrock, ThirdOrderWithoutTheStiffnessBlock) {  // ∂q̈/∂q = 0 in
     J.bottomLeftCorner(nq, nq).setZero();
   });
   EXPECT_NEAR(p, 3.0, 0.35) << p;
+}
+
+TEST(SimRosenbrock2, SecondOrderWithTheExactJacobian) {
+  const double p = observedOrder(softSv1(), 2e-3, {}, IntegratorKind::kRosenbrock2);
+  EXPECT_NEAR(p, 2.0, 0.3) << p;
+}
+
+TEST(SimRosenbrock2, SecondOrderWithAHalvedJacobian) {  // W-method: any J keeps the order
+  const double p = observedOrder(
+      softSv1(), 2e-3, [](MatrixX& J) { J *= 0.5; }, IntegratorKind::kRosenbrock2);
+  EXPECT_NEAR(p, 2.0, 0.3) << p;
+}
+
+// At a tolerance ten times tighter than the default the order-2 method reaches the default
+// method's agreement with CVODE, with error control doing its job.
+TEST(SimRosenbrock2, AgreesWithCvodeOnAFreeOscillation) {
+  IntegratorOptions o;
+  o.rtol = 1e-6;
+  o.atol = 1e-9;
+  for (const Model& m : {sv1(), sv2()}) {
+    const MatrixX ref = freeRun(m, IntegratorKind::kCvode, cvodeReference(), 0.5);
+    IntegratorStats stats;
+    const MatrixX q = freeRun(m, IntegratorKind::kRosenbrock2, o, 0.5, &stats);
+    const double dev = (q - ref).cwiseAbs().maxCoeff();
+    EXPECT_LE(dev, 3e-6) << m.nq;
+    EXPECT_GT(stats.steps, 0);
+    // two stages a step; f(x) at a step's start is kept across its rejections
+    EXPECT_LE(stats.rhs_evals, 2 * (stats.steps + stats.rejected_steps));
+    EXPECT_GE(stats.rhs_evals, 2 * stats.steps);
+  }
 }
 
 TEST(SimRosenbrock, DefaultAgreesWithCvodeOnAFreeOscillation) {
@@ -190,6 +227,7 @@ TEST(SimRosenbrock, CorruptJacobianEndsTheAdvanceWithAFailureStatus) {
 
 TEST(SimRosenbrock, NamesRoundTrip) {
   for (const auto kind : {IntegratorKind::kRosenbrock,
+                          IntegratorKind::kRosenbrock2,
                           IntegratorKind::kSdirk,
                           IntegratorKind::kCvode,
                           IntegratorKind::kRk4,

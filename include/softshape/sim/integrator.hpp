@@ -9,6 +9,9 @@
 //                   hold, the hold covered by equal steps (one step per hold once h ≳ the hold),
 //                   step size, Jacobian and LU of I − hγJ carried across holds (the Jacobian is
 //                   re-evaluated only after repeated rejections). No Newton iteration.
+//   kRosenbrock2    ROS2 (Verwer et al. 1999) in the same driver: 2 stages, order 2 for any
+//                   approximate Jacobian, L-stable; embedded order-1 estimate. Two right-hand sides
+//                   a step: the fastest at loose tolerances (docs/performance.md).
 //   kCvode          SUNDIALS CVODE BDF, dense direct solver, analytic Jacobian; re-initialised
 //                   (CVodeReInit) at every hold. The accuracy reference.
 //   kSdirk          L-stable 3-stage order-3 SDIRK (Alexander), embedded order-2 error estimate
@@ -28,16 +31,17 @@
 
 namespace softshape::sim {
 
-enum class IntegratorKind { kCvode, kSdirk, kRk4, kImplicitEuler, kRosenbrock };
+enum class IntegratorKind { kCvode, kSdirk, kRk4, kImplicitEuler, kRosenbrock, kRosenbrock2 };
 
 /// The integrator used when none is chosen (CLI, experiment specs, twin, tuner).
 inline constexpr IntegratorKind kDefaultIntegrator = IntegratorKind::kRosenbrock;
 
-/// "cvode", "sdirk", "rk4", "implicit-euler", "rosenbrock".
+/// "cvode", "sdirk", "rk4", "implicit-euler", "rosenbrock", "rosenbrock2".
 [[nodiscard]] std::string_view integratorName(IntegratorKind kind) noexcept;
 /// The kind named by integratorName(kind); nullopt for any other name.
 [[nodiscard]] std::optional<IntegratorKind> integratorFromName(std::string_view name) noexcept;
-/// The accepted names for messages: "rosenbrock (default), sdirk, cvode, rk4, implicit-euler".
+/// The accepted names for messages: "rosenbrock (default), rosenbrock2, sdirk, cvode, rk4,
+/// implicit-euler".
 [[nodiscard]] std::string_view integratorNameList() noexcept;
 
 /// Integrator settings; each integrator reads the fields that apply to it.
@@ -105,10 +109,13 @@ class Integrator {
 
 /// Applied to every Jacobian the Rosenbrock-W integrator evaluates, before it is used.
 using JacobianTransform = std::function<void(MatrixX& jacobian)>;
-/// The Rosenbrock-W integrator (kRosenbrock) using transform(∂f/∂x) as its Jacobian: the method
-/// keeps its order for any approximate Jacobian (tests check this with perturbed Jacobians).
-[[nodiscard]] std::unique_ptr<Integrator> makeRosenbrockIntegrator(int state_size,
-                                                                   IntegratorOptions options,
-                                                                   JacobianTransform transform);
+/// A Rosenbrock-W integrator (kRosenbrock or kRosenbrock2) using transform(∂f/∂x) as its
+/// Jacobian: the methods keep their order for any approximate Jacobian (tests check this with
+/// perturbed Jacobians).
+[[nodiscard]] std::unique_ptr<Integrator> makeRosenbrockIntegrator(
+    int state_size,
+    IntegratorOptions options,
+    JacobianTransform transform,
+    IntegratorKind kind = IntegratorKind::kRosenbrock);
 
 }  // namespace softshape::sim
