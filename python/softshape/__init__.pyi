@@ -38,6 +38,12 @@ class Robot:
                          tau: npt.ArrayLike) -> Array: ...  # q̈ (nq,)
     def inverse_dynamics(self, q: npt.ArrayLike, qdot: npt.ArrayLike,
                          qddot: npt.ArrayLike) -> Array: ...  # τ (nq,)
+    # {"dtau_dq", "dtau_dqdot", "dtau_dqddot"}: exact, (nq, nq) each
+    def inverse_dynamics_derivatives(self, q: npt.ArrayLike, qdot: npt.ArrayLike,
+                                     qddot: npt.ArrayLike) -> Dict[str, Array]: ...
+    # {"dqddot_dq", "dqddot_dqdot"}: exact, (nq, nq) each
+    def forward_dynamics_jacobians(self, q: npt.ArrayLike, qdot: npt.ArrayLike,
+                                   tau: npt.ArrayLike) -> Dict[str, Array]: ...
     def backbone(self, q: npt.ArrayLike, points_per_segment: int = 10) -> Array: ...  # (N, 3) [m]
     def frame_pose(self, q: npt.ArrayLike, segment: int,
                    sigma: float = 1.0) -> Tuple[Array, Array]: ...  # ((3,) [m], (3, 3))

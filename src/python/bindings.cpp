@@ -101,6 +101,34 @@ class Robot {
     check(a, "qddot");
     return inverseDynamics(*model_, data_, q, v, a);
   }
+  py::dict inverseDerivatives(const VectorX& q, const VectorX& v, const VectorX& a) {
+    check(q, "q");
+    check(v, "qdot");
+    check(a, "qddot");
+    const int n = model_->nq;
+    MatrixX dq(n, n);
+    MatrixX dv(n, n);
+    MatrixX da(n, n);
+    inverseDynamicsDerivatives(*model_, q, v, a, dq, dv, da);
+    py::dict d;
+    d["dtau_dq"] = dq;
+    d["dtau_dqdot"] = dv;
+    d["dtau_dqddot"] = da;
+    return d;
+  }
+  py::dict forwardJacobians(const VectorX& q, const VectorX& v, const VectorX& tau) {
+    check(q, "q");
+    check(v, "qdot");
+    check(tau, "tau");
+    const int n = model_->nq;
+    MatrixX dq(n, n);
+    MatrixX dv(n, n);
+    forwardDynamicsJacobians(*model_, data_, q, v, tau, dq, dv);
+    py::dict d;
+    d["dqddot_dq"] = dq;
+    d["dqddot_dqdot"] = dv;
+    return d;
+  }
   py::dict equilibrium(const VectorX& tau, const std::optional<VectorX>& q0) {
     check(tau, "tau");
     const VectorX start = q0 ? *q0 : VectorX::Zero(model_->nq);
@@ -358,6 +386,21 @@ PYBIND11_MODULE(_softshape, m) {
            py::arg("qdot"),
            py::arg("qddot"),
            "τ = M q̈ + C q̇ + D q̇ + G + K q, shape (nq,).")
+      .def("inverse_dynamics_derivatives",
+           &Robot::inverseDerivatives,
+           py::arg("q"),
+           py::arg("qdot"),
+           py::arg("qddot"),
+           "Exact ∂τ/∂q, ∂τ/∂q̇ (= 2C + D) and ∂τ/∂q̈ (= M) of inverse dynamics, as a dict "
+           "{dtau_dq, dtau_dqdot, dtau_dqddot} of (nq, nq) arrays (dual numbers through a "
+           "recursive Newton–Euler pass).")
+      .def("forward_dynamics_jacobians",
+           &Robot::forwardJacobians,
+           py::arg("q"),
+           py::arg("qdot"),
+           py::arg("tau"),
+           "Exact ∂q̈/∂q = −M⁻¹ ∂τ/∂q and ∂q̈/∂q̇ = −M⁻¹(2C + D), as a dict {dqddot_dq, "
+           "dqddot_dqdot} of (nq, nq) arrays.")
       .def("equilibrium",
            &Robot::equilibrium,
            py::arg("tau"),

@@ -52,6 +52,34 @@ def test_forward_and_inverse_dynamics_are_inverse():
     assert np.max(np.abs(robot.forward_dynamics(Q, np.zeros(5), hold))) < 1e-9
 
 
+def test_dynamics_derivatives_match_central_differences_and_the_terms():
+    robot = softshape.Robot("sv2")
+    qdd = np.array([2.0, -1.0, 0.5, 3.0, -2.0])
+    d = robot.inverse_dynamics_derivatives(Q, V, qdd)
+    assert np.allclose(d["dtau_dqddot"], robot.mass_matrix(Q), rtol=0, atol=1e-14)
+    two_c_plus_d = 2.0 * robot.coriolis(Q, V) + np.diag(robot.damping)
+    assert np.allclose(d["dtau_dqdot"], two_c_plus_d, rtol=0, atol=1e-12 * np.max(np.abs(two_c_plus_d)))
+    h = 1e-6
+    fd = np.column_stack(
+        [
+            (robot.inverse_dynamics(Q + h * e, V, qdd) - robot.inverse_dynamics(Q - h * e, V, qdd)) / (2 * h)
+            for e in np.eye(5)
+        ]
+    )
+    assert np.max(np.abs(d["dtau_dq"] - fd)) < 1e-7 * np.max(np.abs(fd))
+    tau = np.array([0.05, -0.02, 1.0, 0.0, 0.0])
+    j = robot.forward_dynamics_jacobians(Q, V, tau)
+    fdq = np.column_stack(
+        [
+            (robot.forward_dynamics(Q + h * e, V, tau) - robot.forward_dynamics(Q - h * e, V, tau)) / (2 * h)
+            for e in np.eye(5)
+        ]
+    )
+    assert np.max(np.abs(j["dqddot_dq"] - fdq)) < 1e-7 * np.max(np.abs(fdq))
+    with pytest.raises(softshape.Error, match=r"q has 3 entries: expected nq = 5"):
+        robot.forward_dynamics_jacobians(Q[:3], V, tau)
+
+
 def test_backbone_of_the_straight_robot_is_the_z_axis():
     robot = softshape.Robot("sv1")
     points = robot.backbone(np.zeros(3), points_per_segment=8)
