@@ -1,5 +1,6 @@
-// Derivatives of the dynamics (docs/model.md §6): the recursive Newton–Euler pass of rnea.hpp on
-// dual numbers, eight seeded directions a pass, and the forward-dynamics Jacobians built on it.
+// Derivatives of the dynamics (docs/model.md §5, "Derivatives"): the recursive Newton–Euler pass
+// of rnea.hpp on dual numbers, one pass a segment seeding its own coordinates, and the
+// forward-dynamics Jacobians built on it.
 
 #include <algorithm>
 #include <cmath>

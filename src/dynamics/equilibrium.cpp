@@ -51,17 +51,11 @@ std::string workspaceViolation(const Model& model, const VectorX& q) {
   return {};
 }
 
-// ∂G/∂q by central differences of the gravity force (G is smooth; error ~ h²).
-void gravityJacobian(const Model& model, Data& data, const VectorX& q, double h, MatrixX& dG) {
-  VectorX qp = q;
-  for (Index k = 0; k < model.nq; ++k) {
-    qp[k] = q[k] + h;
-    const VectorX gp = computeGravity(model, data, qp);
-    qp[k] = q[k] - h;
-    const VectorX gm = computeGravity(model, data, qp);
-    qp[k] = q[k];
-    dG.col(k) = (gp - gm) / (2.0 * h);
-  }
+// The static stiffness ∂(G + K q)/∂q, exact: ∂τ/∂q of inverse dynamics at rest (q̇ = q̈ = 0).
+void staticJacobian(const Model& model, const VectorX& q, MatrixX& out) {
+  const VectorX zero = VectorX::Zero(model.nq);
+  MatrixX none(0, 0);
+  inverseDynamicsDerivatives(model, q, zero, zero, out, none, none);
 }
 
 }  // namespace
@@ -81,8 +75,7 @@ EquilibriumResult solveEquilibrium(const Model& model,
   for (int it = 0; it < options.max_iterations; ++it) {
     result.iterations = it;
     if (r.norm() < options.tolerance) break;
-    gravityJacobian(model, data, q, options.finite_difference_step, Jr);
-    Jr.diagonal() += model.stiffness;
+    staticJacobian(model, q, Jr);
     const Eigen::ColPivHouseholderQR<MatrixX> qr(Jr);
     if (qr.rank() < model.nq) {
       result.status = SolveStatus::kSingular;
@@ -181,17 +174,15 @@ ReferenceResult solveUnderactuatedReference(const Model& model,
 
   VectorX r = residual(q);
   MatrixX Jr(nu, nf);
-  const double h = options.finite_difference_step;
-  // ∂r/∂(free coordinates) by central differences at the current q
+  MatrixX stiffness(model.nq, model.nq);
+  // ∂r/∂(free coordinates) at the current q: rows u, columns free of ∂(G + K q)/∂q
   auto residualJacobian = [&]() {
+    staticJacobian(model, q, stiffness);
     for (Index k = 0; k < nf; ++k) {
-      const int idx = free[static_cast<std::size_t>(k)];
-      VectorX qp = q;
-      qp[idx] += h;
-      const VectorX rp = residual(qp);
-      qp[idx] -= 2 * h;
-      const VectorX rm = residual(qp);
-      Jr.col(k) = (rp - rm) / (2 * h);
+      for (int i = 0; i < nu; ++i) {
+        Jr(i, k) = stiffness(model.unactuated_indices[static_cast<std::size_t>(i)],
+                             free[static_cast<std::size_t>(k)]);
+      }
     }
   };
   for (int it = 0; it < options.max_iterations; ++it) {

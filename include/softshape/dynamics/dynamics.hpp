@@ -78,9 +78,9 @@ void forwardDynamicsJacobians(const Model& model,
 
 /// Exact partial derivatives of inverse dynamics τ = M q̈ + C q̇ + D q̇ + G + K q at (q, q̇, q̈):
 /// ∂τ/∂q, ∂τ/∂q̇ (= 2C + D) and ∂τ/∂q̈ (= M), each nq × nq, column k the derivative along
-/// coordinate k. Forward-mode dual numbers (eight directions a pass) through the recursive
-/// Newton–Euler pass of rnea.hpp: rounding-level exact, no allocation. Any output may be an
-/// empty (0 × 0) matrix to skip it.
+/// coordinate k. Forward-mode dual numbers through the recursive Newton–Euler pass of rnea.hpp,
+/// one pass a segment seeding its own coordinates: rounding-level exact, no allocation. Any
+/// output may be an empty (0 × 0) matrix to skip it.
 void inverseDynamicsDerivatives(const Model& model,
                                 const ConstVectorRef& q,
                                 const ConstVectorRef& v,

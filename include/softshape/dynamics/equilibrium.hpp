@@ -22,8 +22,7 @@ const char* toString(SolveStatus status) noexcept;
 struct EquilibriumOptions {
   int max_iterations{100};
   double tolerance{1e-10};  ///< on the residual norm [N·m or N]
-  double finite_difference_step{1e-7};
-  double max_step{0.3};  ///< largest Newton step norm in q [rad / m]
+  double max_step{0.3};     ///< largest Newton step norm in q [rad / m]
 };
 
 struct EquilibriumResult {
@@ -34,7 +33,8 @@ struct EquilibriumResult {
   std::string message;  ///< human-readable outcome
 };
 
-/// Solves G(q) + K q = τ (τ over all nq coordinates) by damped Newton from q0.
+/// Solves G(q) + K q = τ (τ over all nq coordinates) by damped Newton from q0, with the exact
+/// Jacobian ∂(G + K q)/∂q (inverseDynamicsDerivatives at rest).
 EquilibriumResult solveEquilibrium(const Model& model,
                                    Data& data,
                                    const ConstVectorRef& tau,

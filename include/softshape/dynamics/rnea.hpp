@@ -1,13 +1,13 @@
 #pragma once
 // Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + D q̇ + G(q) + K q of the PCC chain as a recursive
 // Newton–Euler pass, written for a generic scalar T (double, std::complex<double>, math::Dual<W>)
-// (docs/model.md §6). Base → tip: frame poses, velocities and accelerations, with gravity as an
-// upward acceleration of the base; every mass element's acceleration p̈ − g, projected on its own
-// segment's coordinates. Tip → base: the wrench of everything beyond each tip, projected on the
-// spatial columns. No M, no C matrix, no storage beyond the recursion's stack frames (one per
-// segment): evaluated on dual numbers it gives ∂τ/∂q, ∂τ/∂q̇ and ∂τ/∂q̈ = M exactly; on complex
-// numbers, the complex-step derivative. The double instantiation is an independent check of
-// dynamics.cpp's M, C q̇ and G (the same model, a different algorithm).
+// (docs/model.md §5, "Derivatives"). Base → tip: frame poses, velocities and accelerations, with
+// gravity as an upward acceleration of the base; every mass element's acceleration p̈ − g,
+// projected on its own segment's coordinates. Tip → base: the wrench of everything beyond each
+// tip, projected on the spatial columns. No M, no C matrix, no storage beyond the recursion's
+// stack frames (one per segment): evaluated on dual numbers it gives ∂τ/∂q, ∂τ/∂q̇ and ∂τ/∂q̈ = M
+// exactly; on complex numbers, the complex-step derivative. The double instantiation is an
+// independent check of dynamics.cpp's M, C q̇ and G (the same model, a different algorithm).
 //
 // Input: in.q(j), in.v(j), in.a(j) return coordinate j as a T; optionally in.active(i) (segment
 // i's coordinates carry tangents) and in.tangentsOnly() (only τ's tangents are read), which let a

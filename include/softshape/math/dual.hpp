@@ -2,8 +2,8 @@
 // Forward-mode dual numbers with W tangent directions: x = v + Σ_k e_k ε_k, ε_j ε_k = 0. Every
 // operation carries the exact first derivatives of its result along the W seeded directions, so a
 // function written for a generic scalar and evaluated on Dual<W> returns its value and W
-// directional derivatives to rounding (the dynamics derivatives, docs/model.md §6). The tangent
-// loops are over a fixed W and vectorise (W = 8 is one AVX-512 register).
+// directional derivatives to rounding (the dynamics derivatives, docs/model.md §5). The tangent
+// loops are over a fixed W and vectorise.
 
 #include <cmath>
 #include <complex>
