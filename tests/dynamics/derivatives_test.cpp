@@ -4,6 +4,7 @@
 
 #include <complex>
 #include <gtest/gtest.h>
+#include <limits>
 #include <random>
 
 #include "softshape/dynamics/dynamics.hpp"
@@ -232,6 +233,33 @@ TEST(Rnea, StraightUprightSegmentGravityStiffness) {
   EXPECT_NEAR(dq(0, 0) - f.model.stiffness[0], expected, 1e-12);
   EXPECT_NEAR(dq(1, 1) - f.model.stiffness[1], expected, 1e-12);
   EXPECT_NEAR(dq(0, 1), 0.0, 1e-15);
+}
+
+// A corrupt state (NaN, as a diverged integration leaves) gives non-finite Jacobians, not garbage
+// that looks finite, and the next good state gives the right ones again.
+TEST(ForwardDynamicsJacobians, CorruptStateIsNotFinite) {
+  Fixture f(testing::sampleSv2());
+  const int n = f.model.nq;
+  Data data(f.model);
+  Data work(f.model);
+  MatrixX dq(n, n);
+  MatrixX dv(n, n);
+  MatrixX dq_fd(n, n);
+  MatrixX dv_fd(n, n);
+  const VectorX v = VectorX::Constant(n, 0.1);
+  const VectorX tau = VectorX::Zero(n);
+  VectorX q = VectorX::Zero(n);
+  q[0] = std::numeric_limits<double>::quiet_NaN();
+  forwardDynamicsJacobians(f.model, data, q, v, tau, dq, dv);
+  EXPECT_FALSE(dq.allFinite());
+  EXPECT_FALSE(dv.allFinite());
+  EXPECT_FALSE(data.qdd.allFinite());
+  q[0] = 0.1;
+  forwardDynamicsJacobians(f.model, data, q, v, tau, dq, dv);
+  forwardDynamicsJacobians(
+      f.model, work, q, v, tau, dq_fd, dv_fd, DerivativeMethod::kCentralDifferences);
+  ASSERT_TRUE(dq.allFinite());
+  EXPECT_TRUE(compareMatrices(dq, dq_fd, 1e-7 * dq_fd.cwiseAbs().maxCoeff()));
 }
 
 TEST(Rnea, DerivativesDoNotAllocate) {
