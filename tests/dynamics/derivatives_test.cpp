@@ -262,6 +262,31 @@ TEST(ForwardDynamicsJacobians, CorruptStateIsNotFinite) {
   EXPECT_TRUE(compareMatrices(dq, dq_fd, 1e-7 * dq_fd.cwiseAbs().maxCoeff()));
 }
 
+// The pass recurses once a segment (≈ 5 kB of stack each with dual numbers): a 100-segment chain
+// (nq = 300) runs, and its derivative columns at the base, the middle and the tip agree with
+// central differences of the Christoffel form.
+TEST(Rnea, LongChainDerivatives) {
+  Fixture f(testing::sampleChain(100));
+  const int n = f.model.nq;
+  std::mt19937_64 rng(76);
+  const State s = randomState(rng, f.model, 0.1);
+  MatrixX dq(n, n);
+  MatrixX none(0, 0);
+  inverseDynamicsDerivatives(f.model, s.q, s.v, s.a, dq, none, none);
+  Data data(f.model);
+  for (const int k : {0, n / 2, n - 1}) {
+    const double h = 1e-6;
+    VectorX qp = s.q;
+    VectorX qm = s.q;
+    qp[k] += h;
+    qm[k] -= h;
+    const VectorX tp = inverseDynamics(f.model, data, qp, s.v, s.a);
+    const VectorX fd = (tp - inverseDynamics(f.model, data, qm, s.v, s.a)) / (2.0 * h);
+    const double scale = fd.cwiseAbs().maxCoeff();
+    EXPECT_TRUE(compareMatrices(dq.col(k) / scale, fd / scale, 1e-6)) << "column " << k;
+  }
+}
+
 TEST(Rnea, DerivativesDoNotAllocate) {
   Fixture f(testing::sampleSv2());
   const int n = f.model.nq;

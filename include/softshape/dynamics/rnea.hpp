@@ -258,10 +258,15 @@ namespace detail {
 
 // flatten: the dual-number operations are small loops over the tangents that only pay off inlined
 // into one body (an out-of-line cross product of a Dual costs more than its arithmetic).
+// The per-segment bodies (ownMass, tipMotion, with the local maps: ≈ 20 kB of Dual<3> jets) are
+// kept out of line, so that a recursion frame of segmentPass holds only the frame motion and the
+// columns (≈ 2 kB): a thousand segments stay well within a thread's stack.
 #if defined(__GNUC__)
 #define SOFTSHAPE_RNEA_FLATTEN __attribute__((flatten))
+#define SOFTSHAPE_RNEA_BODY __attribute__((flatten, noinline))
 #else
 #define SOFTSHAPE_RNEA_FLATTEN
+#define SOFTSHAPE_RNEA_BODY
 #endif
 
 template <class T, class U>
@@ -294,14 +299,14 @@ bool tangentsOnly(const Input& in) {
 // wd), accelerations in the base frame; the local maps in U (T, or double when the segment's
 // coordinates carry no tangent).
 template <class T, class U>
-void ownMass(const Model& model,
-             const SegmentModel& seg,
-             const FrameMotion<T>& frame,
-             const Vec3<U>& c,
-             const Vec3<U>& cd,
-             const Vec3<U>& ca,
-             T tau_own[3],
-             Wrench<T>& own) {
+SOFTSHAPE_RNEA_BODY void ownMass(const Model& model,
+                                 const SegmentModel& seg,
+                                 const FrameMotion<T>& frame,
+                                 const Vec3<U>& c,
+                                 const Vec3<U>& cd,
+                                 const Vec3<U>& ca,
+                                 T tau_own[3],
+                                 Wrench<T>& own) {
   const Vec3<T> omega = frame.R.transposeTimes(frame.w);
   const Vec3<T> alpha = frame.R.transposeTimes(frame.aw);
   const Vec3<T> a0 = frame.R.transposeTimes(frame.ao);
@@ -342,14 +347,14 @@ void ownMass(const Model& model,
 
 // The tip frame's motion and the spatial columns (col_v, col_w) of the own coordinates there.
 template <class T, class U>
-void tipMotion(const SegmentModel& seg,
-               const FrameMotion<T>& frame,
-               const Vec3<U>& c,
-               const Vec3<U>& cd,
-               const Vec3<U>& ca,
-               FrameMotion<T>& next,
-               Vec3<T> col_v[3],
-               Vec3<T> col_w[3]) {
+SOFTSHAPE_RNEA_BODY void tipMotion(const SegmentModel& seg,
+                                   const FrameMotion<T>& frame,
+                                   const Vec3<U>& c,
+                                   const Vec3<U>& cd,
+                                   const Vec3<U>& ca,
+                                   FrameMotion<T>& next,
+                                   Vec3<T> col_v[3],
+                                   Vec3<T> col_w[3]) {
   LocalMap<U> tip;
   localMap(seg.rest_length, 1.0, c, cd, ca, true, tip);
   Vec3<T> tl;
