@@ -127,6 +127,9 @@ void BM_SimSv2Pd_RosenbrockRtol3e5(benchmark::State& s) {
 void BM_SimSv2Pd_RosenbrockRtol1e4(benchmark::State& s) {
   runBenchmark(s, IntegratorKind::kRosenbrock, tol(1e-4, 1e-7));
 }
+void BM_SimSv2Pd_RosenbrockRtol1e3(benchmark::State& s) {
+  runBenchmark(s, IntegratorKind::kRosenbrock, tol(1e-3, 1e-6));
+}
 void BM_SimSv2Pd_Rosenbrock2Rtol1e4(benchmark::State& s) {
   runBenchmark(s, IntegratorKind::kRosenbrock2, tol(1e-4, 1e-7));
 }
@@ -158,6 +161,7 @@ void BM_SimSv2Pd_ImplicitEulerDt1e3(benchmark::State& s) {
 BENCHMARK(BM_SimSv2Pd_RosenbrockDefault)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_SimSv2Pd_RosenbrockRtol3e5)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_SimSv2Pd_RosenbrockRtol1e4)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_SimSv2Pd_RosenbrockRtol1e3)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_SimSv2Pd_Rosenbrock2Rtol1e4)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_SimSv2Pd_Rosenbrock2Rtol1e3)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_SimSv2Pd_Rosenbrock2Rtol1e2)->Unit(benchmark::kMillisecond)->Iterations(3);

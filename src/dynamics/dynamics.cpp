@@ -520,6 +520,7 @@ SOFTSHAPE_ISA_CLONES void chainPass(const Model& model,
   Vector3 od = Vector3::Zero();
   Vector3 Av = Vector3::Zero();  // spatial bias acceleration Σ ċol_v q̇ (product mode)
   Vector3 Aw = Vector3::Zero();  // Σ ċol_w q̇
+  SegmentLocal local;
   const std::size_t num_nodes = model.quadrature_nodes.size();
 
   for (std::size_t i = 0; i < model.segments.size(); ++i) {
@@ -647,7 +648,6 @@ SOFTSHAPE_ISA_CLONES void chainPass(const Model& model,
       kinematics::evaluateSegmentLocalRates(seg.rest_length, 1.0, c, cd, tip_rates, true);
       kinematics_detail::propagateToTipBias(seg, tip_rates, data, R, o, w, od, Av, Aw);
     } else {
-      SegmentLocal local;
       kinematics::evaluateSegmentLocal(seg.rest_length, 1.0, c, cd, local);
       kinematics_detail::propagateToTip(seg, local, data, R, o, w, od);
     }
