@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "softshape/model/robot_file.hpp"
+#include "softshape/sim/integrator.hpp"
 
 namespace softshape::experiment {
 namespace {
@@ -77,6 +78,28 @@ TEST(ExperimentSpec, IntegratorToleranceIsASpecField) {
     ASSERT_FALSE(r) << bad;
     EXPECT_THAT(r.error().message, HasSubstr("t.yaml:8:7: field 'rtol': value")) << bad;
   }
+}
+
+// The spec accepts exactly the integrators the simulator has (its list names each of them).
+TEST(ExperimentSpec, AcceptsEverySimulatorIntegrator) {
+  std::string names(sim::integratorNameList());
+  int accepted = 0;
+  for (std::size_t start = 0; start < names.size();) {
+    std::size_t end = names.find(", ", start);
+    if (end == std::string::npos) end = names.size();
+    std::string name = names.substr(start, end - start);
+    if (const auto space = name.find(' '); space != std::string::npos) name.resize(space);
+    ASSERT_TRUE(sim::integratorFromName(name).has_value()) << name;
+    auto r = parseExperimentYaml(std::string(kMinimal) + "integrator: " + name + "\n", "t.yaml");
+    ASSERT_TRUE(r) << name << ": " << r.error().message;
+    EXPECT_EQ(r->integrator, name);
+    ++accepted;
+    start = end + 2;
+  }
+  EXPECT_EQ(accepted, 6);
+  auto bad = parseExperimentYaml(std::string(kMinimal) + "integrator: radau\n", "t.yaml");
+  ASSERT_FALSE(bad);
+  EXPECT_THAT(bad.error().message, HasSubstr("integrator"));
 }
 
 TEST(ExperimentSpec, ARelativeRobotPathIsRelativeToTheSpecFile) {
