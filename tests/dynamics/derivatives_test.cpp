@@ -18,6 +18,7 @@
 namespace softshape {
 namespace {
 
+using testing::centralDifferences;
 using testing::compareMatrices;
 using testing::Fixture;
 using testing::randomQ;
@@ -139,16 +140,9 @@ TEST(Rnea, PositionDerivativeMatchesFiniteDifferencesOfChristoffelForm) {
     for (int trial = 0; trial < 5; ++trial) {
       const State s = randomState(rng, f.model, 1.2);
       inverseDynamicsDerivatives(f.model, s.q, s.v, s.a, dq, none, none);
-      MatrixX fd(n, n);
-      for (int k = 0; k < n; ++k) {
-        const double h = 1e-6;
-        VectorX qp = s.q;
-        VectorX qm = s.q;
-        qp[k] += h;
-        qm[k] -= h;
-        const VectorX tp = inverseDynamics(f.model, data, qp, s.v, s.a);
-        fd.col(k) = (tp - inverseDynamics(f.model, data, qm, s.v, s.a)) / (2.0 * h);
-      }
+      const MatrixX fd = centralDifferences(s.q, 1e-6, [&](const VectorX& x) -> VectorX {
+        return inverseDynamics(f.model, data, x, s.v, s.a);
+      });
       const double scale = fd.cwiseAbs().maxCoeff();
       EXPECT_TRUE(compareMatrices(dq / scale, fd / scale, 1e-7)) << d.name;
     }
@@ -274,16 +268,15 @@ TEST(Rnea, LongChainDerivatives) {
   MatrixX none(0, 0);
   inverseDynamicsDerivatives(f.model, s.q, s.v, s.a, dq, none, none);
   Data data(f.model);
-  for (const int k : {0, n / 2, n - 1}) {
-    const double h = 1e-6;
-    VectorX qp = s.q;
-    VectorX qm = s.q;
-    qp[k] += h;
-    qm[k] -= h;
-    const VectorX tp = inverseDynamics(f.model, data, qp, s.v, s.a);
-    const VectorX fd = (tp - inverseDynamics(f.model, data, qm, s.v, s.a)) / (2.0 * h);
-    const double scale = fd.cwiseAbs().maxCoeff();
-    EXPECT_TRUE(compareMatrices(dq.col(k) / scale, fd / scale, 1e-6)) << "column " << k;
+  const std::vector<int> columns = {0, n / 2, n - 1};
+  const MatrixX fd = centralDifferences(
+      s.q,
+      1e-6,
+      [&](const VectorX& x) -> VectorX { return inverseDynamics(f.model, data, x, s.v, s.a); },
+      columns);
+  for (const int k : columns) {
+    const double scale = fd.col(k).cwiseAbs().maxCoeff();
+    EXPECT_TRUE(compareMatrices(dq.col(k) / scale, fd.col(k) / scale, 1e-6)) << "column " << k;
   }
 }
 

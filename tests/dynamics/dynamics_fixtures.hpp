@@ -40,4 +40,26 @@ inline std::vector<RobotDescription> robots() {
   return {sampleSv1(), sampleSv2(), mounted, sampleChain(4)};
 }
 
+/// Central differences of x ↦ f(x) (a VectorX of any size) at x with step h: column k is
+/// (f(x + h e_k) − f(x − h e_k)) / 2h, for the columns in `columns` (all when empty; the others
+/// are left zero).
+template <class F>
+MatrixX centralDifferences(const VectorX& x, double h, F&& f, std::vector<int> columns = {}) {
+  if (columns.empty()) {
+    for (int k = 0; k < x.size(); ++k) columns.push_back(k);
+  }
+  MatrixX out;
+  VectorX xp = x;
+  for (const int k : columns) {
+    xp[k] = x[k] + h;
+    const VectorX fp = f(xp);
+    xp[k] = x[k] - h;
+    const VectorX fm = f(xp);
+    xp[k] = x[k];
+    if (out.size() == 0) out = MatrixX::Zero(fp.size(), x.size());
+    out.col(k) = (fp - fm) / (2.0 * h);
+  }
+  return out;
+}
+
 }  // namespace softshape::testing

@@ -142,17 +142,9 @@ TEST(Dynamics, VelocityJacobianMatchesFiniteDifferences) {
       const VectorX v = testing::uniformVector(rng, n, -2.0, 2.0);
       const VectorX tau = testing::uniformVector(rng, n, -0.05, 0.05);
       velocityJacobian(f.model, data, q, v, J);
-      MatrixX fd(n, n);
-      for (int k = 0; k < n; ++k) {
-        const double h = 1e-6;
-        VectorX vp = v;
-        VectorX vm = v;
-        vp[k] += h;
-        vm[k] -= h;
-        const VectorX ap = forwardDynamics(f.model, work, q, vp, tau);
-        const VectorX am = forwardDynamics(f.model, work, q, vm, tau);
-        fd.col(k) = (ap - am) / (2.0 * h);
-      }
+      const MatrixX fd = testing::centralDifferences(v, 1e-6, [&](const VectorX& x) -> VectorX {
+        return forwardDynamics(f.model, work, q, x, tau);
+      });
       const double scale = fd.cwiseAbs().maxCoeff();
       EXPECT_TRUE(compareMatrices(J / scale, fd / scale, 1e-7)) << d.name;
     }
