@@ -110,11 +110,15 @@ TEST(Rnea, AccelerationAndVelocityDerivativesAreMassAndTwoCPlusD) {
   }
 }
 
-TEST(Rnea, PositionDerivativeEqualsComplexStep) {
+// ∂τ/∂q against complex steps of the same pass (no subtraction: to 1e-13) and against central
+// differences of the Christoffel-form inverse dynamics (the other algorithm: to the differences'
+// truncation and rounding, O(1e-8) relative), at bends below and above the series switch.
+TEST(Rnea, PositionDerivativeEqualsComplexStepAndCentralDifferences) {
   std::mt19937_64 rng(73);
   for (const auto& d : derivativeRobots()) {
     Fixture f(d);
     const int n = f.model.nq;
+    Data data(f.model);
     MatrixX dq(n, n);
     MatrixX none(0, 0);
     for (int trial = 0; trial < 6; ++trial) {
@@ -123,27 +127,9 @@ TEST(Rnea, PositionDerivativeEqualsComplexStep) {
       const MatrixX ref = complexStepPositionDerivative(f.model, s);
       const double scale = ref.cwiseAbs().maxCoeff();
       EXPECT_TRUE(compareMatrices(dq / scale, ref / scale, 1e-13)) << d.name;
-    }
-  }
-}
-
-// Central differences of the Christoffel-form inverse dynamics (the other algorithm): agreement to
-// the differences' truncation and rounding, O(1e-8) relative.
-TEST(Rnea, PositionDerivativeMatchesFiniteDifferencesOfChristoffelForm) {
-  std::mt19937_64 rng(74);
-  for (const auto& d : derivativeRobots()) {
-    Fixture f(d);
-    const int n = f.model.nq;
-    Data data(f.model);
-    MatrixX dq(n, n);
-    MatrixX none(0, 0);
-    for (int trial = 0; trial < 5; ++trial) {
-      const State s = randomState(rng, f.model, 1.2);
-      inverseDynamicsDerivatives(f.model, s.q, s.v, s.a, dq, none, none);
       const MatrixX fd = centralDifferences(s.q, 1e-6, [&](const VectorX& x) -> VectorX {
         return inverseDynamics(f.model, data, x, s.v, s.a);
       });
-      const double scale = fd.cwiseAbs().maxCoeff();
       EXPECT_TRUE(compareMatrices(dq / scale, fd / scale, 1e-7)) << d.name;
     }
   }
