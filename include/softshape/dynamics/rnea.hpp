@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstddef>
 
+#include "softshape/core/isa_dispatch.hpp"
 #include "softshape/math/dual.hpp"
 #include "softshape/math/pcc_functions.hpp"
 #include "softshape/model/model.hpp"
@@ -260,8 +261,13 @@ namespace detail {
 // into one body (an out-of-line cross product of a Dual costs more than its arithmetic).
 // The per-segment bodies (ownMass, tipMotion, with the local maps: ≈ 20 kB of Dual<3> jets) are
 // kept out of line, so that a recursion frame of segmentPass holds only the frame motion and the
-// columns (≈ 2 kB): a thousand segments stay well within a thread's stack.
-#if defined(__GNUC__)
+// columns (≈ 5 kB with Dual<3>): hundreds of segments stay well within a thread's stack. In
+// portable builds with runtime dispatch the three are compiled for each instruction set
+// (SOFTSHAPE_ISA_CLONES, which includes flatten).
+#if SOFTSHAPE_ISA_DISPATCH_ACTIVE
+#define SOFTSHAPE_RNEA_FLATTEN SOFTSHAPE_ISA_CLONES
+#define SOFTSHAPE_RNEA_BODY SOFTSHAPE_ISA_CLONES __attribute__((noinline))
+#elif defined(__GNUC__)
 #define SOFTSHAPE_RNEA_FLATTEN __attribute__((flatten))
 #define SOFTSHAPE_RNEA_BODY __attribute__((flatten, noinline))
 #else
