@@ -41,23 +41,18 @@ PccFunction evalSeries(const std::array<double, kTerms>& c,
   return {f, d1, d2};
 }
 
-// Closed forms from the trigonometric values; derivatives by the recurrences
-//   α' = (β/2 − α)/u, α'' = (β'/2 − 2α')/u, β' = (cosΔ − β)/(2u), β'' = (−β/2 − 3β')/(2u),
-//   γ = (1 − β)/u,    γ' = (−β' − γ)/u,     γ'' = (−β'' − 2γ')/u.
+// Closed forms (alphaBetaClosedOf) and γ from β by the recurrences
+//   γ = (1 − β)/u, γ' = (−β' − γ)/u, γ'' = (−β'' − 2γ')/u.
 struct Closed {
   PccFunction a, b, g;
 };
 Closed closedForms(double u) noexcept {
-  const double delta = std::sqrt(u);
-  const double s = std::sin(delta);
-  const double c = std::cos(delta);
+  double fa[3];
+  double fb[3];
+  alphaBetaClosedOf(u, fa, fb);
   Closed r;
-  r.b.value = s / delta;
-  r.a.value = (1.0 - c) / u;
-  r.b.d1 = (c - r.b.value) / (2.0 * u);
-  r.a.d1 = (0.5 * r.b.value - r.a.value) / u;
-  r.b.d2 = (-0.5 * r.b.value - 3.0 * r.b.d1) / (2.0 * u);
-  r.a.d2 = (0.5 * r.b.d1 - 2.0 * r.a.d1) / u;
+  r.a = {fa[0], fa[1], fa[2]};
+  r.b = {fb[0], fb[1], fb[2]};
   r.g.value = (1.0 - r.b.value) / u;
   r.g.d1 = (-r.b.d1 - r.g.value) / u;
   r.g.d2 = (-r.b.d2 - 2.0 * r.g.d1) / u;
@@ -118,19 +113,6 @@ constexpr SeriesTables seriesTables(const std::array<double, kTerms>& c) {
 constexpr SeriesTables kAlphaTables = seriesTables(kAlpha);
 constexpr SeriesTables kBetaTables = seriesTables(kBeta);
 
-// Even and odd coefficients in u² as two independent Horner chains (half the latency of one).
-inline double evenOdd(const double (&c)[kTermsBelowOne], double u, double u2) noexcept {
-  static_assert(kTermsBelowOne == 11, "the chains below are written for 11 terms");
-  const double even = ((((c[10] * u2 + c[8]) * u2 + c[6]) * u2 + c[4]) * u2 + c[2]) * u2 + c[0];
-  const double odd = (((c[9] * u2 + c[7]) * u2 + c[5]) * u2 + c[3]) * u2 + c[1];
-  return even + u * odd;
-}
-
-inline void evalSeriesBelowOne(const SeriesTables& t, double u, PccFunction& out) noexcept {
-  const double u2 = u * u;
-  out = {evenOdd(t.f, u, u2), evenOdd(t.d1, u, u2), evenOdd(t.d2, u, u2)};
-}
-
 const SeriesTables& alphaSeriesTables() noexcept {
   return kAlphaTables;
 }
@@ -139,14 +121,11 @@ const SeriesTables& betaSeriesTables() noexcept {
 }
 
 void alphaBeta(double u, PccFunction& a, PccFunction& b) noexcept {
-  if (u < kU2) {
-    evalSeriesBelowOne(kAlphaTables, u, a);
-    evalSeriesBelowOne(kBetaTables, u, b);
-    return;
-  }
-  const Closed closed = closedForms(u);
-  a = closed.a;
-  b = closed.b;
+  double fa[3];
+  double fb[3];
+  alphaBetaOf(u, fa, fb);
+  a = {fa[0], fa[1], fa[2]};
+  b = {fb[0], fb[1], fb[2]};
 }
 
 PccFunction alpha(double u) noexcept {

@@ -129,43 +129,6 @@ inline LocalJet<T> timesCoordinate(
   return r;
 }
 
-/// α(u), β(u) and their first two u-derivatives (math::alphaBeta's series below u = 1, the closed
-/// forms and their recurrences above), for a generic scalar u.
-template <class T>
-inline void alphaBeta(const T& u, T fa[3], T fb[3]) noexcept {
-  using math::cos;
-  using math::sin;
-  using math::sqrt;
-  using std::cos;
-  using std::sin;
-  using std::sqrt;
-  if (math::realValue(u) < 1.0) {
-    const math::SeriesTables& ta = math::alphaSeriesTables();
-    const math::SeriesTables& tb = math::betaSeriesTables();
-    const double* ca[3] = {ta.f, ta.d1, ta.d2};
-    const double* cb[3] = {tb.f, tb.d1, tb.d2};
-    for (int j = 0; j < 3; ++j) {
-      T a = T(ca[j][math::SeriesTables::kTerms - 1]);
-      T b = T(cb[j][math::SeriesTables::kTerms - 1]);
-      for (int k = math::SeriesTables::kTerms - 2; k >= 0; --k) {
-        a = a * u + ca[j][k];
-        b = b * u + cb[j][k];
-      }
-      fa[j] = a;
-      fb[j] = b;
-    }
-    return;
-  }
-  const T delta = sqrt(u);
-  const T inv_u = 1.0 / u;
-  fb[0] = sin(delta) / delta;
-  fa[0] = (1.0 - cos(delta)) * inv_u;
-  fb[1] = 0.5 * ((cos(delta) - fb[0]) * inv_u);
-  fa[1] = (0.5 * fb[0] - fa[0]) * inv_u;
-  fb[2] = 0.5 * ((-0.5 * fb[0] - 3.0 * fb[1]) * inv_u);
-  fa[2] = (0.5 * fb[1] - 2.0 * fa[1]) * inv_u;
-}
-
 /// The local PCC map at σ (docs/model.md §1) as LocalJets: rotation R[r][c] (third column only
 /// with full_rotation) and translation t[r].
 template <class T>
@@ -194,7 +157,7 @@ inline void localMap(double rest_length,
   const double s2 = sigma * sigma;
   T fa[3];
   T fb[3];
-  alphaBeta(s2 * u.v, fa, fb);
+  math::alphaBetaOf(s2 * u.v, fa, fb);
   // A = σ²α(σ²u), B = σβ(σ²u) as functions of u: f(u) with u-derivatives f1, f2.
   const auto function_of = [&u](const T& f0, const T& f1, const T& f2) {
     LocalJet<T> r;

@@ -41,11 +41,6 @@ struct Dual {
     for (int k = 0; k < W; ++k) e[k] -= b.e[k];
     return *this;
   }
-  Dual& operator*=(const Dual& b) noexcept {
-    for (int k = 0; k < W; ++k) e[k] = v * b.e[k] + b.v * e[k];
-    v *= b.v;
-    return *this;
-  }
 };
 
 template <int W>

@@ -6,6 +6,10 @@
 // second derivatives use the series below Δ = 1 (their closed forms cancel catastrophically near 0:
 // eight digits are lost at Δ = 0.1), the closed forms above.
 
+#include <cmath>
+
+#include "softshape/math/dual.hpp"
+
 namespace softshape::math {
 
 /// Below this bending angle [rad] values and first derivatives are evaluated by series.
@@ -42,6 +46,58 @@ struct SeriesTables {
 };
 const SeriesTables& alphaSeriesTables() noexcept;
 const SeriesTables& betaSeriesTables() noexcept;
+
+/// α, α', α'' (a[0..2]) and β, β', β'' (b[0..2]) by the 11-term series (exact to rounding below
+/// u = 1), for a generic scalar u (double, std::complex<double>, Dual<W>).
+template <class T>
+void alphaBetaSeriesOf(const T& u, T a[3], T b[3]) noexcept {
+  const SeriesTables& ta = alphaSeriesTables();
+  const SeriesTables& tb = betaSeriesTables();
+  static_assert(SeriesTables::kTerms == 11, "the chains below are written for 11 terms");
+  // even and odd coefficients in u² as two independent Horner chains (half the latency of one)
+  const T u2 = u * u;
+  const auto even_odd = [&u, &u2](const double(&c)[SeriesTables::kTerms]) {
+    const T even = ((((c[10] * u2 + c[8]) * u2 + c[6]) * u2 + c[4]) * u2 + c[2]) * u2 + c[0];
+    const T odd = (((c[9] * u2 + c[7]) * u2 + c[5]) * u2 + c[3]) * u2 + c[1];
+    return even + u * odd;
+  };
+  a[0] = even_odd(ta.f);
+  a[1] = even_odd(ta.d1);
+  a[2] = even_odd(ta.d2);
+  b[0] = even_odd(tb.f);
+  b[1] = even_odd(tb.d1);
+  b[2] = even_odd(tb.d2);
+}
+
+/// The same by the closed forms from the trigonometric values, derivatives by the recurrences
+///   α' = (β/2 − α)/u, α'' = (β'/2 − 2α')/u, β' = (cosΔ − β)/(2u), β'' = (−β/2 − 3β')/(2u).
+template <class T>
+void alphaBetaClosedOf(const T& u, T a[3], T b[3]) noexcept {
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  const T delta = sqrt(u);
+  const T s = sin(delta);
+  const T c = cos(delta);
+  b[0] = s / delta;
+  a[0] = (1.0 - c) / u;
+  b[1] = (c - b[0]) / (2.0 * u);
+  a[1] = (0.5 * b[0] - a[0]) / u;
+  b[2] = (-0.5 * b[0] - 3.0 * b[1]) / (2.0 * u);
+  a[2] = (0.5 * b[1] - 2.0 * a[1]) / u;
+}
+
+/// alphaBeta for a generic scalar: the series below Δ = 1 (on u's real value), the closed forms at
+/// and above. In double it is alphaBeta; on dual or complex numbers it carries the exact
+/// derivatives in u (the dynamics derivatives).
+template <class T>
+void alphaBetaOf(const T& u, T a[3], T b[3]) noexcept {
+  if (realValue(u) < kSecondDerivativeSeriesThreshold * kSecondDerivativeSeriesThreshold) {
+    alphaBetaSeriesOf(u, a, b);
+  } else {
+    alphaBetaClosedOf(u, a, b);
+  }
+}
 
 /// Closed forms only (no series switch), for tests of the switch.
 PccFunction alphaClosedForm(double u) noexcept;
